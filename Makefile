@@ -1,0 +1,35 @@
+# Two commands on a fresh clone: `make run` (the lab experiment) and `make test`.
+# Both create .venv (ROS 2 Jazzy from the PyPI wheels, every dependency pinned in
+# requirements.txt) and install the package into it when missing or out of date.
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# Isolated discovery by default; tests reserve their own domain IDs on top of this.
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: run test bench simulate clean venv
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt setup.py setup.cfg package.xml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/hydraulic-axis simulate
+
+simulate: $(STAMP)
+	$(VENV)/bin/hydraulic-axis simulate
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+bench: $(STAMP)
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info

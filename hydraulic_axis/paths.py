@@ -1,0 +1,22 @@
+"""Where the package's data (config/, launch/) lives: colcon install, pip install or source tree."""
+
+from pathlib import Path
+
+PACKAGE = 'hydraulic_axis'
+
+
+def share_dir() -> Path:
+    """Return the directory holding ``config/`` and ``launch/``.
+
+    A source checkout (editable install) wins, so that edits to ``config/`` take effect without
+    reinstalling; otherwise the ament share directory of the installed package.
+    """
+    source_root = Path(__file__).resolve().parent.parent
+    if (source_root / 'package.xml').is_file() and (source_root / 'config').is_dir():
+        return source_root
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory(PACKAGE))
+
+
+def config_dir() -> Path:
+    return share_dir() / 'config'
