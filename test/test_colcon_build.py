@@ -1,0 +1,65 @@
+"""`colcon build` of the package: the ament layout a ROS 2 machine gets (ros2 run, share/)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+VENV_BIN = Path(sys.executable).parent
+
+
+def tracked_files():
+    out = subprocess.run(['git', 'ls-files'], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip('not a git checkout')
+    return [line for line in out.stdout.splitlines() if line]
+
+
+@pytest.fixture(scope='module')
+def colcon_install(tmp_path_factory):
+    ws = tmp_path_factory.mktemp('ws')
+    src = ws / 'src' / 'hydraulic_axis'
+    for rel in tracked_files():
+        target = src / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes((ROOT / rel).read_bytes())
+    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix)
+    result = subprocess.run(
+        [str(VENV_BIN / 'colcon'), 'build', '--base-paths', 'src'],
+        cwd=ws, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return ws / 'install' / 'hydraulic_axis'
+
+
+def test_executables_where_ros2_run_looks(colcon_install):
+    lib = colcon_install / 'lib' / 'hydraulic_axis'
+    for name in ('plant_node', 'valve_command_node', 'recorder_node', 'hydraulic-axis'):
+        assert (lib / name).is_file(), f'{name} missing in {lib}'
+
+
+def test_share_holds_package_config_and_launch(colcon_install):
+    share = colcon_install / 'share' / 'hydraulic_axis'
+    assert (share / 'package.xml').is_file()
+    assert (colcon_install / 'share' / 'ament_index' / 'resource_index' / 'packages'
+            / 'hydraulic_axis').is_file()
+    assert sorted(p.name for p in (share / 'config').glob('*.yaml')) == sorted(
+        p.name for p in (ROOT / 'config').glob('*.yaml'))
+    assert sorted(p.name for p in (share / 'launch').glob('*.launch.py')) == sorted(
+        p.name for p in (ROOT / 'launch').glob('*.launch.py'))
+
+
+def test_installed_package_finds_its_share_directory(colcon_install):
+    site = next(colcon_install.glob('lib/python3*/site-packages'))
+    env = dict(os.environ, PYTHONPATH=str(site),
+               AMENT_PREFIX_PATH=f'{colcon_install}{os.pathsep}{sys.prefix}')
+    code = ('import hydraulic_axis, hydraulic_axis.paths as p; '
+            'print(hydraulic_axis.__file__); print(p.config_dir())')
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                         cwd=colcon_install)
+    assert out.returncode == 0, out.stderr
+    module_file, config = out.stdout.split()
+    assert module_file.startswith(str(site))
+    assert Path(config) == colcon_install / 'share' / 'hydraulic_axis' / 'config'
