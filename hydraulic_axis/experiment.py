@@ -1,0 +1,237 @@
+"""``hydraulic-axis run``: the paper's laboratory experiment over ROS 2, recorded and compared.
+
+Starts ``recorder_node``, ``plant_node`` and ``valve_command_node`` as separate processes in the
+namespace ``/hydraulic_axis`` of a private ROS domain, waits until the recorder has subscribed to
+every topic of the axis, lets the valve program run, stops every node with SIGINT (checking that
+each exits with status 0), and compares the recorded bag with the measurement data.
+"""
+
+import datetime
+import os
+import sys
+import time
+from pathlib import Path
+
+from hydraulic_axis.errors import UserError
+
+NAMESPACE = '/hydraulic_axis'
+AXIS_TOPICS = ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', 'valve_command')
+NODES = ('recorder', 'plant', 'valve_command')
+START_TIMEOUT = 60.0  # [s] wall time for a node to come up (includes the model's JIT compile)
+LOG_TAIL = 15  # lines of a failed node's log shown to the user
+
+
+class NodeFailure(Exception):
+    """A node died or did not come up; the message names it and quotes its last log lines."""
+
+
+def add_arguments(parser) -> None:
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument('--preset', default=None,
+                        help='model preset in config/ (default: paper_rig)')
+    source.add_argument('--params', type=Path, default=None,
+                        help='model parameter file (ROS params-file YAML)')
+    parser.add_argument('--clock', choices=('realtime', 'simulated'), default='realtime',
+                        help='realtime: 1 kHz against the wall clock (default); simulated: the '
+                             'plant owns /clock, faster than real time and deterministic')
+    parser.add_argument('--duration', type=float, default=None,
+                        help='experiment length [s] from the program start (default: the valve '
+                             'program plus its closing pause, 3 s for the paper)')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='output directory (default: runs/<UTC date-time>/, with runs/latest '
+                             'pointing at it); must not hold a bag already')
+    parser.add_argument('--measurement', type=Path, default=None,
+                        help='measurement data for the comparison (default: the paper\'s, '
+                             'config/measurements/gregov2010.yaml)')
+
+
+def run(args) -> int:
+    from hydraulic_axis import model, paths
+    from hydraulic_axis.signals import ValveProgram
+
+    params_file = _params_file(args, paths.config_dir())
+    model.load_params(params_file)  # refuse a bad file before any process starts
+    program = ValveProgram()
+    duration = program.end_time + program.pause if args.duration is None else args.duration
+    if not duration > program.end_time:
+        raise UserError(f'--duration: expected more than the valve program\'s end '
+                        f'({program.end_time:g} s), got {duration:g}')
+    out = _prepare_out_dir(args.out)
+    bag_dir = out / 'bag'
+    log_dir = out / 'logs'
+    log_dir.mkdir()
+    print(f'hydraulic-axis run: {args.clock} clock, preset {params_file.name}, '
+          f'{duration:g} s, output {out}', flush=True)
+
+    started = time.monotonic()
+    try:
+        codes = _run_nodes(args.clock, params_file, bag_dir, log_dir, duration - program.end_time)
+    except NodeFailure as exc:
+        print(f'hydraulic-axis run: error: {exc}', file=sys.stderr)
+        if bag_dir.exists():
+            print(f'hydraulic-axis run: what was recorded is kept in {bag_dir}', file=sys.stderr)
+        return 1
+    wall = time.monotonic() - started
+    print(f'\nnodes stopped after {wall:.1f} s wall time: ' +
+          ', '.join(f'{name} exit {code}' for name, code in codes.items()), flush=True)
+
+    from hydraulic_axis.compare import compare_paths
+    report = compare_paths(bag_dir, args.measurement, out)
+    print(report.table())
+    for name in ('bag', 'report.md', 'report.json', 'comparison.png'):
+        print(f'wrote {out / name}')
+    return 0 if report.passed else 1
+
+
+def _params_file(args, config_dir: Path) -> Path:
+    if args.params is not None:
+        if not args.params.is_file():
+            raise UserError(f'--params: no such file: {args.params}')
+        return args.params.resolve()
+    preset = args.preset or 'paper_rig'
+    path = config_dir / f'{preset}.yaml'
+    if not path.is_file():
+        known = sorted(p.stem for p in config_dir.glob('*.yaml'))
+        raise UserError(f'--preset: unknown preset {preset!r}; known: {", ".join(known)}')
+    return path
+
+
+def _prepare_out_dir(out):
+    if out is None:
+        runs = Path('runs')
+        stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+        out = runs / stamp
+        out.mkdir(parents=True, exist_ok=False)
+        latest = runs / 'latest'
+        if latest.is_symlink() or not latest.exists():
+            tmp = runs / f'.latest-{os.getpid()}'
+            tmp.symlink_to(stamp)
+            os.replace(tmp, latest)
+        return out
+    if (out / 'bag').exists():
+        raise UserError(f'--out: {out} already holds a bag ({out / "bag"}); '
+                        f'choose another directory or remove it')
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f'--out: cannot create {out}: {exc.strerror}') from None
+    return out
+
+
+def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from hydraulic_axis.testing import isolated_domain, NodeProcess
+
+    simulated = clock == 'simulated'
+    sim_time = ['-p', f'use_sim_time:={"true" if simulated else "false"}']
+    common = ['-r', f'__ns:={NAMESPACE}']
+    processes = {}
+    with isolated_domain() as env:
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(observer)
+        try:
+            def start(name, executable, ros_args):
+                processes[name] = NodeProcess(executable, ros_args=common + ros_args, env=env,
+                                              log_dir=log_dir)
+
+            def wait(what, predicate, timeout=START_TIMEOUT):
+                deadline = time.monotonic() + timeout
+                while not predicate():
+                    _check_alive(processes)
+                    if time.monotonic() > deadline:
+                        raise NodeFailure(f'timed out after {timeout:g} s waiting for {what}'
+                                          + _tails(processes))
+                    executor.spin_once(timeout_sec=0.05)
+
+            start('recorder', 'recorder_node', sim_time + [
+                '-p', f'output:={bag_dir}', '-p', 'overwrite:=false'])
+            wait('the recorder to start', lambda: _has_node(observer, 'recorder'))
+            start('plant', 'plant_node', [
+                '--params-file', str(params_file),
+                '-p', f'clock_mode:={clock}', '-p', 'real_time_factor:=0.0'])
+            wait('the recorder to subscribe to the plant\'s topics',
+                 lambda: all(_recorded(observer, t) for t in AXIS_TOPICS))
+            start('valve_command', 'valve_command_node', sim_time + [
+                '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}'])
+            _follow_program(observer, executor, processes, simulated)
+            codes = {'valve_command': processes['valve_command'].returncode}
+            for name in ('recorder', 'plant'):
+                codes[name] = processes[name].stop()
+        finally:
+            for process in processes.values():
+                if process.returncode is None:
+                    process.stop()
+            executor.shutdown()
+            observer.destroy_node()
+            rclpy.try_shutdown(context=context)
+    bad = {name: code for name, code in codes.items() if code != 0}
+    if bad:
+        raise NodeFailure('; '.join(f'{name} exited with status {code}'
+                                    for name, code in bad.items()) + _tails(processes, bad))
+    return codes
+
+
+def _has_node(observer, name):
+    return (name, NAMESPACE) in observer.get_node_names_and_namespaces()
+
+
+def _recorded(observer, topic):
+    full = f'{NAMESPACE}/{topic}'
+    return any(info.node_name == 'recorder'
+               for info in observer.get_subscriptions_info_by_topic(full))
+
+
+def _follow_program(observer, executor, processes, simulated):
+    """Spin until the valve node has ended its program; show a progress line meanwhile."""
+    from sensor_msgs.msg import JointState
+
+    latest = {}
+
+    def on_state(msg):
+        latest['t'] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        latest['x'] = msg.position[0] if msg.position else float('nan')
+        latest['v'] = msg.velocity[0] if msg.velocity else float('nan')
+
+    from rclpy.qos import qos_profile_sensor_data
+    sub = observer.create_subscription(JointState, 'joint_states', on_state,
+                                       qos_profile_sensor_data)
+    valve = processes['valve_command']
+    shown = 0.0
+    try:
+        while valve.alive():
+            _check_alive(processes, expected_exit={'valve_command'})
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if latest and now - shown > 0.1:
+                shown = now
+                print(f'\r  t = {latest["t"]:7.3f} s   x = {latest["x"] * 1e3:6.1f} mm   '
+                      f'v = {latest["v"]:+.3f} m/s', end='', flush=True)
+    finally:
+        observer.destroy_subscription(sub)
+    if valve.wait() != 0:
+        raise NodeFailure(f'valve_command exited with status {valve.returncode}'
+                          + _tails(processes, {'valve_command': valve.returncode}))
+
+
+def _check_alive(processes, expected_exit=()):
+    for name, process in processes.items():
+        if name not in expected_exit and not process.alive():
+            raise NodeFailure(f'{name} died (exit status {process.process.returncode})'
+                              + _tails(processes, {name: process.process.returncode}))
+
+
+def _tails(processes, which=None):
+    lines = []
+    for name in (which or processes):
+        process = processes.get(name)
+        if process is None:
+            continue
+        tail = process.output().splitlines()[-LOG_TAIL:]
+        lines.append(f'\n--- last lines of {name} ({process.log_path}):')
+        lines.extend('    ' + line for line in tail)
+    return ''.join('\n' + line if not line.startswith('\n') else line for line in lines)
