@@ -1,0 +1,12 @@
+"""Valve + differential cylinder model of Gregov & Siminiati (2010); physics only, no ROS.
+
+``Params`` (validated, frozen) -> ``Plant`` (1 ms steps, compiled RK4 substeps) or ``simulate``
+(compiled offline loop) -> ``Sample`` / ``Trace``; ``reference`` holds the stiff solve_ivp check.
+"""
+
+from hydraulic_axis.model.params import (DEFAULT_PRESET, PARAM_SPECS, ParamError, Params,
+                                         ParamSpec, list_presets, load_params, load_preset)
+from hydraulic_axis.model.plant import Plant, Sample, Trace, simulate
+
+__all__ = ['ParamSpec', 'PARAM_SPECS', 'Params', 'ParamError', 'load_params', 'load_preset',
+           'list_presets', 'DEFAULT_PRESET', 'Plant', 'Sample', 'simulate', 'Trace']

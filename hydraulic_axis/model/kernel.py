@@ -1,0 +1,260 @@
+"""Compiled right-hand side and fixed-step integrator of the valve + cylinder model.
+
+Equations (1)-(11) of Gregov & Siminiati (2010) in SI units, gauge pressures, tank at 0 Pa.
+
+Why numba: one 1 ms plant step needs a few dozen RK4 substeps (the chamber capacitances against
+the orifice conductances give time constants of some 10 us), i.e. some hundred evaluations of
+the right-hand side. Pure Python spends about 10 us on one evaluation, so one step would cost
+milliseconds; numpy vectorisation does not help a 5-state ODE. ``numba.njit(cache=True)``
+compiles the scalar code to machine code once (the cache in ``__pycache__`` makes later starts
+cheap) and brings one step to a few microseconds.
+
+All compiled code lives in this one file on purpose: numba's on-disk cache is invalidated by
+the modification time of the file that defines a function, not by the files of functions it
+calls, so splitting the kernel over modules would let a stale cache survive an edit.
+
+State vector ``s`` (float64[N_STATE]):
+    x [m] piston position (0 retracted .. stroke), v [m/s], p_a [Pa], p_b [Pa],
+    p_s [Pa] supply pressure (pump mode), spool [-] actual opening, stuck (1.0: piston at
+    rest, held by static friction or an end stop), direction (+1/-1: sign of the sliding
+    friction while sliding).
+
+Parameter vector ``p`` (float64[N_PARAM]): built by ``params.Params.to_array``; indices below.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+# state indices
+X, V, PA, PB, PSUP, SPOOL, STUCK, DIRECTION = range(8)
+N_STATE = 8
+N_ODE = 5
+
+# parameter indices
+(MODE, P_SUPPLY, P_RELIEF, RELIEF_OVERRIDE, Q_PUMP, V_SUPPLY,
+ CV_PA, CV_AT, CV_PB, CV_BT, P_TRANSITION, TAU_SPOOL,
+ AREA, ALPHA, STROKE, V_A0, V_B0,
+ BULK, P_CAV, C_LI, C_LEA, C_LEB,
+ SIGMA, F_C, F_S, C_S, MASS, F_EXT) = range(28)
+N_PARAM = 28
+
+# output indices of ``outputs``
+OUT_QA, OUT_QB, OUT_PS, OUT_FORCE, OUT_END = range(5)
+N_OUT = 5
+
+
+@njit(cache=True)
+def orifice(dp, p_tr):
+    """Regularised square-root law: sign(dp)*sqrt(|dp|) [sqrt(Pa)], C1 laminar blend below p_tr."""
+    a = abs(dp)
+    if a >= p_tr:
+        r = math.sqrt(a)
+        return r if dp > 0.0 else -r
+    z = dp / p_tr
+    return dp / math.sqrt(p_tr) * (1.25 - 0.25 * z * z)
+
+
+@njit(cache=True)
+def relief_flow(p_s, p):
+    """Flow through the relief valve [m^3/s]: linear above cracking, C1 knee of 10 % override."""
+    g = p[Q_PUMP] / p[RELIEF_OVERRIDE]
+    w = 0.1 * p[RELIEF_OVERRIDE]
+    d = p_s - p[P_RELIEF]
+    if d <= 0.0:
+        return 0.0
+    if d < w:
+        return g * d * d / (2.0 * w)
+    return g * (d - 0.5 * w)
+
+
+@njit(cache=True)
+def valve_flows(spool, p_sup, p_a, p_b, p):
+    """Edge flows (q1 P->A, q2 A->T, q3 P->B, q4 B->T) [m^3/s], equations (2)-(3)."""
+    p_tr = p[P_TRANSITION]
+    q1 = q2 = q3 = q4 = 0.0
+    if spool > 0.0:
+        q1 = p[CV_PA] * spool * orifice(p_sup - p_a, p_tr)
+        q4 = p[CV_BT] * spool * orifice(p_b, p_tr)
+    elif spool < 0.0:
+        q2 = p[CV_AT] * (-spool) * orifice(p_a, p_tr)
+        q3 = p[CV_PB] * (-spool) * orifice(p_sup - p_b, p_tr)
+    return q1, q2, q3, q4
+
+
+@njit(cache=True)
+def hydraulic_force(p_a, p_b, p):
+    """Net driving force without friction [N]: (p_a - alpha*p_b)*A_p - F_ext."""
+    return p[AREA] * (p_a - p[ALPHA] * p_b) - p[F_EXT]
+
+
+@njit(cache=True)
+def rhs(y, spool, stuck, direction, p, dy):
+    """Time derivatives of y = (x, v, p_a, p_b, p_s) into dy; equations (2)-(11)."""
+    x = y[0]
+    v = y[1]
+    p_a = y[2]
+    p_b = y[3]
+    p_s = y[4]
+    p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else p_s
+    q1, q2, q3, q4 = valve_flows(spool, p_sup, p_a, p_b, p)
+    if stuck != 0.0:
+        vel = 0.0
+        acc = 0.0
+    else:
+        vel = v
+        friction = p[SIGMA] * v + direction * (p[F_C] + p[F_S] * math.exp(-abs(v) / p[C_S]))
+        acc = (hydraulic_force(p_a, p_b, p) - friction) / p[MASS]
+    area = p[AREA]
+    alpha = p[ALPHA]
+    x_c = min(max(x, 0.0), p[STROKE])
+    vol_a = p[V_A0] + area * x_c
+    vol_b = p[V_B0] + alpha * area * (p[STROKE] - x_c)
+    q_li = p[C_LI] * (p_a - p_b)
+    dpa = p[BULK] / vol_a * (q1 - q2 - area * vel - q_li - p[C_LEA] * p_a)
+    dpb = p[BULK] / vol_b * (q3 - q4 + alpha * area * vel + q_li - p[C_LEB] * p_b)
+    if p_a <= p[P_CAV] and dpa < 0.0:
+        dpa = 0.0
+    if p_b <= p[P_CAV] and dpb < 0.0:
+        dpb = 0.0
+    dps = 0.0
+    if p[MODE] != 0.0:
+        dps = p[BULK] / p[V_SUPPLY] * (p[Q_PUMP] - relief_flow(p_s, p) - q1 - q3)
+        if p_s <= p[P_CAV] and dps < 0.0:
+            dps = 0.0
+    dy[0] = vel
+    dy[1] = acc
+    dy[2] = dpa
+    dy[3] = dpb
+    dy[4] = dps
+
+
+@njit(cache=True)
+def _spool_at(s0, u, tau, t):
+    if tau <= 0.0:
+        return u
+    return u + (s0 - u) * math.exp(-t / tau)
+
+
+@njit(cache=True)
+def substep(s, u, p, h, y, k1, k2, k3, k4, tmp):
+    """One RK4 substep of length h [s] followed by the hybrid events (stops, stick/slip)."""
+    for i in range(N_ODE):
+        y[i] = s[i]
+    s0 = s[SPOOL]
+    tau = p[TAU_SPOOL]
+    stuck = s[STUCK]
+    direction = s[DIRECTION]
+    sp0 = _spool_at(s0, u, tau, 0.0)
+    sp1 = _spool_at(s0, u, tau, 0.5 * h)
+    sp2 = _spool_at(s0, u, tau, h)
+    rhs(y, sp0, stuck, direction, p, k1)
+    for i in range(N_ODE):
+        tmp[i] = y[i] + 0.5 * h * k1[i]
+    rhs(tmp, sp1, stuck, direction, p, k2)
+    for i in range(N_ODE):
+        tmp[i] = y[i] + 0.5 * h * k2[i]
+    rhs(tmp, sp1, stuck, direction, p, k3)
+    for i in range(N_ODE):
+        tmp[i] = y[i] + h * k3[i]
+    rhs(tmp, sp2, stuck, direction, p, k4)
+    for i in range(N_ODE):
+        s[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    s[SPOOL] = sp2
+    p_cav = p[P_CAV]
+    if s[PA] < p_cav:
+        s[PA] = p_cav
+    if s[PB] < p_cav:
+        s[PB] = p_cav
+    if p[MODE] == 0.0:
+        s[PSUP] = p[P_SUPPLY]
+    elif s[PSUP] < p_cav:
+        s[PSUP] = p_cav
+    breakaway = p[F_C] + p[F_S]
+    force = hydraulic_force(s[PA], s[PB], p)
+    if stuck != 0.0:
+        s[V] = 0.0
+        if force > breakaway and s[X] < p[STROKE]:
+            s[STUCK] = 0.0
+            s[DIRECTION] = 1.0
+        elif force < -breakaway and s[X] > 0.0:
+            s[STUCK] = 0.0
+            s[DIRECTION] = -1.0
+        return
+    if s[X] <= 0.0 and s[V] <= 0.0:
+        s[X] = 0.0
+        s[V] = 0.0
+        s[STUCK] = 1.0
+    elif s[X] >= p[STROKE] and s[V] >= 0.0:
+        s[X] = p[STROKE]
+        s[V] = 0.0
+        s[STUCK] = 1.0
+    elif s[V] * direction <= 0.0:
+        if abs(force) <= breakaway:
+            s[V] = 0.0
+            s[STUCK] = 1.0
+        else:
+            s[DIRECTION] = -direction
+
+
+@njit(cache=True)
+def advance(s, u, p, dt, n):
+    """Advance state s in place by exactly dt [s] with command u, in n equal RK4 substeps."""
+    u = min(max(u, -1.0), 1.0)
+    h = dt / n
+    y = np.empty(N_ODE)
+    k1 = np.empty(N_ODE)
+    k2 = np.empty(N_ODE)
+    k3 = np.empty(N_ODE)
+    k4 = np.empty(N_ODE)
+    tmp = np.empty(N_ODE)
+    for _ in range(n):
+        substep(s, u, p, h, y, k1, k2, k3, k4, tmp)
+
+
+@njit(cache=True)
+def outputs(s, p, out):
+    """Port flows (q_a into A, q_b out of B) [m^3/s], p_s [Pa], force [N], end stop into out."""
+    p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else s[PSUP]
+    q1, q2, q3, q4 = valve_flows(s[SPOOL], p_sup, s[PA], s[PB], p)
+    out[OUT_QA] = q1 - q2
+    out[OUT_QB] = q4 - q3
+    out[OUT_PS] = p_sup
+    out[OUT_FORCE] = p[AREA] * (s[PA] - p[ALPHA] * s[PB])
+    end = 0.0
+    if s[STUCK] != 0.0:
+        if s[X] <= 0.0:
+            end = -1.0
+        elif s[X] >= p[STROKE]:
+            end = 1.0
+    out[OUT_END] = end
+
+
+@njit(cache=True)
+def step_out(s, u, p, dt, n, out):
+    """advance() then outputs(): one call per plant step (keeps the Python overhead to one)."""
+    advance(s, u, p, dt, n)
+    outputs(s, p, out)
+
+
+@njit(cache=True)
+def run(s, commands, p, dt, n, states, outs):
+    """Offline loop: row k holds the state at t_k = k*dt and the outputs with command k applied.
+
+    For row k the spool is first set to ``commands[k]`` when switching is ideal (time constant
+    0), so the flows of the row are those right after the switch at t_k; then the state is
+    advanced over [t_k, t_k + dt]. ``states`` is (len(commands), N_STATE), ``outs`` (.., N_OUT).
+    """
+    m = commands.shape[0]
+    row = np.empty(N_OUT)
+    for k in range(m):
+        u = min(max(commands[k], -1.0), 1.0)
+        if p[TAU_SPOOL] <= 0.0:
+            s[SPOOL] = u
+        for i in range(N_STATE):
+            states[k, i] = s[i]
+        outputs(s, p, row)
+        for i in range(N_OUT):
+            outs[k, i] = row[i]
+        advance(s, u, p, dt, n)
