@@ -1,0 +1,7 @@
+"""The bag library's error type."""
+
+from hydraulic_axis.errors import UserError
+
+
+class BagError(UserError):
+    """A bag cannot be written or read; the message names the path and what went wrong."""

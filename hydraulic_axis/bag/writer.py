@@ -1,0 +1,401 @@
+"""Write rosbag2-compatible MCAP bags (a directory of ``<name>_<i>.mcap`` + ``metadata.yaml``)."""
+
+import glob
+import os
+import threading
+import time
+
+from mcap.writer import CompressionType, IndexType, Writer
+
+from hydraulic_axis.bag.errors import BagError
+from hydraulic_axis.bag.metadata import METADATA_FILE, build_metadata, write_metadata
+from hydraulic_axis.bag.msgdef import message_definition, split_type_name
+from hydraulic_axis.bag.qosyaml import load_profiles
+
+COMPRESSIONS = {
+    'zstd': CompressionType.ZSTD,
+    'lz4': CompressionType.LZ4,
+    'none': CompressionType.NONE,
+    '': CompressionType.NONE,
+}
+DEFAULT_CHUNK_SIZE = 786432  # rosbag2's MCAP default [bytes]
+DEFAULT_CHUNK_INTERVAL = 0.5  # [s]
+MESSAGE_RECORD_OVERHEAD = 31  # opcode, length, channel, sequence, log and publish time [bytes]
+_NEVER = 1 << 62
+
+
+def _library():
+    try:
+        from importlib.metadata import version
+        mcap_version = version('mcap')
+    except Exception:  # noqa: BLE001 - only a label
+        mcap_version = '?'
+    from hydraulic_axis import __version__
+    return f'hydraulic_axis {__version__}; mcap-python {mcap_version}'
+
+
+def _oserror(path, exc):
+    err = BagError(f'cannot write {path}: {exc.strerror or exc}')
+    err.errno = exc.errno
+    return err
+
+
+def prepare_directory(directory, overwrite=False):
+    """Create the bag directory, refusing to replace an existing bag unless ``overwrite``.
+
+    With ``overwrite`` only ``metadata.yaml`` and the ``*.mcap`` files in the directory are
+    removed; anything else in it is left alone.
+
+    Raises
+    ------
+    BagError
+        If ``directory`` is a file, a non-empty directory (without ``overwrite``), or cannot be
+        created or written.
+    """
+    if os.path.lexists(directory) and not os.path.isdir(directory):
+        raise BagError(f'{directory} exists and is not a directory: refusing to overwrite it')
+    if os.path.isdir(directory):
+        entries = os.listdir(directory)
+        if entries and not overwrite:
+            kind = ('a bag' if METADATA_FILE in entries or any(e.endswith('.mcap')
+                                                               for e in entries)
+                    else 'a non-empty directory')
+            raise BagError(f'{directory} already exists ({kind}): refusing to overwrite it '
+                           '(choose another output or ask to overwrite)')
+        if overwrite:
+            doomed = glob.glob(os.path.join(glob.escape(directory), '*.mcap'))
+            doomed.append(os.path.join(directory, METADATA_FILE))
+            for path in doomed:
+                try:
+                    if os.path.isfile(path):
+                        os.remove(path)
+                except OSError as exc:
+                    raise BagError(f'cannot remove {path} to overwrite the bag: '
+                                   f'{exc.strerror or exc}') from None
+    else:
+        try:
+            os.makedirs(directory)
+        except OSError as exc:
+            raise BagError(f'cannot create bag directory {directory}: '
+                           f'{exc.strerror or exc}') from None
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise BagError(f'cannot write into bag directory {directory}: permission denied')
+
+
+class BagWriter:
+    """Write an MCAP bag as rosbag2 (Jazzy) does, crash-safe and split into parts on demand.
+
+    Parameters
+    ----------
+    directory : str or path
+        Bag directory; files are ``<dir name>_<index>.mcap``.
+    compression : str
+        Chunk compression: ``'zstd'``, ``'lz4'`` or ``'none'``.
+    chunk_size : int
+        A chunk is closed once its messages exceed this many bytes (uncompressed) [bytes].
+    chunk_interval : float
+        ... or once it spans this much log time or has been open this long (wall clock) [s].
+        Call :meth:`flush_if_due` from a timer so a quiet chunk is closed as well.
+    max_bag_size : int
+        Start the next file once the current one reaches this size on disk; 0: no limit [bytes].
+    max_bag_duration : float
+        Start the next file when a message is this much later than the file's first; 0: no
+        limit [s].
+    overwrite : bool
+        Replace an existing bag in ``directory`` (its ``*.mcap`` and ``metadata.yaml`` only).
+
+    Raises
+    ------
+    BagError
+        Bad arguments, existing output without ``overwrite``, unwritable directory.
+    """
+
+    def __init__(self, directory, compression='zstd', chunk_size=DEFAULT_CHUNK_SIZE,
+                 chunk_interval=DEFAULT_CHUNK_INTERVAL, max_bag_size=0, max_bag_duration=0.0,
+                 overwrite=False):
+        if compression not in COMPRESSIONS:
+            raise BagError(f'compression {compression!r} is not one of zstd, lz4, none')
+        if int(chunk_size) <= 0:
+            raise BagError(f'chunk_size must be > 0 bytes, got {chunk_size}')
+        if not float(chunk_interval) > 0.0:
+            raise BagError(f'chunk_interval must be > 0 s, got {chunk_interval}')
+        if int(max_bag_size) < 0 or float(max_bag_duration) < 0.0:
+            raise BagError('max_bag_size [bytes] and max_bag_duration [s] must be >= 0')
+        self.directory = os.path.abspath(os.fspath(directory)).rstrip(os.sep) or os.sep
+        self.name = os.path.basename(self.directory)
+        self.compression = 'none' if compression == '' else compression
+        self.max_bag_size = int(max_bag_size)
+        self.max_bag_duration = float(max_bag_duration)
+        self.chunk_size = int(chunk_size)
+        if self.max_bag_size:
+            self.chunk_size = max(4096, min(self.chunk_size, self.max_bag_size // 4))
+        self.chunk_interval = float(chunk_interval)
+        self._interval_ns = int(self.chunk_interval * 1e9)
+        self._max_duration_ns = int(self.max_bag_duration * 1e9)
+        self._lock = threading.RLock()
+        self._topics = {}
+        self._files = []
+        self._channel_ids = {}
+        self._schema_ids = {}
+        self._stream = None
+        self._mcap = None
+        self._closed = False
+        self._failed = None
+        self._split_pending = False
+        self._reset_chunk()
+        self.message_count = 0
+        prepare_directory(self.directory, overwrite)
+        self._open_file()
+
+    # -- public API ---------------------------------------------------------------------------
+    @property
+    def files(self):
+        """Absolute paths of the files written so far (the last one is open until close)."""
+        return [os.path.join(self.directory, f['path']) for f in self._files]
+
+    @property
+    def topics(self):
+        """Topic name -> dict(type, offered_qos_yaml, type_hash, count)."""
+        return {name: dict(t) for name, t in self._topics.items()}
+
+    @property
+    def closed(self):
+        return self._closed
+
+    def add_topic(self, name, type_name, offered_qos_yaml='', type_hash=''):
+        """Declare a topic (idempotent); its schema is built from the installed ``.msg`` files.
+
+        Raises
+        ------
+        BagError
+            Type not installed, bad QoS YAML, or the topic was added with another type.
+        """
+        with self._lock:
+            self._check_open()
+            known = self._topics.get(name)
+            if known is not None:
+                if known['type'] != type_name:
+                    raise BagError(f'topic {name} is recorded as {known["type"]}, '
+                                   f'not {type_name}')
+                return
+            pkg, msg = split_type_name(type_name)
+            type_name = f'{pkg}/msg/{msg}'
+            message_definition(type_name)
+            load_profiles(offered_qos_yaml)
+            self._topics[name] = {'type': type_name, 'offered_qos_yaml': offered_qos_yaml or '',
+                                  'type_hash': type_hash or '', 'count': 0}
+            self._register(name)
+
+    def write(self, topic, data, log_time_ns, publish_time_ns):
+        """Append one serialised (CDR) message.
+
+        Parameters
+        ----------
+        topic : str
+            A topic added with :meth:`add_topic`.
+        data : bytes
+            The CDR bytes as received.
+        log_time_ns, publish_time_ns : int
+            Receive time and source time [ns].
+        """
+        with self._lock:
+            if self._closed or self._failed is not None:
+                self._check_open()
+            if self._split_pending or (
+                    self._max_duration_ns and self._files[-1]['count']
+                    and log_time_ns - self._files[-1]['start'] >= self._max_duration_ns):
+                self._split()
+            channel_id = self._channel_ids.get(topic)
+            if channel_id is None:
+                raise BagError(f'topic {topic} was not added to the bag')
+            if self._chunk_count and abs(log_time_ns - self._chunk_first) >= self._interval_ns:
+                self._flush_chunk()
+                if self._split_pending:
+                    self._split()
+                    channel_id = self._channel_ids[topic]
+            try:
+                self._mcap.add_message(channel_id, log_time_ns, data, publish_time_ns, 0)
+            except OSError as exc:
+                self._fail(exc)
+            f = self._files[-1]
+            if f['count']:
+                if log_time_ns < f['start']:
+                    f['start'] = log_time_ns
+                if log_time_ns > f['end']:
+                    f['end'] = log_time_ns
+            else:
+                f['start'] = f['end'] = log_time_ns
+            f['count'] += 1
+            self._topics[topic]['count'] += 1
+            self.message_count += 1
+            if self._chunk_count == 0:
+                self._chunk_first = log_time_ns
+                self._chunk_wall = time.monotonic()
+            self._chunk_count += 1
+            self._pending += len(data) + MESSAGE_RECORD_OVERHEAD
+            if (self._pending >= self.chunk_size
+                    or time.monotonic() - self._chunk_wall >= self.chunk_interval):
+                self._flush_chunk()
+
+    def flush(self):
+        """Close the current chunk now (if it holds messages) and hand it to the OS."""
+        with self._lock:
+            self._check_open()
+            self._flush_chunk()
+
+    def flush_if_due(self):
+        """Close the current chunk if it has been open for ``chunk_interval`` (wall clock).
+
+        Returns
+        -------
+        bool
+            True if a chunk was written.
+        """
+        with self._lock:
+            if self._closed or self._failed is not None or not self._chunk_count:
+                return False
+            if time.monotonic() - self._chunk_wall < self.chunk_interval:
+                return False
+            self._flush_chunk()
+            return True
+
+    def split(self):
+        """Finish the current file and continue in the next (``<name>_<i+1>.mcap``)."""
+        with self._lock:
+            self._check_open()
+            self._split()
+
+    def close(self):
+        """Finish the file (summary section) and write ``metadata.yaml`` (idempotent).
+
+        Raises
+        ------
+        BagError
+            If the file or the metadata could not be written (e.g. disk full).
+        """
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            error = self._failed
+            try:
+                self._finish_file()
+            except BagError as exc:
+                error = error or exc
+            try:
+                write_metadata(self.directory, self.metadata())
+            except BagError as exc:
+                error = error or exc
+            if error is not None:
+                raise error
+
+    def metadata(self):
+        """The ``metadata.yaml`` mapping of what has been written so far."""
+        topics = [dict(name=n, **t) for n, t in self._topics.items()]
+        return build_metadata(self._files, topics)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __del__(self):
+        stream = getattr(self, '_stream', None)
+        if stream is not None and not getattr(self, '_closed', True):
+            try:
+                stream.close()
+            except Exception:  # noqa: BLE001
+                pass
+
+    # -- internals ----------------------------------------------------------------------------
+    def _check_open(self):
+        if self._closed:
+            raise BagError(f'bag {self.directory} is closed')
+        if self._failed is not None:
+            raise BagError(str(self._failed))
+
+    def _fail(self, exc):
+        self._failed = _oserror(self._files[-1]['path'] if self._files else self.directory, exc)
+        raise self._failed
+
+    def _reset_chunk(self):
+        self._pending = 0  # estimated uncompressed size of the open chunk [bytes]
+        self._chunk_count = 0
+        self._chunk_first = 0
+        self._chunk_wall = 0.0
+
+    def _open_file(self):
+        name = f'{self.name}_{len(self._files)}.mcap'
+        path = os.path.join(self.directory, name)
+        try:
+            self._stream = open(path, 'xb')
+        except FileExistsError:
+            raise BagError(f'{path} already exists: refusing to overwrite it') from None
+        except OSError as exc:
+            raise BagError(f'cannot create {path}: {exc.strerror or exc}') from None
+        self._files.append({'path': name, 'start': 0, 'end': 0, 'count': 0})
+        self._mcap = Writer(self._stream, chunk_size=_NEVER,
+                            compression=COMPRESSIONS[self.compression],
+                            index_types=IndexType.ALL, repeat_channels=True,
+                            repeat_schemas=True, use_chunking=True, use_statistics=True,
+                            use_summary_offsets=True)
+        self._channel_ids = {}
+        self._schema_ids = {}
+        self._reset_chunk()
+        try:
+            self._mcap.start(profile='ros2', library=_library())
+            for topic in self._topics:
+                self._register(topic)
+            self._stream.flush()
+        except OSError as exc:
+            self._fail(exc)
+
+    def _register(self, topic):
+        info = self._topics[topic]
+        schema_id = self._schema_ids.get(info['type'])
+        if schema_id is None:
+            definition = message_definition(info['type']).encode()
+            schema_id = self._mcap.register_schema(info['type'], 'ros2msg', definition)
+            self._schema_ids[info['type']] = schema_id
+            self._pending += 30 + len(info['type']) + len(definition)
+        metadata = {'offered_qos_profiles': info['offered_qos_yaml'],
+                    'topic_type_hash': info['type_hash']}
+        self._channel_ids[topic] = self._mcap.register_channel(topic, 'cdr', schema_id, metadata)
+        self._pending += 40 + len(topic) + sum(8 + len(k) + len(v) for k, v in metadata.items())
+
+    def _flush_chunk(self):
+        if not self._chunk_count:
+            return
+        try:
+            self._mcap.flush()
+        except OSError as exc:
+            self._fail(exc)
+        self._reset_chunk()
+        if self.max_bag_size and self._stream.tell() >= self.max_bag_size:
+            self._split_pending = True
+
+    def _finish_file(self):
+        stream, self._stream = self._stream, None
+        if stream is None:
+            return
+        try:
+            if self._failed is None:
+                self._mcap.finish()
+                stream.flush()
+                os.fsync(stream.fileno())
+        except OSError as exc:
+            self._failed = self._failed or _oserror(self._files[-1]['path'], exc)
+            raise self._failed from None
+        finally:
+            self._reset_chunk()
+            try:
+                stream.close()
+            except OSError:
+                pass
+
+    def _split(self):
+        self._split_pending = False
+        self._finish_file()
+        self._open_file()
