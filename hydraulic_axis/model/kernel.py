@@ -163,6 +163,11 @@ def substep(s, u, p, h, y, k1, k2, k3, k4, tmp):
         s[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     s[SPOOL] = sp2
     p_cav = p[P_CAV]
+    # flush pressures decaying towards 0 Pa before they become subnormal (slow arithmetic)
+    if abs(s[PA]) < 1e-9:
+        s[PA] = 0.0
+    if abs(s[PB]) < 1e-9:
+        s[PB] = 0.0
     if s[PA] < p_cav:
         s[PA] = p_cav
     if s[PB] < p_cav:

@@ -207,7 +207,7 @@ class Stiffness(NamedTuple):
 
     def substep(self) -> float:
         """Largest RK4 substep [s] that is stable and accurate for these time constants."""
-        return min(0.25 * self.hydraulic_period, 0.5 * self.orifice_a, 0.5 * self.orifice_b,
+        return min(0.25 * self.hydraulic_period, 0.8 * self.orifice_a, 0.8 * self.orifice_b,
                    0.5 * self.supply, 0.5 * self.viscous, 1.0 * self.stribeck)
 
 

@@ -1,0 +1,213 @@
+"""Stiff reference solution of the same equations with scipy's solve_ivp (Radau/BDF).
+
+Written independently of the compiled kernel (plain Python right-hand side) so that a test
+comparing both checks the equations as well as the fixed-step integrator. The hybrid events
+are located by solve_ivp's event detection and the integration restarts after each:
+valve switching instants (command edges), end stops, velocity reversal (stick or slip on),
+breakaway (|F| > F_c0 + F_s0 while stuck). Spool lag is an ODE state here (exact exponential
+in the kernel).
+"""
+
+import math
+from typing import NamedTuple, Sequence, Tuple
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from hydraulic_axis.model.params import Params
+
+
+class ReferenceResult(NamedTuple):
+    """Dense reference solution sampled on ``t`` (SI units), plus the hybrid event times."""
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    p_a: np.ndarray
+    p_b: np.ndarray
+    p_s: np.ndarray
+    spool: np.ndarray
+    end_stop_times: list    # (t [s], -1 | +1) when the piston hits a stop
+    stick_times: list       # t [s] when sliding ends by stiction
+    slip_times: list        # t [s] of breakaway
+    n_rhs: int              # right-hand-side evaluations (all segments)
+
+
+def _orifice(dp, p_tr):
+    a = abs(dp)
+    if a >= p_tr:
+        return math.copysign(math.sqrt(a), dp)
+    z = dp / p_tr
+    return dp / math.sqrt(p_tr) * (1.25 - 0.25 * z * z)
+
+
+def _relief(p_s, prm):
+    s = prm.supply
+    g = prm.pump_flow / s.relief_override
+    w = 0.1 * s.relief_override
+    d = p_s - s.relief_pressure
+    if d <= 0.0:
+        return 0.0
+    return g * d * d / (2 * w) if d < w else g * (d - 0.5 * w)
+
+
+class _Model:
+    """Equations (2)-(11) for solve_ivp; y = (x, v, p_a, p_b, p_s, spool)."""
+
+    def __init__(self, prm: Params):
+        self.prm = prm
+        self.n_rhs = 0
+
+    def force(self, y):
+        c = self.prm.cylinder
+        return c.piston_area * (y[2] - c.area_ratio * y[3]) - self.prm.load.force
+
+    def flows(self, y):
+        prm = self.prm
+        va = prm.valve
+        p_sup = prm.supply.pressure if prm.supply.mode == 'constant' else y[4]
+        s = y[5]
+        pos, neg = max(s, 0.0), max(-s, 0.0)
+        p_tr = va.transition_pressure
+        q1 = va.cv_pa * pos * _orifice(p_sup - y[2], p_tr)
+        q2 = va.cv_at * neg * _orifice(y[2], p_tr)
+        q3 = va.cv_pb * neg * _orifice(p_sup - y[3], p_tr)
+        q4 = va.cv_bt * pos * _orifice(y[3], p_tr)
+        return q1, q2, q3, q4
+
+    def rhs(self, t, y, u, stuck, direction):
+        self.n_rhs += 1
+        prm = self.prm
+        c, f, lk = prm.cylinder, prm.friction, prm.leakage
+        e = prm.fluid.bulk_modulus
+        x, v, p_a, p_b, p_s = y[:5]
+        q1, q2, q3, q4 = self.flows(y)
+        if stuck:
+            vel = acc = 0.0
+        else:
+            vel = v
+            ff = f.viscous * v + direction * (
+                f.coulomb + f.stribeck * math.exp(-abs(v) / f.stribeck_velocity))
+            acc = (self.force(y) - ff) / prm.load.mass
+        xc = min(max(x, 0.0), c.stroke)
+        vol_a, vol_b = prm.chamber_volumes(xc)
+        q_li = lk.internal * (p_a - p_b)
+        dpa = e / vol_a * (q1 - q2 - c.piston_area * vel - q_li - lk.external_a * p_a)
+        dpb = e / vol_b * (q3 - q4 + c.area_ratio * c.piston_area * vel + q_li
+                           - lk.external_b * p_b)
+        p_cav = prm.fluid.cavitation_pressure
+        if p_a <= p_cav and dpa < 0:
+            dpa = 0.0
+        if p_b <= p_cav and dpb < 0:
+            dpb = 0.0
+        dps = 0.0
+        if prm.supply.mode == 'pump':
+            dps = e / prm.supply.volume * (prm.pump_flow - _relief(p_s, prm) - q1 - q3)
+            if p_s <= p_cav and dps < 0:
+                dps = 0.0
+        tau = prm.valve.time_constant
+        dsp = (u - y[5]) / tau if tau > 0 else 0.0
+        return [vel, acc, dpa, dpb, dps, dsp]
+
+
+def solve_reference(params: Params, edges: Sequence[Tuple[float, float]], duration: float,
+                    t_eval: np.ndarray, method='Radau', rtol=1e-9) -> ReferenceResult:
+    """Integrate the model piecewise over [0, duration] with the command edges (t, u_after).
+
+    The command is 0 before the first edge. Raises RuntimeError if solve_ivp fails.
+    """
+    prm = params
+    model = _Model(prm)
+    stroke = prm.cylinder.stroke
+    breakaway = prm.breakaway_force
+    p0 = prm.supply.pressure if prm.supply.mode == 'constant' else 0.0
+    y = np.array([prm.initial.position, 0.0, 0.0, 0.0, p0, 0.0])
+    stuck, direction = True, 1.0
+    atol = np.array([1e-10, 1e-9, 1e-2, 1e-2, 1e-2, 1e-12])
+    switch = sorted((float(t), float(u)) for t, u in edges if 0.0 <= t < duration)
+    bounds = [0.0] + [t for t, _ in switch] + [duration]
+    commands = [0.0] + [u for _, u in switch]
+    ts, ys = [], []
+    end_stops, sticks, slips = [], [], []
+    tau = prm.valve.time_constant
+    for seg in range(len(bounds) - 1):
+        t, t_end = bounds[seg], bounds[seg + 1]
+        u = min(max(commands[seg], -1.0), 1.0)
+        if tau <= 0.0:
+            y[5] = u
+        while t < t_end - 1e-15:
+            if stuck:
+                f = model.force(y)
+                if f > breakaway and y[0] < stroke:
+                    stuck, direction = False, 1.0
+                    slips.append(t)
+                elif f < -breakaway and y[0] > 0.0:
+                    stuck, direction = False, -1.0
+                    slips.append(t)
+            events = _events(model, stuck, direction, stroke, breakaway)
+            sol = solve_ivp(model.rhs, (t, t_end), y, method=method, rtol=rtol, atol=atol,
+                            args=(u, stuck, direction), events=events, dense_output=True,
+                            first_step=1e-7)
+            if not sol.success:
+                raise RuntimeError(sol.message)
+            t_stop = sol.t[-1]
+            ts.append((t, t_stop, sol.sol))
+            y = sol.y[:, -1].copy()
+            t = t_stop
+            if sol.status != 1:
+                continue
+            which = [i for i, te in enumerate(sol.t_events) if len(te)][0]
+            y = sol.y_events[which][0].copy()
+            if stuck:
+                stuck, direction = False, (1.0 if which == 0 else -1.0)
+                slips.append(t)
+                continue
+            if which == 0:
+                y[0], y[1], stuck = 0.0, 0.0, True
+                end_stops.append((t, -1))
+            elif which == 1:
+                y[0], y[1], stuck = stroke, 0.0, True
+                end_stops.append((t, 1))
+            else:
+                y[1] = 0.0
+                if abs(model.force(y)) <= breakaway:
+                    stuck = True
+                    sticks.append(t)
+                else:
+                    direction = -direction
+    t_eval = np.asarray(t_eval, dtype=float)
+    out = np.empty((len(t_eval), 6))
+    for i, te in enumerate(t_eval):
+        for t0, t1, dense in reversed(ts):
+            if t0 <= te <= t1 + 1e-12 and t1 > t0:
+                out[i] = dense(min(te, t1))
+                break
+        else:
+            out[i] = y
+    return ReferenceResult(t_eval, out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4],
+                           out[:, 5], end_stops, sticks, slips, model.n_rhs)
+
+
+def _events(model, stuck, direction, stroke, breakaway):
+    if stuck:
+        def up(t, y, *args):
+            return model.force(y) - breakaway if y[0] < stroke else -1.0
+
+        def down(t, y, *args):
+            return model.force(y) + breakaway if y[0] > 0.0 else 1.0
+        up.terminal, up.direction = True, 1
+        down.terminal, down.direction = True, -1
+        return [up, down]
+
+    def lower(t, y, *args):
+        return y[0]
+
+    def upper(t, y, *args):
+        return y[0] - stroke
+
+    def reverse(t, y, *args):
+        return y[1] * direction
+    lower.terminal, lower.direction = True, -1
+    upper.terminal, upper.direction = True, 1
+    reverse.terminal, reverse.direction = True, -1
+    return [lower, upper, reverse]

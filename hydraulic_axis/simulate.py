@@ -1,0 +1,191 @@
+"""``hydraulic-axis simulate``: the paper's experiment offline (no ROS), trace + figure + table.
+
+Default: preset ``paper_rig``, 3 s, valve +1 from 1 s to 2 s, output in ``out/simulate/``.
+"""
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hydraulic_axis.errors import UserError
+
+BAR = 1e5
+LPM = 1e-3 / 60.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument('--preset', metavar='NAME', default=None,
+                        help='parameter preset config/NAME.yaml (default: paper_rig)')
+    source.add_argument('--params', metavar='FILE', default=None,
+                        help='ROS params-file YAML with /**/plant: ros__parameters')
+    parser.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
+                        dest='overrides', help='override one parameter, e.g. friction.coulomb=150'
+                        ' (repeatable)')
+    parser.add_argument('--duration', metavar='S', type=_duration, default=3.0,
+                        help='simulated time [s] (default 3)')
+    parser.add_argument('--out', metavar='DIR', default='out/simulate',
+                        help='output directory for trace.csv and simulation.png '
+                        '(default out/simulate)')
+
+
+def _duration(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number of seconds, got {text!r}') from None
+    if not (math.isfinite(value) and 0.0 < value <= 3600.0):
+        raise argparse.ArgumentTypeError(f'expected 0 < S <= 3600 s, got {text!r}')
+    return value
+
+
+def resolve_params(preset=None, params_file=None, overrides=()):
+    """Params from a preset or file plus ``NAME=VALUE`` overrides; UserError on bad input."""
+    from hydraulic_axis.model import DEFAULT_PRESET, Params, load_params, load_preset
+    from hydraulic_axis.model.params import SPECS_BY_NAME, ParamError
+    params = load_params(params_file) if params_file else load_preset(preset or DEFAULT_PRESET)
+    flat = {}
+    for item in overrides:
+        name, sep, text = item.partition('=')
+        name = name.strip()
+        if not sep or not name:
+            raise UserError(f'--set {item!r}: expected NAME=VALUE, e.g. friction.coulomb=150')
+        spec = SPECS_BY_NAME.get(name)
+        if spec is None:
+            raise ParamError(f'--set: unknown parameter {name!r} (known: '
+                             f'{", ".join(SPECS_BY_NAME)})')
+        flat[name] = spec.parse(text)
+    return Params.from_flat(flat, base=params) if flat else params
+
+
+def summarise(trace, program):
+    """Reported figures of the experiment from a trace (SI units), keyed by name."""
+    t = trace.t
+    on, off = program.edges()[0][0], program.edges()[1][0]
+    moving = (t >= on) & (t < off) & (trace.v > 0.5 * np.max(np.abs(trace.v), initial=0.0))
+    hits = np.nonzero((t >= on) & (trace.end_stop == 1))[0]
+    t_end = float(t[hits[0]]) if len(hits) else math.nan
+    steady = moving & (t > on + 0.05) & (t < (t_end if len(hits) else off) - 0.01)
+    if not steady.any():
+        steady = moving
+
+    def med(a):
+        return float(np.median(a[steady])) if steady.any() else math.nan
+    early = (t >= on) & (t < on + 0.1)
+    before_off = int(np.searchsorted(t, off)) - 1
+    return {
+        'q_a': med(trace.q_a), 'q_b': med(trace.q_b), 'v': med(trace.v),
+        'end_stop_time': t_end,
+        'p_a_motion': med(trace.p_a), 'p_b_motion': med(trace.p_b),
+        'p_a_peak': float(trace.p_a[early].max()) if early.any() else math.nan,
+        'p_b_peak': float(trace.p_b[early].max()) if early.any() else math.nan,
+        'p_a_end': float(trace.p_a[before_off]), 'p_b_end': float(trace.p_b[before_off]),
+        'x_final': float(trace.x[-1]),
+        'p_a_final': float(trace.p_a[-1]), 'p_b_final': float(trace.p_b[-1]),
+    }
+
+
+PAPER_ROWS = (
+    # (label, key, paper value in display unit, unit, factor SI -> display)
+    ('Q_A during motion', 'q_a', '15.9', 'l/min', 1 / LPM),
+    ('Q_B during motion', 'q_b', '9.9', 'l/min', 1 / LPM),
+    ('velocity during motion', 'v', '0.2', 'm/s', 1.0),
+    ('end stop reached at', 'end_stop_time', '~1.95', 's', 1.0),
+    ('p_A during motion', 'p_a_motion', '4', 'bar', 1 / BAR),
+    ('p_B during motion', 'p_b_motion', '6.5', 'bar', 1 / BAR),
+    ('p_A breakaway peak', 'p_a_peak', '~7.5', 'bar', 1 / BAR),
+    ('p_B breakaway peak', 'p_b_peak', '~8', 'bar', 1 / BAR),
+    ('p_A after end stop (t = 2 s)', 'p_a_end', '210', 'bar', 1 / BAR),
+    ('p_B after end stop (t = 2 s)', 'p_b_end', '0', 'bar', 1 / BAR),
+    ('final position', 'x_final', '0.2', 'm', 1.0),
+)
+
+NOTES = {
+    'p_a_motion': 'force balance with printed friction (PAPER.md inconsistency 2)',
+    'p_a_peak': 'paper: 25 % below measured ~10 bar',
+    'p_b_peak': 'paper: 20 % below measured ~10 bar',
+    'q_b': 'continuity: alpha * Q_A',
+}
+
+
+def table(summary) -> str:
+    """The paper's reported simulation numbers beside the simulated ones (text)."""
+    lines = [f'{"quantity":<30} {"paper":>8} {"model":>9}  unit   note', '-' * 79]
+    for label, key, paper, unit, factor in PAPER_ROWS:
+        value = summary[key] * factor
+        digits = 3 if unit in ('s', 'm', 'm/s') else 2
+        lines.append(f'{label:<30} {paper:>8} {value:>9.{digits}f}  {unit:<6} '
+                     f'{NOTES.get(key, "")}'.rstrip())
+    return '\n'.join(lines)
+
+
+def plot(trace, path, title='') -> None:
+    """The paper's Figs. 4-9 as six panels, written to path (PNG)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    prm = trace.params
+    t = trace.t
+    cv = np.where(trace.spool >= 0, prm.valve.cv_pa, prm.valve.cv_pb) * trace.spool
+    pump = prm.supply.mode == 'pump'
+    fig, axes = plt.subplots(3, 2, figsize=(12, 10), constrained_layout=True)
+    ax = axes[0, 0]
+    ax.plot(t, cv * 1e7, color='k')
+    ax.set(title='Input signal (Fig. 4)', ylabel=r'$c_v\,x_v$ [$10^{-7}$ m$^3$/(s$\sqrt{Pa}$)]')
+    ax = axes[0, 1]
+    ax.plot(t, trace.q_a / LPM, label='$Q_A$ into A')
+    ax.plot(t, trace.q_b / LPM, label='$Q_B$ out of B')
+    ax.set(title='Flow through the valve (Fig. 5)', ylabel='Q [l/min]')
+    ax.legend(loc='upper right')
+    ax = axes[1, 0]
+    ax.plot(t, trace.v, color='tab:green')
+    ax.set(title='Piston velocity (Fig. 6)', ylabel='v [m/s]')
+    ax = axes[1, 1]
+    ax.plot(t, trace.x, color='tab:purple')
+    ax.set(title='Piston position (Fig. 7)', ylabel='x [m]')
+    for ax, (lo, hi), name in ((axes[2, 0], (t[0], t[-1]), 'Chamber pressures (Fig. 8)'),
+                               (axes[2, 1], (0.9, 1.2), 'Pressure detail (Fig. 9)')):
+        sel = (t >= lo) & (t <= hi)
+        ax.plot(t[sel], trace.p_a[sel] / BAR, label='$p_A$')
+        ax.plot(t[sel], trace.p_b[sel] / BAR, label='$p_B$')
+        if pump:
+            ax.plot(t[sel], trace.p_s[sel] / BAR, label='$p_s$ supply', color='0.5', lw=0.8)
+        ax.set(title=name, ylabel='p [bar]', xlim=(lo, hi))
+        ax.legend(loc='upper right' if hi - lo < 1 else 'center left')
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel('t [s]')
+        if ax is not axes[2, 1]:
+            ax.set_xlim(t[0], t[-1])
+    if title:
+        fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(args) -> int:
+    from hydraulic_axis.model import simulate
+    from hydraulic_axis.signals import ValveProgram
+
+    params = resolve_params(args.preset, args.params, args.overrides)
+    program = ValveProgram()
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f'--out {out}: cannot create directory ({exc.strerror})') from None
+    trace = simulate(params, program, args.duration)
+    trace.write_csv(out / 'trace.csv')
+    source = args.params or f'preset {args.preset or "paper_rig"}'
+    plot(trace, out / 'simulation.png',
+         title=f'Gregov & Siminiati (2010) experiment, simulated ({source}, '
+               f'supply {params.supply.mode})')
+    print(f'simulated {args.duration:g} s ({source}, supply {params.supply.mode}); '
+          f'valve +1 from {program.edges()[0][0]:g} s to {program.edges()[1][0]:g} s')
+    if args.duration >= program.end_time:
+        print(table(summarise(trace, program)))
+    print(f'wrote {out / "trace.csv"} and {out / "simulation.png"}')
+    return 0

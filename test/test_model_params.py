@@ -1,0 +1,141 @@
+"""Parameter specs, validation, presets and the derivation of the preset's valve coefficients."""
+
+import math
+
+import pytest
+import yaml
+
+from hydraulic_axis.errors import UserError
+from hydraulic_axis.model import (DEFAULT_PRESET, PARAM_SPECS, ParamError, Params, list_presets,
+                                  load_params, load_preset)
+from hydraulic_axis.model.operating_point import BAR, LPM, derive
+from hydraulic_axis.paths import config_dir
+
+
+def test_specs_are_complete_and_self_describing():
+    names = [s.name for s in PARAM_SPECS]
+    assert len(names) == len(set(names))
+    flat = Params().to_flat()
+    assert list(flat) == names
+    for spec in PARAM_SPECS:
+        assert '.' in spec.name
+        assert spec.description
+        if spec.type is float:
+            assert spec.unit == '' or spec.unit in spec.description or spec.name.endswith(
+                'area_ratio')
+            assert spec.min is None or spec.default >= spec.min
+            assert spec.max is None or spec.default <= spec.max
+        assert spec.check(spec.default) == spec.default
+
+
+def test_from_flat_round_trip_and_base():
+    p = Params.from_flat({'friction.coulomb': 150, 'supply.mode': 'pump'})
+    assert p.friction.coulomb == 150.0 and isinstance(p.friction.coulomb, float)
+    assert p.supply.mode == 'pump'
+    q = Params.from_flat(p.to_flat())
+    assert q == p
+    r = Params.from_flat({'load.mass': 3.0}, base=p)
+    assert r.friction.coulomb == 150.0 and r.load.mass == 3.0
+    with pytest.raises(dataclass_frozen_error()):
+        p.friction.coulomb = 1.0
+
+
+def dataclass_frozen_error():
+    import dataclasses
+    return dataclasses.FrozenInstanceError
+
+
+@pytest.mark.parametrize('name, value, words', [
+    ('friction.coulomb', -1.0, ['friction.coulomb', 'N', '0 <= value <= 100000', '-1.0']),
+    ('load.mass', 0.0, ['load.mass', 'kg', '0.1', '0.0']),
+    ('fluid.bulk_modulus', math.nan, ['fluid.bulk_modulus', 'Pa', 'nan']),
+    ('supply.mode', 'hose', ['supply.mode', "'constant'", "'pump'", 'hose']),
+    ('cylinder.stroke', 'long', ['cylinder.stroke', 'not a number']),
+    ('cylinder.stroke', True, ['cylinder.stroke']),
+    ('nonsense.name', 1.0, ['unknown parameter', 'nonsense.name']),
+])
+def test_validation_names_parameter_unit_range_and_value(name, value, words):
+    with pytest.raises(ParamError) as info:
+        Params.from_flat({name: value})
+    for word in words:
+        assert word in str(info.value)
+    assert isinstance(info.value, UserError) and isinstance(info.value, ValueError)
+
+
+def test_cross_parameter_checks():
+    with pytest.raises(ParamError, match='initial.position'):
+        Params.from_flat({'initial.position': 0.3})
+    with pytest.raises(ParamError, match='line.volume_a'):
+        Params.from_flat({'line.volume_a': 0.0, 'cylinder.dead_volume_a': 0.0})
+    with pytest.raises(ParamError, match='transition_pressure'):
+        Params.from_flat({'supply.pressure': 2e5, 'valve.transition_pressure': 1e5})
+    with pytest.raises(ParamError, match='too stiff'):
+        Params.from_flat({'line.volume_a': 0.0, 'cylinder.dead_volume_a': 1e-7,
+                          'valve.cv_pa': 1e-5, 'valve.transition_pressure': 1e3,
+                          'fluid.bulk_modulus': 1e10})
+
+
+def test_presets_load_and_default_is_paper_rig():
+    assert DEFAULT_PRESET in list_presets()
+    assert 'paper_rig_pump' in list_presets()
+    rig = load_preset()
+    assert rig == Params()   # the built-in defaults are the paper rig
+    pump = load_preset('paper_rig_pump')
+    assert pump.supply.mode == 'pump'
+    assert pump.replace(supply__mode='constant') == rig
+    assert math.isclose(pump.pump_flow / LPM, 15.768, rel_tol=1e-4)
+    with pytest.raises(ParamError, match='unknown preset'):
+        load_preset('nope')
+
+
+def test_preset_file_is_ros_params_form_with_comment_on_every_value():
+    for name in ('paper_rig', 'paper_rig_pump'):
+        path = config_dir() / f'{name}.yaml'
+        data = yaml.safe_load(path.read_text())
+        assert list(data) == ['/**/plant']
+        assert 'ros__parameters' in data['/**/plant']
+        for line in path.read_text().splitlines():
+            if ':' in line and not line.lstrip().startswith('#') and line.strip()[-1] != ':':
+                assert '#' in line, f'{name}: value without source comment: {line!r}'
+
+
+def test_valve_coefficients_are_derived_from_reported_operating_point():
+    rig = load_preset()
+    op = derive(p_s=rig.supply.pressure, area=rig.cylinder.piston_area,
+                alpha=rig.cylinder.area_ratio, viscous=rig.friction.viscous,
+                coulomb=rig.friction.coulomb, stribeck_force=rig.friction.stribeck,
+                stribeck_velocity=rig.friction.stribeck_velocity)
+    assert math.isclose(op.velocity, 0.212, rel_tol=1e-9)
+    assert math.isclose(op.friction, 246.64, abs_tol=0.01)
+    assert math.isclose(op.p_a / BAR, 6.036, abs_tol=1e-3)
+    assert math.isclose(op.q_b / LPM, 9.9375, rel_tol=1e-9)
+    assert math.isclose(rig.valve.cv_pa, op.cv_pa, rel_tol=1e-4)
+    assert math.isclose(rig.valve.cv_bt, op.cv_bt, rel_tol=1e-4)
+    # the paper's 4 bar / 6.5 bar pair needs (almost) no friction: inconsistency 2
+    assert abs((4.0 - 0.625 * 6.5) * BAR * 0.00125) < 10.0
+    # assumed spool symmetry for retraction
+    assert rig.valve.cv_pb == rig.valve.cv_pa and rig.valve.cv_at == rig.valve.cv_bt
+
+
+def test_load_params_errors_name_the_file(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**/plant:\n  ros__parameters:\n    friction:\n      coulomb: -5\n')
+    with pytest.raises(ParamError, match=r'bad\.yaml: friction\.coulomb.*-5'):
+        load_params(bad)
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('/**/plant: [unclosed\n')
+    with pytest.raises(ParamError, match='broken.yaml: not valid YAML'):
+        load_params(broken)
+    with pytest.raises(ParamError, match='cannot read'):
+        load_params(tmp_path / 'missing.yaml')
+    good = tmp_path / 'good.yaml'
+    good.write_text('/**/plant:\n  ros__parameters:\n    load:\n      mass: 5.0\n')
+    assert load_params(good).load.mass == 5.0
+
+
+def test_spec_parse_command_line_text():
+    from hydraulic_axis.model.params import SPECS_BY_NAME
+    assert SPECS_BY_NAME['friction.coulomb'].parse('150') == 150.0
+    assert SPECS_BY_NAME['supply.mode'].parse('pump') == 'pump'
+    with pytest.raises(ParamError, match='expected a number'):
+        SPECS_BY_NAME['friction.coulomb'].parse('abc')
