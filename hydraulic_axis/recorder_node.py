@@ -1,0 +1,415 @@
+"""``recorder_node``: record topics into a rosbag2-compatible MCAP bag (node ``recorder``).
+
+Messages are taken as the serialized CDR bytes that arrived (raw subscriptions) and written
+unchanged; log time is the middleware's reception time (shifted onto the node clock under
+``use_sim_time``), publish time the publisher's source time.
+
+Why the subscriptions are drained by a timer and not by per-message callbacks: with rclpy's
+executor every callback costs a full wait-set rebuild (tens of µs in Jazzy), about half a core at
+6 topics x 1 kHz before a single byte is written. The subscriptions therefore sit in a callback
+group the executor never waits on, and a steady-clock timer (``drain_period``, 10 ms by default)
+takes every queued message of every subscription in one wake through
+``Subscription.handle.take_message`` (the call the executor itself uses). The DDS reader queue
+(``queue_depth``) absorbs what arrives between two drains.
+"""
+
+import datetime
+import importlib
+import os
+import re
+import signal
+
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
+from rclpy.callback_groups import CallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
+from hydraulic_axis.errors import UserError
+
+COMPRESSIONS = ('zstd', 'lz4', 'none')
+EXIT_FAILURE = 1
+
+
+class RecorderFailure(RuntimeError):
+    """The bag cannot be written any more (full disk, unwritable directory, ...)."""
+
+
+class _NeverExecutorGroup(CallbackGroup):
+    """Callback group the executor never waits on: its subscriptions are drained by hand."""
+
+    def can_execute(self, entity):
+        return False
+
+    def beginning_execution(self, entity):
+        return False
+
+    def ending_execution(self, entity):
+        pass
+
+
+def import_message_class(type_name):
+    """Python class of ``pkg/msg/Type``, or None when the package is not installed."""
+    parts = type_name.split('/')
+    if len(parts) != 3 or parts[1] != 'msg':
+        return None
+    try:
+        module = importlib.import_module(f'{parts[0]}.msg')
+        return getattr(module, parts[2])
+    except (ImportError, AttributeError):
+        return None
+
+
+def subscription_qos(offered, depth):
+    """A subscription QoS compatible with every offered (publisher) QoS profile.
+
+    Reliable only if every publisher is reliable, transient-local only if every publisher is,
+    keep-last ``depth`` (large, so that bursts wait in the queue between two drains).
+    """
+    reliable = bool(offered) and all(
+        q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    transient = bool(offered) and all(
+        q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+def _hidden(topic):
+    return any(part.startswith('_') for part in topic.split('/'))
+
+
+class RecorderNode(Node):
+    """Records the selected topics into one bag until stopped (service, SIGINT or SIGTERM)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
+        stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y_%m_%d-%H_%M_%S')
+        self._declare('output', f'rosbag2_{stamp}',
+                      'bag directory to create (files <name>_<index>.mcap and metadata.yaml '
+                      'inside); an existing bag is refused unless overwrite is true')
+        self._declare('overwrite', False, 'replace an existing bag in output')
+        self._declare('topics', [], 'topics to record (relative names resolve in the node '
+                      'namespace); empty: every topic in the namespace plus /clock',
+                      type_=ParameterType.PARAMETER_STRING_ARRAY)
+        self._declare('exclude', '', 'regular expression; topics it matches (re.search on the '
+                      'full name) are not recorded; empty: none excluded')
+        self._declare('compression', 'zstd', 'chunk compression: zstd, lz4 or none')
+        self._declare('chunk_size', 786432, 'chunk size bound [bytes] (uncompressed)',
+                      int_range=(1024, 1 << 30))
+        self._declare('chunk_interval', 0.5, 'chunk time bound [s]: a killed recorder loses '
+                      'at most the messages of this last interval', float_range=(0.01, 3600.0))
+        self._declare('max_bag_size', 0, 'split into the next file beyond this size [bytes]; '
+                      '0: no limit', int_range=(0, 1 << 62))
+        self._declare('max_bag_duration', 0.0, 'split into the next file after this span of '
+                      'log time [s]; 0: no limit', float_range=(0.0, 1.0e9))
+        self._declare('queue_depth', 1000, 'subscription history depth [messages]: what may '
+                      'queue up between two drains', int_range=(1, 1000000))
+        self._declare('drain_period', 0.01, 'period of taking queued messages [s] (steady '
+                      'clock)', float_range=(0.0005, 1.0))
+        self._declare('discovery_period', 0.25, 'period of looking for new topics and '
+                      'publishers [s] (steady clock)', float_range=(0.01, 60.0))
+        self._declare('start_paused', False, 'start paused (call ~/resume to record)')
+
+        p = {name: self.get_parameter(name).value for name in (
+            'output', 'overwrite', 'topics', 'exclude', 'compression', 'chunk_size',
+            'chunk_interval', 'max_bag_size', 'max_bag_duration', 'queue_depth',
+            'drain_period', 'discovery_period', 'start_paused')}
+        if p['compression'] not in COMPRESSIONS:
+            raise UserError(f'compression: expected one of {", ".join(COMPRESSIONS)}, '
+                            f'got {p["compression"]!r}')
+        try:
+            self._exclude = re.compile(p['exclude']) if p['exclude'] else None
+        except re.error as exc:
+            raise UserError(f'exclude: not a valid regular expression ({exc}): '
+                            f'{p["exclude"]!r}') from None
+        self._explicit = [self.resolve_topic_name(t) for t in p['topics'] if t]
+        self._depth = p['queue_depth']
+        self._paused = p['start_paused']
+        self.output = os.path.abspath(p['output'])
+        try:
+            self._writer = BagWriter(
+                self.output, compression=p['compression'], chunk_size=p['chunk_size'],
+                chunk_interval=p['chunk_interval'], max_bag_size=p['max_bag_size'],
+                max_bag_duration=p['max_bag_duration'], overwrite=p['overwrite'])
+        except OSError as exc:
+            raise UserError(f'output: cannot create bag {self.output}: '
+                            f'{exc.strerror or exc}') from None
+
+        self.done = False
+        self._closed = False
+        self._subs = {}
+        self._types = {}
+        self._offered = {}
+        self.counts = {}
+        self._skipped = set()
+        self._group = _NeverExecutorGroup()
+        self._use_sim_time = self.get_parameter('use_sim_time').value
+        self._system_clock = Clock(clock_type=ClockType.SYSTEM_TIME)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(p['drain_period'], self.drain, clock=steady)
+        self.create_timer(p['discovery_period'], self.discover, clock=steady)
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self.create_service(Trigger, '~/split', self._on_split)
+        self.create_service(Trigger, '~/pause', self._on_pause)
+        self.create_service(Trigger, '~/resume', self._on_resume)
+        self.get_logger().info(
+            f'recording into {self.output} ({p["compression"]}, '
+            + (f'topics {", ".join(self._explicit)}' if self._explicit
+               else f'all topics in {self.get_namespace()} and /clock')
+            + (', paused' if self._paused else '') + ')')
+        self.discover()
+
+    def _declare(self, name, default, description, type_=None, int_range=None,
+                 float_range=None):
+        descriptor = ParameterDescriptor(description=description, read_only=True)
+        if type_ is not None:
+            descriptor.type = type_
+        if int_range is not None:
+            descriptor.integer_range = [IntegerRange(
+                from_value=int_range[0], to_value=int_range[1], step=0)]
+        if float_range is not None:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float_range[0], to_value=float_range[1], step=0.0)]
+        self.declare_parameter(name, default, descriptor)
+
+    def _wanted(self, topic):
+        if self._exclude is not None and self._exclude.search(topic):
+            return False
+        if self._explicit:
+            return topic in self._explicit
+        if topic == '/clock':
+            return True
+        ns = self.get_namespace().rstrip('/')
+        return topic.startswith(ns + '/') and not _hidden(topic)
+
+    def _warn_once(self, key, text):
+        if key not in self._skipped:
+            self._skipped.add(key)
+            self.get_logger().warning(text)
+
+    def discover(self):
+        """Subscribe to wanted topics that have publishers and are not yet recorded."""
+        if self._closed:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if not self._wanted(topic):
+                continue
+            if len(types) != 1:
+                self._warn_once((topic, 'types'), f'not recording {topic}: several types '
+                                f'{", ".join(types)}')
+                continue
+            type_name = types[0]
+            infos = [i for i in self.get_publishers_info_by_topic(topic)
+                     if i.topic_type == type_name]
+            if not infos:
+                continue
+            offered = [i.qos_profile for i in infos]
+            if topic in self._subs:
+                self._adapt_qos(topic, offered)
+                continue
+            self._subscribe(topic, type_name, infos)
+
+    def _subscribe(self, topic, type_name, infos):
+        msg_class = import_message_class(type_name)
+        if msg_class is None:
+            self._warn_once((topic, type_name), f'not recording {topic}: message type '
+                            f'{type_name} is not installed (no Python module)')
+            return
+        offered = [i.qos_profile for i in infos]
+        try:
+            self._writer.add_topic(topic, type_name, qos_profiles_to_yaml(offered),
+                                   str(infos[0].topic_type_hash or ''))
+        except BagError as exc:
+            if getattr(exc, 'errno', None) is not None or self._writer.closed:
+                self._fail(exc)
+            self._warn_once((topic, type_name), f'not recording {topic}: {exc}')
+            return
+        qos = subscription_qos(offered, self._depth)
+        self._subs[topic] = self.create_subscription(
+            msg_class, topic, _unused, qos, callback_group=self._group, raw=True)
+        self._types[topic] = type_name
+        self._offered[topic] = qos
+        self.counts.setdefault(topic, 0)
+        self.get_logger().info(
+            f'recording {topic} [{type_name}] ({qos.reliability.name.lower()}, '
+            f'{qos.durability.name.lower()})')
+
+    def _adapt_qos(self, topic, offered):
+        """Re-subscribe best effort / volatile when a later publisher offers less."""
+        qos = subscription_qos(offered, self._depth)
+        old = self._offered[topic]
+        if (qos.reliability == old.reliability or
+                qos.reliability == ReliabilityPolicy.RELIABLE) and (
+                qos.durability == old.durability or
+                qos.durability == DurabilityPolicy.TRANSIENT_LOCAL):
+            return
+        self._drain_one(topic, self._subs[topic])
+        msg_class = self._subs[topic].msg_type
+        self.destroy_subscription(self._subs[topic])
+        self._subs[topic] = self.create_subscription(
+            msg_class, topic, _unused, qos, callback_group=self._group, raw=True)
+        self._offered[topic] = qos
+        self.get_logger().info(f'{topic}: a new publisher offers less; now '
+                               f'{qos.reliability.name.lower()}, {qos.durability.name.lower()}')
+
+    def _time_offset(self):
+        if not self._use_sim_time:
+            return 0
+        return self.get_clock().now().nanoseconds - self._system_clock.now().nanoseconds
+
+    def drain(self):
+        """Take every queued message of every subscription and write it."""
+        if self._closed:
+            return
+        offset = self._time_offset()
+        for topic, sub in self._subs.items():
+            self._drain_one(topic, sub, offset)
+        try:
+            self._writer.flush_if_due()
+        except (BagError, OSError) as exc:
+            self._fail(exc)
+
+    def _drain_one(self, topic, sub, offset=0):
+        handle = sub.handle
+        msg_type = sub.msg_type
+        write = self._writer.write
+        n = 0
+        try:
+            with handle:
+                while True:
+                    taken = handle.take_message(msg_type, True)
+                    if taken is None:
+                        break
+                    if self._paused:
+                        continue
+                    data, info = taken
+                    write(topic, data, info['received_timestamp'] + offset,
+                          info['source_timestamp'])
+                    n += 1
+        except (BagError, OSError) as exc:
+            self.counts[topic] += n
+            self._fail(exc)
+        self.counts[topic] += n
+
+    def _fail(self, exc):
+        self._closed = True
+        try:
+            self._writer.close()
+        except Exception:  # noqa: B902 - the disk is already failing; report the first error
+            pass
+        if isinstance(exc, BagError):
+            raise RecorderFailure(f'{exc}; recording stopped') from None
+        raise RecorderFailure(f'cannot write bag {self.output}: {exc.strerror or exc}; '
+                              'recording stopped') from None
+
+    def close(self):
+        """Close the bag (summary and metadata.yaml) and log the counts; idempotent."""
+        if self._closed:
+            return
+        try:
+            self.drain()
+        except Exception:  # noqa: B902 - the context may be gone at shutdown; still close
+            pass
+        self._closed = True
+        for sub in self._subs.values():
+            self.destroy_subscription(sub)
+        self._subs = {}
+        try:
+            self._writer.close()
+        except (BagError, OSError) as exc:
+            raise RecorderFailure(f'cannot finish bag {self.output}: {exc}') from None
+        total = sum(self.counts.values())
+        per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(self.counts.items()))
+        self.get_logger().info(f'bag closed: {self.output}, {total} messages'
+                               + (f' ({per_topic})' if per_topic else ''))
+
+    def _on_stop(self, request, response):
+        try:
+            self.close()
+        except RecorderFailure as exc:
+            response.success, response.message = False, str(exc)
+            self.done = True
+            return response
+        self.done = True
+        response.success = True
+        response.message = f'bag closed: {self.output}'
+        return response
+
+    def _on_split(self, request, response):
+        if self._closed:
+            response.success, response.message = False, 'bag is closed'
+            return response
+        self.drain()
+        try:
+            self._writer.split()
+        except (BagError, OSError) as exc:
+            self._fail(exc)
+        response.success = True
+        response.message = f'now writing {self._writer.files[-1]}'
+        return response
+
+    def _on_pause(self, request, response):
+        self.drain()
+        self._paused = True
+        response.success, response.message = True, 'paused'
+        return response
+
+    def _on_resume(self, request, response):
+        self.drain()
+        self._paused = False
+        response.success, response.message = True, 'recording'
+        return response
+
+
+def _unused(msg):
+    """Never called: the subscriptions are drained by :meth:`RecorderNode.drain`."""
+
+
+def main(args=None):
+    """Run the recorder until ``~/stop``, SIGINT or SIGTERM; the bag is closed in every case.
+
+    rclpy's own signal handlers are replaced by ones that only end the spin loop, so the final
+    drain and the closing log line still have a valid context. Exit status 0 after a normal
+    stop, 2 for a bad parameter or an existing output, 1 when the bag could not be written.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
+    status = 0
+    node = None
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not node.done and not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except UserError as exc:
+        rclpy.logging.get_logger('recorder').error(str(exc))
+        status = 2
+    except RecorderFailure as exc:
+        node.get_logger().error(str(exc))
+        status = EXIT_FAILURE
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except RecorderFailure as exc:
+                node.get_logger().error(str(exc))
+                status = EXIT_FAILURE
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,365 @@
+"""recorder_node against real publishers over DDS, bags written to disk and read back with mcap."""
+
+import importlib.util
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
+
+from hydraulic_axis.bag import message_definition, qos_profiles_from_yaml
+from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
+
+ROOT = Path(__file__).resolve().parents[1]
+LOAD_PUBLISHER = ROOT / 'bench' / 'load_publisher.py'
+NS = '/hydraulic_axis'
+
+_spec = importlib.util.spec_from_file_location('load_publisher', LOAD_PUBLISHER)
+load_publisher = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(load_publisher)
+
+
+_started = []
+
+
+@pytest.fixture(autouse=True)
+def _no_orphans():
+    """Kill whatever a failed test left running (domain IDs are reused by later tests)."""
+    yield
+    while _started:
+        proc = _started.pop()
+        process = getattr(proc, 'process', proc)
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+class start_publisher(subprocess.Popen):
+    """The load publisher in its own process (stdout: one JSON line with the counts)."""
+
+    def __init__(self, env, *args):
+        super().__init__([sys.executable, str(LOAD_PUBLISHER), *map(str, args)], env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _started.append(self)
+
+    def __exit__(self, *exc):
+        if self.poll() is None:
+            self.kill()
+        return super().__exit__(*exc)
+
+
+def finish_publisher(proc, timeout=60):
+    with proc:
+        out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, err
+    return json.loads(out.strip().splitlines()[-1])['published']
+
+
+def recorder(env, bag, *params, name='recorder'):
+    ros_args = ['-r', f'__ns:={NS}', '-p', f'output:={bag}']
+    if name != 'recorder':
+        ros_args += ['-r', f'__node:={name}']
+    for p in params:
+        ros_args += ['-p', p]
+    log_dir = bag.parent / f'{bag.name}_log'
+    log_dir.mkdir(exist_ok=True)
+    proc = NodeProcess('recorder_node', ros_args=ros_args, env=env, log_dir=log_dir)
+    _started.append(proc)
+    return proc
+
+
+def log_text(proc):
+    """A NodeProcess's log so far (also after it has been stopped)."""
+    return proc.log_path.read_text(errors='replace')
+
+
+def wait_started(rec, timeout=20):
+    wait_for(lambda: 'recording into' in log_text(rec) or not rec.alive(), timeout,
+             what='the recorder to start')
+    assert rec.alive(), log_text(rec)
+
+
+def read_messages(path):
+    """(topic, log_time, publish_time, decoded message) of one complete .mcap, in file order."""
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return [(c.topic, m.log_time, m.publish_time, d)
+                for _, c, m, d in reader.iter_decoded_messages(log_time_order=False)]
+
+
+def as_fields(type_name, msg):
+    if type_name == 'std_msgs/msg/Float64':
+        return {'data': msg.data}
+    stamp = {'sec': msg.header.stamp.sec, 'nanosec': msg.header.stamp.nanosec}
+    if type_name == 'sensor_msgs/msg/FluidPressure':
+        return {'stamp': stamp, 'frame_id': msg.header.frame_id,
+                'fluid_pressure': msg.fluid_pressure, 'variance': msg.variance}
+    return {'stamp': stamp, 'frame_id': msg.header.frame_id, 'name': list(msg.name),
+            'position': list(msg.position), 'velocity': list(msg.velocity),
+            'effort': list(msg.effort)}
+
+
+def check_fields(messages, profile='plant', topics=1):
+    """Every message on topic k is, in order, message 0, 1, 2, ... of the load publisher."""
+    names = load_publisher.topic_list(profile, topics)
+    index = {f'{NS}/{n}': (k, t) for k, (n, t) in enumerate(names)}
+    seen = {}
+    for topic, log_time, publish_time, msg in messages:
+        k, type_name = index[topic]
+        i = seen.get(topic, 0)
+        assert as_fields(type_name, msg) == load_publisher.expected_fields(type_name, k, i), \
+            (topic, i)
+        assert 0 < publish_time <= log_time
+        seen[topic] = i + 1
+    return seen
+
+
+def check_metadata(bag):
+    """metadata.yaml lists every file and agrees with each file's summary; returns the files."""
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'
+    files = [f['path'] for f in meta['files']]
+    assert files == meta['relative_file_paths']
+    assert files == [f'{bag.name}_{i}.mcap' for i in range(len(files))]
+    assert sorted(p.name for p in bag.glob('*.mcap')) == sorted(files)
+    per_topic = {}
+    starts = []
+    for entry in meta['files']:
+        with open(bag / entry['path'], 'rb') as f:
+            reader = make_reader(f)
+            assert reader.get_header().profile == 'ros2'
+            summary = reader.get_summary()
+            stats = summary.statistics
+            assert stats.message_count == entry['message_count']
+            if stats.message_count:
+                assert stats.message_start_time == entry['starting_time'][
+                    'nanoseconds_since_epoch']
+                assert stats.message_end_time - stats.message_start_time == entry[
+                    'duration']['nanoseconds']
+                starts.append(stats.message_start_time)
+            for cid, n in stats.channel_message_counts.items():
+                topic = summary.channels[cid].topic
+                per_topic[topic] = per_topic.get(topic, 0) + n
+            for schema in summary.schemas.values():
+                assert schema.encoding == 'ros2msg'
+                assert schema.data.decode() == message_definition(schema.name)
+            for channel in summary.channels.values():
+                assert channel.message_encoding == 'cdr'
+                assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
+                assert qos_profiles_from_yaml(channel.metadata['offered_qos_profiles'])
+    assert meta['message_count'] == sum(f['message_count'] for f in meta['files'])
+    assert {t['topic_metadata']['name']: t['message_count']
+            for t in meta['topics_with_message_count']} == per_topic
+    assert meta['starting_time']['nanoseconds_since_epoch'] == min(starts)
+    return [bag / f for f in files]
+
+
+def test_records_every_message_and_field_at_1khz(tmp_path):
+    bag = tmp_path / 'plant_bag'
+    with isolated_domain() as env:
+        rec = recorder(env, bag)
+        wait_started(rec)
+        published = finish_publisher(start_publisher(env, '--count', 3000, '--rate', 1000))
+        assert rec.stop() == 0, log_text(rec)
+    log = log_text(rec)
+    assert 'bag closed' in log and '18000 messages' in log
+    files = check_metadata(bag)
+    assert len(files) == 1
+    messages = read_messages(files[0])
+    assert check_fields(messages) == published
+    with open(files[0], 'rb') as f:
+        summary = make_reader(f).get_summary()
+    assert {s.name for s in summary.schemas.values()} == {
+        'sensor_msgs/msg/JointState', 'sensor_msgs/msg/FluidPressure', 'std_msgs/msg/Float64'}
+    for channel in summary.channels.values():
+        (qos,) = qos_profiles_from_yaml(channel.metadata['offered_qos_profiles'])
+        assert qos.reliability.name == 'RELIABLE'
+
+
+def test_sigkill_loses_at_most_the_last_chunk_and_reindex_recovers(tmp_path):
+    bag = tmp_path / 'killed'
+    with isolated_domain() as env:
+        rec = recorder(env, bag, 'chunk_interval:=0.2')
+        wait_started(rec)
+        pub = start_publisher(env, '--count', 6000, '--rate', 1000, '--linger', 0)
+        mcap_path = bag / 'killed_0.mcap'
+        wait_for(lambda: mcap_path.stat().st_size > 150_000, 30, what='the bag to grow')
+        killed_at = time.time_ns()
+        rec.stop(signal.SIGKILL)
+        assert rec.returncode == -signal.SIGKILL
+        finish_publisher(pub)
+    assert not (bag / 'metadata.yaml').exists()
+    with open(mcap_path, 'rb') as f:
+        records = list(StreamReader(f, skip_magic=False).records)
+    recovered = [r for r in records if type(r).__name__ == 'Message']
+    assert recovered
+    assert killed_at - max(m.log_time for m in recovered) < 1.0e9
+
+    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'info', str(bag)],
+                          capture_output=True, text=True, timeout=60)
+    assert info.returncode == 0, info.stderr
+    assert str(len(recovered)) in info.stdout
+    assert 'unfinished' in info.stdout.lower() or 'truncated' in info.stdout.lower()
+
+    reindex = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'reindex', str(bag)],
+                             capture_output=True, text=True, timeout=60)
+    assert reindex.returncode == 0, reindex.stderr
+    files = check_metadata(bag)
+    messages = [m for f in files for m in read_messages(f)]
+    assert len(messages) == len(recovered)
+    counts = check_fields(messages)
+    assert len(counts) == 6
+
+
+def test_split_by_size_and_by_duration(tmp_path):
+    by_size, by_time = tmp_path / 'by_size', tmp_path / 'by_time'
+    with isolated_domain() as env:
+        rec_size = recorder(env, by_size, 'max_bag_size:=120000', 'compression:=none')
+        rec_time = recorder(env, by_time, 'max_bag_duration:=1.0', 'compression:=lz4',
+                            name='recorder_time')
+        wait_started(rec_size)
+        wait_started(rec_time)
+        published = finish_publisher(start_publisher(env, '--count', 3500, '--rate', 1000,
+                                                     '--subscribers', 2))
+        assert rec_size.stop() == 0, log_text(rec_size)
+        assert rec_time.stop() == 0, log_text(rec_time)
+    for bag in (by_size, by_time):
+        files = check_metadata(bag)
+        assert len(files) >= 3, bag
+        messages = [m for f in files for m in read_messages(f)]
+        assert check_fields(messages) == published
+    for f in check_metadata(by_size)[:-1]:
+        assert f.stat().st_size < 120000 * 2
+    for f in check_metadata(by_time):
+        times = [m[1] for m in read_messages(f)]
+        assert max(times) - min(times) < 1.0e9
+
+
+def test_services_split_pause_and_stop(tmp_path):
+    import rclpy
+    import rclpy.executors
+    from std_srvs.srv import Trigger
+
+    bag = tmp_path / 'serviced'
+    with isolated_domain() as env:
+        rec = recorder(env, bag)
+        wait_started(rec)
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        node = rclpy.create_node('caller', context=ctx)
+        executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        try:
+            def call(name):
+                client = node.create_client(Trigger, f'{NS}/recorder/{name}')
+                assert client.wait_for_service(timeout_sec=10.0)
+                future = client.call_async(Trigger.Request())
+                executor.spin_until_future_complete(future, timeout_sec=10.0)
+                assert future.result().success, name
+                return future.result().message
+
+            pub = start_publisher(env, '--count', 2000, '--rate', 1000, '--linger', 0.5)
+            time.sleep(1.0)
+            assert 'serviced_1.mcap' in call('split')
+            finish_publisher(pub)
+            call('pause')
+            finish_publisher(start_publisher(env, '--count', 300, '--rate', 1000))
+            call('resume')
+            published = finish_publisher(start_publisher(env, '--count', 500, '--rate', 1000))
+            call('stop')
+            assert rec.wait(timeout=10) == 0, log_text(rec)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+    files = check_metadata(bag)
+    assert len(files) == 2
+    messages = [m for f in files for m in read_messages(f)]
+    assert len(messages) == 6 * (2000 + 500)
+    assert set(check_fields(messages[:6 * 2000]).values()) == {2000}
+    assert check_fields(messages[6 * 2000:]) == published
+
+
+def test_existing_output_is_refused_and_left_alone(tmp_path):
+    bag = tmp_path / 'existing'
+    bag.mkdir()
+    (bag / 'metadata.yaml').write_text('precious\n')
+    (bag / 'existing_0.mcap').write_bytes(b'not touched')
+    not_a_dir = tmp_path / 'plain_file'
+    not_a_dir.write_text('keep me\n')
+    with isolated_domain() as env:
+        for target in (bag, not_a_dir):
+            rec = recorder(env, target)
+            assert rec.wait(timeout=30) == 2, log_text(rec)
+            assert 'refusing to overwrite' in log_text(rec)
+    assert (bag / 'metadata.yaml').read_text() == 'precious\n'
+    assert (bag / 'existing_0.mcap').read_bytes() == b'not touched'
+    assert not_a_dir.read_text() == 'keep me\n'
+
+
+def test_full_disk_stops_the_recorder_not_the_publisher(tmp_path):
+    bag = tmp_path / 'full'
+    limit = 60_000
+    with isolated_domain() as env:
+        saved_limit = resource.getrlimit(resource.RLIMIT_FSIZE)
+        saved_handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, saved_limit[1]))
+        try:
+            rec = recorder(env, bag, 'compression:=none', 'chunk_interval:=0.1')
+        finally:
+            resource.setrlimit(resource.RLIMIT_FSIZE, saved_limit)
+            signal.signal(signal.SIGXFSZ, saved_handler)
+        wait_started(rec)
+        pub = start_publisher(env, '--count', 3000, '--rate', 1000)
+        assert rec.wait(timeout=30) == 1, log_text(rec)
+        assert pub.poll() is None
+        finish_publisher(pub)
+    last = [line for line in log_text(rec).splitlines() if 'ERROR' in line]
+    assert last and 'recording stopped' in last[0] and 'File too large' in last[0]
+    assert (bag / 'full_0.mcap').stat().st_size <= limit
+
+
+@pytest.mark.skipif(not (ROOT / 'hydraulic_axis' / 'plant_node.py').exists(),
+                    reason='plant_node not in the tree yet')
+def test_records_the_plant(tmp_path):
+    import rclpy
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import JointState
+
+    bag = tmp_path / 'plant'
+    with isolated_domain() as env:
+        rec = recorder(env, bag)
+        wait_started(rec)
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        node = rclpy.create_node('observer', namespace=NS, context=ctx)
+        received = []
+        node.create_subscription(JointState, 'joint_states', received.append, QoSProfile(
+            depth=1000))
+        try:
+            with NodeProcess('plant_node', ros_args=['-r', f'__ns:={NS}'], env=env,
+                             log_dir=tmp_path) as plant:
+                wait_for(lambda: (rclpy.spin_once(node, timeout_sec=0.05) or
+                                  len(received) > 2000 or not plant.alive()), 60,
+                         what='2000 joint states from the plant')
+                assert plant.alive(), log_text(plant)
+            assert rec.stop() == 0, log_text(rec)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+    files = check_metadata(bag)
+    messages = [m for f in files for m in read_messages(f)]
+    topics = {m[0] for m in messages}
+    assert f'{NS}/joint_states' in topics and f'{NS}/pressure_a' in topics
+    stamps = [m[3].header.stamp.sec * 10**9 + m[3].header.stamp.nanosec
+              for m in messages if m[0] == f'{NS}/joint_states']
+    steps = {b - a for a, b in zip(stamps, stamps[1:])}
+    assert steps == {1_000_000}
