@@ -1,0 +1,115 @@
+"""Compare a simulated trace or bag with measurement data (features file, logger CSV or bag).
+
+Python entry point (``hydraulic-axis run`` uses it)::
+
+    from hydraulic_axis.compare import compare_paths
+    report = compare_paths('runs/latest/bag', out_dir='runs/latest')
+    print(report.table()); sys.exit(report.exit_code)
+"""
+
+from pathlib import Path
+
+from hydraulic_axis.compare.features import extract, FEATURES
+from hydraulic_axis.compare.measurements import (is_features_file, load_measurement,
+                                                 Measurement)
+from hydraulic_axis.compare.report import compare_features, compare_traces, Report
+from hydraulic_axis.compare.traces import load_trace, Trace
+
+__all__ = ['compare_paths', 'compare', 'extract', 'load_trace', 'load_measurement', 'Report',
+           'Trace', 'Measurement', 'FEATURES', 'write_outputs']
+
+
+def compare(sim_trace, measurement=None, meas_trace=None, sim_name='', meas_name=''):
+    """Compare a loaded simulated Trace with a Measurement (features) or a measured Trace.
+
+    Parameters
+    ----------
+    sim_trace : Trace
+    measurement : Measurement, optional
+        Features file; with ``meas_trace`` it only supplies the tolerances and conditions
+        (default: the shipped gregov2010.yaml).
+    meas_trace : Trace, optional
+        A measured trace; the features are extracted from it the same way as from the
+        simulation (same edge and end-stop methods for both).
+    """
+    measurement = measurement or load_measurement()
+    cond = measurement.conditions
+    on_time = cond['valve_close_s'] - cond['valve_open_s']
+    kwargs = dict(valve_open_s=cond['valve_open_s'], on_time_s=on_time)
+    notes = list(sim_trace.notes)
+    if meas_trace is None:
+        sim_features = extract(sim_trace, **kwargs)
+        rows = compare_features(sim_features.values, measurement.features)
+        return Report(sim_name or sim_trace.source, meas_name or measurement.path, 'features',
+                      rows, {}, sim_features, sim_trace=sim_trace, measured=measurement,
+                      notes=notes, reported_discrepancies=measurement.reported_discrepancies,
+                      conditions=cond)
+    edge = 'valve' if sim_trace.has('valve') and meas_trace.has('valve') else 'pressure'
+    end = 'position' if sim_trace.has('x') and meas_trace.has('x') else 'pressure'
+    sim_features = extract(sim_trace, edge=edge, end=end, **kwargs)
+    meas_features = extract(meas_trace, edge=edge, end=end, **kwargs)
+    rows = compare_features(sim_features.values, measurement.features, meas_features.values)
+    traces = compare_traces(sim_trace, sim_features.events, meas_trace, meas_features.events,
+                            cond.get('duration_s', 3.0))
+    notes += meas_trace.notes
+    notes.append(f'tolerances: the uncertainties of {measurement.path} (the measured trace '
+                 f'carries none)')
+    return Report(sim_name or sim_trace.source, meas_name or meas_trace.source, 'trace', rows,
+                  traces, sim_features, meas_features, sim_trace, meas_trace, measurement,
+                  notes, measurement.reported_discrepancies, cond)
+
+
+def write_outputs(report, out_dir=None, plot=None):
+    """Write report.json, report.md and comparison.png into ``out_dir`` (and/or ``plot``)."""
+    written = []
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / 'report.json').write_text(report.to_json() + '\n', encoding='utf-8')
+        (out_dir / 'report.md').write_text(report.markdown(), encoding='utf-8')
+        written += [out_dir / 'report.json', out_dir / 'report.md']
+        if plot is None:
+            plot = out_dir / 'comparison.png'
+    if plot is not None:
+        from hydraulic_axis.compare.plot import plot_report
+        Path(plot).parent.mkdir(parents=True, exist_ok=True)
+        plot_report(report, plot)
+        written.append(Path(plot))
+    return written
+
+
+def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=None,
+                  measurement_signals=None, tolerances=None) -> Report:
+    """Load, compare and (optionally) write the three files; the whole ``compare`` command.
+
+    Parameters
+    ----------
+    sim : str or Path
+        Bag directory, ``.mcap`` or ``trace.csv`` of the simulation.
+    measurement : str or Path, optional
+        Features YAML (default: the shipped gregov2010.yaml), a logger CSV or a bag.
+    out_dir : str or Path, optional
+        Where report.json, report.md and comparison.png go (nothing written without it,
+        except ``plot``).
+    plot : str or Path, optional
+        Path of the PNG (default ``out_dir/comparison.png``).
+    bag_signals, measurement_signals : dict, optional
+        {channel: 'TOPIC[:FIELD[:UNIT]]'} for the simulated / measured bag.
+    tolerances : str or Path, optional
+        Features file whose uncertainties are the tolerances against a measured trace.
+
+    Returns
+    -------
+    Report
+        ``report.exit_code`` is 0 when every measured feature is within tolerance, else 1.
+        Bad input raises UserError (exit status 2 on the command line).
+    """
+    sim_trace = load_trace(sim, bag_signals)
+    if measurement is None or is_features_file(measurement):
+        report = compare(sim_trace, load_measurement(measurement), sim_name=str(sim))
+    else:
+        meas_trace = load_trace(measurement, measurement_signals)
+        report = compare(sim_trace, load_measurement(tolerances), meas_trace, str(sim),
+                         str(measurement))
+    report.written = write_outputs(report, out_dir, plot)
+    return report

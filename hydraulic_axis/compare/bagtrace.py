@@ -1,0 +1,174 @@
+"""Read a :class:`~hydraulic_axis.compare.traces.Trace` from a bag (directory or ``.mcap``).
+
+Which topic and message field feeds which channel is configurable; the defaults are this
+package's plant topics in the namespace ``/hydraulic_axis``. A signal is given as
+``TOPIC[:FIELD[:UNIT]]`` (``/rig/p1:fluid_pressure``, ``/rig/pa:data:bar``,
+``joint_states:position[piston]``); a relative topic is put in the namespace.
+
+Time comes from the header stamps where the message has a header (and the stamp is set), from
+the bag's log_time otherwise (``std_msgs/Float64``). The trace's time base is that of ``p_a``;
+the other channels are interpolated onto it (the valve command with zero-order hold, closed
+before its first message).
+"""
+
+import dataclasses
+
+import numpy as np
+
+from hydraulic_axis.compare.cdr import decode_field, parse_field
+from hydraulic_axis.compare.traces import CHANNELS, Trace, UNITS
+from hydraulic_axis.errors import UserError
+
+DEFAULT_NAMESPACE = '/hydraulic_axis'
+DEFAULT_SIGNALS = {
+    'p_a': 'pressure_a:fluid_pressure',
+    'p_b': 'pressure_b:fluid_pressure',
+    'x': 'joint_states:position',
+    'v': 'joint_states:velocity',
+    'q_a': 'flow_a:data',
+    'q_b': 'flow_b:data',
+    'valve': 'valve_command:data',
+    'p_s': 'supply_pressure:fluid_pressure',
+}
+REQUIRED = ('p_a', 'p_b')
+_DEFAULT_FIELDS = {
+    'sensor_msgs/msg/FluidPressure': 'fluid_pressure',
+    'std_msgs/msg/Float64': 'data',
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class SignalSpec:
+    """Where one channel is in a bag: topic, message field and unit of the stored value."""
+
+    channel: str
+    topic: str
+    field: str = ''
+    unit: str = ''
+    explicit: bool = False
+
+    @classmethod
+    def parse(cls, channel, text, namespace=DEFAULT_NAMESPACE, explicit=True):
+        if channel not in CHANNELS:
+            raise UserError(f'bag signal {channel!r}: unknown channel; choose one of '
+                            f'{", ".join(CHANNELS)}')
+        parts = text.split(':')
+        if len(parts) > 3 or not parts[0]:
+            raise UserError(f'bag signal {channel}={text!r}: expected TOPIC[:FIELD[:UNIT]]')
+        topic = parts[0] if parts[0].startswith('/') else f'{namespace.rstrip("/")}/{parts[0]}'
+        field = parts[1] if len(parts) > 1 else ''
+        if field:
+            parse_field(field)
+        unit = parts[2].strip().lower() if len(parts) > 2 else ''
+        quantity = CHANNELS[channel][0]
+        if unit and unit not in UNITS[quantity]:
+            raise UserError(f'bag signal {channel}={text!r}: unit {unit!r} is not a {quantity} '
+                            f'unit; use one of {sorted(k for k in UNITS[quantity] if k)}')
+        return cls(channel, topic, field, unit, explicit)
+
+
+def signal_specs(overrides=None, namespace=DEFAULT_NAMESPACE):
+    """Default specs with ``overrides`` ({channel: 'TOPIC[:FIELD[:UNIT]]'}) applied."""
+    specs = {ch: SignalSpec.parse(ch, text, namespace, explicit=False)
+             for ch, text in DEFAULT_SIGNALS.items()}
+    for channel, text in (overrides or {}).items():
+        specs[channel] = SignalSpec.parse(channel, text, namespace)
+    return specs
+
+
+def parse_signal_options(options):
+    """``['p_a=/rig/pa:data:bar', ...]`` (the CLI's ``--signal``) -> {channel: text}."""
+    result = {}
+    for option in options or ():
+        channel, sep, text = option.partition('=')
+        if not sep:
+            raise UserError(f'--signal {option!r}: expected CHANNEL=TOPIC[:FIELD[:UNIT]]')
+        result[channel.strip()] = text.strip()
+    return result
+
+
+def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
+    """Load the channels of a bag into a Trace.
+
+    Parameters
+    ----------
+    path : str or Path
+        Bag directory or ``.mcap`` file (also a truncated one).
+    overrides : dict, optional
+        {channel: ``'TOPIC[:FIELD[:UNIT]]'``} replacing the defaults of :data:`DEFAULT_SIGNALS`.
+        An overridden channel is required; of the defaults only ``p_a`` and ``p_b`` are.
+    namespace : str
+        Namespace of relative topic names.
+
+    Raises
+    ------
+    UserError
+        Unreadable bag, a required topic missing or empty, a field the message type lacks.
+    """
+    from hydraulic_axis.bag import open_bag
+
+    specs = signal_specs(overrides if isinstance(overrides, dict) else None, namespace)
+    bag = open_bag(path)
+    notes = [] if getattr(bag, 'complete', True) else [
+        f'{path}: the bag is truncated (no footer); read what its complete chunks hold']
+    wanted = {}
+    for channel, spec in specs.items():
+        if spec.topic in bag.topics and bag.topics[spec.topic].count != 0:
+            wanted[channel] = spec
+        elif channel in REQUIRED or spec.explicit:
+            have = ', '.join(sorted(bag.topics)) or 'none'
+            state = 'has no messages' if spec.topic in bag.topics else 'is not in the bag'
+            raise UserError(f'{path}: topic {spec.topic} ({channel}, {CHANNELS[channel][1]}) '
+                            f'{state}; topics: {have}')
+        else:
+            notes.append(f'{channel}: topic {spec.topic} not recorded; channel absent')
+    topics = sorted({spec.topic for spec in wanted.values()})
+    datas = {topic: [] for topic in topics}
+    log_times = {topic: [] for topic in topics}
+    for message in bag.messages(topics=topics):
+        datas[message.topic].append(message.data)
+        log_times[message.topic].append(message.log_time)
+    series = {}
+    for channel, spec in wanted.items():
+        topic_data = datas[spec.topic]
+        if not topic_data:
+            if channel in REQUIRED or spec.explicit:
+                raise UserError(f'{path}: topic {spec.topic} ({channel}) has no readable messages')
+            notes.append(f'{channel}: topic {spec.topic} has no readable messages; absent')
+            continue
+        type_name = bag.topics[spec.topic].type
+        field = spec.field or _DEFAULT_FIELDS.get(type_name, 'data')
+        stamps, values, _ = decode_field(topic_data, type_name, field, spec.topic)
+        logs = np.asarray(log_times[spec.topic], dtype=np.int64)
+        if stamps is None or not np.any(stamps):
+            stamps = logs
+        if spec.unit:
+            values = values * UNITS[CHANNELS[channel][0]][spec.unit]
+        series[channel] = (stamps, values)
+    t_ns, p_a = _sorted_unique(*series['p_a'])
+    t0 = t_ns[0]
+    t = (t_ns - t0) * 1e-9
+    signals = {'p_a': p_a}
+    for channel, (stamps, values) in series.items():
+        if channel == 'p_a':
+            continue
+        s_ns, v = _sorted_unique(stamps, values)
+        ts = (s_ns - t0) * 1e-9
+        if channel == 'valve':
+            k = np.searchsorted(ts, t, side='right') - 1
+            signals[channel] = np.where(k >= 0, v[np.clip(k, 0, None)], 0.0)
+        else:
+            signals[channel] = np.interp(t, ts, v)
+    for channel, values in signals.items():
+        if not np.all(np.isfinite(values)):
+            raise UserError(f'{path}: topic {specs[channel].topic} ({channel}) holds values that '
+                            f'are not finite')
+    return Trace(t=t, signals=signals, source=str(path), notes=notes).check()
+
+
+def _sorted_unique(stamps, values):
+    order = np.argsort(stamps, kind='stable')
+    stamps, values = stamps[order], values[order]
+    keep = np.ones(stamps.size, dtype=bool)
+    keep[1:] = np.diff(stamps) > 0
+    return stamps[keep], values[keep]

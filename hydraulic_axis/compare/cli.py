@@ -1,0 +1,49 @@
+"""``hydraulic-axis compare SIM [--measurement FILE] [--json] [--plot FILE] [--out DIR]``.
+
+Exit status: 0 every measured feature within tolerance, 1 some outside, 2 bad input.
+"""
+
+import sys
+
+from hydraulic_axis.compare.bagtrace import parse_signal_options
+
+
+def add_arguments(parser):
+    parser.add_argument('sim', metavar='SIM',
+                        help='simulated run: a bag directory, an .mcap or a trace.csv')
+    parser.add_argument('--measurement', metavar='FILE',
+                        help='features YAML (default: the shipped gregov2010.yaml), a '
+                             'data-logger CSV (time and p_A/p_B columns with units) or a bag')
+    parser.add_argument('--json', action='store_true',
+                        help='print report.json to stdout instead of the table')
+    parser.add_argument('--plot', metavar='FILE', help='write comparison.png here')
+    parser.add_argument('--out', metavar='DIR',
+                        help='write report.json, report.md and comparison.png into DIR')
+    parser.add_argument('--signal', metavar='CH=TOPIC[:FIELD[:UNIT]]', action='append',
+                        default=[], help='bag topic/field of a channel of SIM (p_a, p_b, x, v, '
+                        'q_a, q_b, valve, p_s), e.g. p_a=/rig/pa:data:bar; repeatable')
+    parser.add_argument('--measurement-signal', metavar='CH=TOPIC[:FIELD[:UNIT]]',
+                        action='append', default=[],
+                        help='the same for a measurement bag')
+    parser.add_argument('--tolerances', metavar='FILE',
+                        help='features YAML whose uncertainties are the tolerances against a '
+                             'measured trace (default: the shipped gregov2010.yaml)')
+
+
+def run(args) -> int:
+    from hydraulic_axis.compare import compare_paths
+
+    report = compare_paths(args.sim, args.measurement, out_dir=args.out, plot=args.plot,
+                           bag_signals=parse_signal_options(args.signal),
+                           measurement_signals=parse_signal_options(args.measurement_signal),
+                           tolerances=args.tolerances)
+    if args.json:
+        print(report.to_json())
+    else:
+        print(report.table())
+        print()
+        print(report.summary_line())
+        for path in report.written:
+            print(f'wrote {path}')
+    sys.stdout.flush()
+    return report.exit_code

@@ -1,0 +1,108 @@
+"""``comparison.png``: simulated vs. measured p_A and p_B, like the paper's Figs. 10-13."""
+
+import math
+
+import numpy as np
+
+from hydraulic_axis.compare.features import BAR
+
+
+def plot_report(report, path, dpi=110):
+    """Draw the whole experiment (0-3 s) and the opening detail (0.9-1.2 s) for p_A and p_B.
+
+    Traces are on the paper's time line (valve opening at 1 s). A measured trace is drawn as a
+    line; measured features without a trace as markers with error bars (the tolerance): the
+    peak at the simulated peak time (the paper gives no time), the motion and end pressures
+    across their windows.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    sim_ev = report.sim_features.events
+    duration = float(report.conditions.get('duration_s', 3.0))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    for col, (name, label) in enumerate((('p_a', 'p_A'), ('p_b', 'p_B'))):
+        for row, (xlim, title) in enumerate((((0.0, duration), f'{label}, whole experiment'),
+                                             ((0.9, 1.2), f'{label}, valve opening detail '
+                                              f'(Fig. {12 + col})'))):
+            ax = axes[row][col]
+            ts = sim_ev.to_paper_time(report.sim_trace.t)
+            ax.plot(ts, report.sim_trace[name] / BAR, color='tab:blue', lw=1.4,
+                    label='simulation')
+            if report.meas_trace is not None:
+                mev = report.meas_features.events
+                ax.plot(mev.to_paper_time(report.meas_trace.t), report.meas_trace[name] / BAR,
+                        color='tab:red', lw=1.1, label='measurement')
+            else:
+                _feature_markers(ax, report, name, row == 1)
+            for edge in (sim_ev.valve_open_s, sim_ev.valve_open_s + sim_ev.t_close
+                         - sim_ev.t_open):
+                ax.axvline(edge, color='0.6', ls=':', lw=1)
+            if math.isfinite(sim_ev.t_end):
+                ax.axvline(float(sim_ev.to_paper_time(sim_ev.t_end)), color='tab:green',
+                           ls='--', lw=0.8, label='end stop (sim.)')
+            ax.set_xlim(*xlim)
+            _ylim(ax, ts, report.sim_trace[name] / BAR, xlim, report, name)
+            ax.set_xlabel('t [s] (valve opening at 1 s)')
+            ax.set_ylabel(f'{label} [bar]')
+            ax.set_title(title)
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc='best', fontsize=8)
+    verdict = 'PASS' if report.passed else 'FAIL'
+    fig.suptitle(f'{report.simulation} vs. {report.measurement} — {verdict}', fontsize=10)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def _markers(report, name):
+    """(x, xerr, value, tolerance) of the measured features of ``name`` on the paper time line."""
+    ev = report.sim_features.events
+    result = []
+    for kind in ('peak', 'motion', 'end'):
+        f = report.features.get(f'{name}_{kind}_bar')
+        if f is None or not f.checked:
+            continue
+        if kind == 'peak':
+            t_sim = report.sim_features.peak_times.get(name, math.nan)
+            if not math.isfinite(t_sim):
+                continue
+            x, xerr = float(ev.to_paper_time(t_sim)), 0.0
+        else:
+            a, b = ev.window(kind)
+            if not math.isfinite(a):
+                continue
+            a, b = float(ev.to_paper_time(a)), float(ev.to_paper_time(b))
+            x, xerr = 0.5 * (a + b), 0.5 * (b - a)
+        result.append((x, xerr, f.measured, f.tolerance))
+    return result
+
+
+def _feature_markers(ax, report, name, detail):
+    motion = report.features.get(f'{name}_motion_bar')
+    if detail and motion is not None and motion.checked:
+        ax.axhspan(motion.measured - motion.tolerance, motion.measured + motion.tolerance,
+                   color='tab:red', alpha=0.12, lw=0, label='measured motion level ± tolerance')
+    for i, (x, xerr, value, tol) in enumerate(_markers(report, name)):
+        ax.errorbar([x], [value], yerr=[tol], xerr=[xerr] if xerr else None, fmt='s',
+                    color='tab:red', ms=5, capsize=4, lw=1.2,
+                    label='measured feature ± tolerance' if i == 0 else None)
+
+
+def _ylim(ax, ts, ys, xlim, report, name):
+    m = (ts >= xlim[0]) & (ts <= xlim[1])
+    values = [ys[m]] if np.any(m) else [ys]
+    if report.meas_trace is not None:
+        tm = report.meas_features.events.to_paper_time(report.meas_trace.t)
+        mm = (tm >= xlim[0]) & (tm <= xlim[1])
+        if np.any(mm):
+            values.append(report.meas_trace[name][mm] / BAR)
+    else:
+        for x, xerr, value, tol in _markers(report, name):
+            if x + xerr >= xlim[0] and x - xerr <= xlim[1]:
+                values.append(np.array([value + tol, value - tol]))
+    high = max(float(np.max(v)) for v in values if v.size)
+    low = min(float(np.min(v)) for v in values if v.size)
+    span = max(high - min(low, 0.0), 1.0)
+    ax.set_ylim(min(low, 0.0) - 0.03 * span, high + 0.08 * span)
