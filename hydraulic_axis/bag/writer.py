@@ -134,6 +134,7 @@ class BagWriter:
         self._max_duration_ns = int(self.max_bag_duration * 1e9)
         self._lock = threading.RLock()
         self._topics = {}
+        self._definitions = {}
         self._files = []
         self._channel_ids = {}
         self._schema_ids = {}
@@ -156,14 +157,18 @@ class BagWriter:
     @property
     def topics(self):
         """Topic name -> dict(type, offered_qos_yaml, type_hash, count)."""
-        return {name: dict(t) for name, t in self._topics.items()}
+        with self._lock:
+            return {name: dict(t) for name, t in self._topics.items()}
 
     @property
     def closed(self):
         return self._closed
 
-    def add_topic(self, name, type_name, offered_qos_yaml='', type_hash=''):
+    def add_topic(self, name, type_name, offered_qos_yaml='', type_hash='', definition=None):
         """Declare a topic (idempotent); its schema is built from the installed ``.msg`` files.
+
+        ``definition`` (ros2msg text) replaces the built one, e.g. to copy a bag whose types are
+        not installed here.
 
         Raises
         ------
@@ -180,8 +185,12 @@ class BagWriter:
                 return
             pkg, msg = split_type_name(type_name)
             type_name = f'{pkg}/msg/{msg}'
-            message_definition(type_name)
+            if definition is None:
+                definition = message_definition(type_name)
             load_profiles(offered_qos_yaml)
+            known_def = self._definitions.setdefault(type_name, definition)
+            if known_def != definition:
+                raise BagError(f'type {type_name} was added with another definition')
             self._topics[name] = {'type': type_name, 'offered_qos_yaml': offered_qos_yaml or '',
                                   'type_hash': type_hash or '', 'count': 0}
             self._register(name)
@@ -356,7 +365,7 @@ class BagWriter:
         info = self._topics[topic]
         schema_id = self._schema_ids.get(info['type'])
         if schema_id is None:
-            definition = message_definition(info['type']).encode()
+            definition = self._definitions[info['type']].encode()
             schema_id = self._mcap.register_schema(info['type'], 'ros2msg', definition)
             self._schema_ids[info['type']] = schema_id
             self._pending += 30 + len(info['type']) + len(definition)

@@ -1,0 +1,81 @@
+"""``hydraulic-axis info BAG``: summarise a bag like ``ros2 bag info``."""
+
+import datetime
+import os
+
+from hydraulic_axis.bag.reader import open_bag
+
+
+def add_arguments(parser):
+    parser.add_argument('bag', metavar='BAG',
+                        help='bag directory, .mcap file, or unfinished .mcap of a killed recorder')
+
+
+def human_size(n):
+    """``'1.2 MiB'`` of a size [bytes]."""
+    size = float(n)
+    for unit in ('B', 'KiB', 'MiB', 'GiB', 'TiB'):
+        if size < 1024.0 or unit == 'TiB':
+            return f'{size:.0f} {unit}' if unit == 'B' else f'{size:.1f} {unit}'
+        size /= 1024.0
+    return f'{n} B'
+
+
+def human_time(ns):
+    """UTC date and time with ns, plus the raw ns."""
+    seconds, rest = divmod(int(ns), 1_000_000_000)
+    stamp = datetime.datetime.fromtimestamp(seconds, tz=datetime.timezone.utc)
+    return f'{stamp:%b %d %Y %H:%M:%S}.{rest:09d} UTC ({int(ns)} ns)'
+
+
+def format_info(bag):
+    """The ``info`` text of an open bag (list of lines)."""
+    width = 19
+    lines = []
+
+    def row(label, value):
+        lines.append(f'{label + ":":<{width}}{value}')
+
+    names = [os.path.basename(p) for p in bag.files]
+    row('Files', names[0] if names else '')
+    for name in names[1:]:
+        lines.append(' ' * width + name)
+    row('Bag size', f'{human_size(bag.size)} ({bag.size} bytes)')
+    row('Storage id', 'mcap')
+    if bag.metadata is not None:
+        row('ROS Distro', bag.metadata.get('ros_distro', ''))
+    row('Status', 'complete' if bag.complete else 'UNFINISHED')
+    for note in bag.notes:
+        lines.append(' ' * width + note)
+    if not bag.complete:
+        lines.append(' ' * width + f'repair with: hydraulic-axis reindex {bag.path}')
+    duration = bag.duration
+    row('Duration', f'{duration / 1e9:.9f}s')
+    if bag.message_count:
+        row('Start', human_time(bag.start_time))
+        row('End', human_time(bag.end_time))
+    row('Messages', str(bag.message_count))
+    row('Chunks', f'{bag.chunk_count}')
+    row('Compression', f'{", ".join(bag.compression) or "none"} (per chunk)')
+    topics = sorted(bag.topics.values(), key=lambda t: t.name)
+    if not topics:
+        row('Topic information', '')
+    name_w = max((len(t.name) for t in topics), default=0)
+    type_w = max((len(t.type) for t in topics), default=0)
+    count_w = max((len(str(t.count)) for t in topics), default=0)
+    for i, t in enumerate(topics):
+        rate = (t.count - 1) / (duration / 1e9) if t.count > 1 and duration > 0 else 0.0
+        text = (f'Topic: {t.name:<{name_w}} | Type: {t.type:<{type_w}} | '
+                f'Count: {t.count:>{count_w}} | Rate: {rate:9.2f} Hz | '
+                'Serialization Format: cdr')
+        if i == 0:
+            row('Topic information', text)
+        else:
+            lines.append(' ' * width + text)
+    return lines
+
+
+def run(args):
+    bag = open_bag(args.bag)
+    print('\n'.join(format_info(bag)))
+    return 0
