@@ -1,0 +1,54 @@
+"""Property test: every parameter set the validation accepts gives finite, bounded states."""
+
+import math
+import os
+
+import numpy as np
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
+
+from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
+
+
+def value_strategy(spec):
+    if spec.choices is not None:
+        return st.sampled_from(spec.choices)
+    lo, hi = spec.min, spec.max
+    if spec.name == 'initial.position':
+        return st.just(None)            # drawn as a fraction of the stroke below
+    edges = st.sampled_from([lo, hi, spec.default])
+    if lo is not None and lo > 0 and hi / lo > 100:
+        inner = st.floats(math.log10(lo), math.log10(hi)).map(lambda e: min(max(10 ** e, lo),
+                                                                          hi))
+    elif lo == 0.0 and hi > 0:
+        inner = st.one_of(st.just(0.0), st.floats(-8, 0).map(lambda e: hi * 10 ** e))
+    else:
+        inner = st.floats(lo, hi)
+    return st.one_of(edges, inner, inner)
+
+
+param_sets = st.fixed_dictionaries({spec.name: value_strategy(spec) for spec in PARAM_SPECS})
+commands = st.lists(st.tuples(st.floats(-3.0, 3.0, allow_nan=False), st.integers(1, 15)),
+                    min_size=1, max_size=8)
+
+
+@settings(max_examples=int(os.environ.get('HYPOTHESIS_EXAMPLES', '120')), deadline=None,
+          suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(flat=param_sets, program=commands, position=st.floats(0.0, 1.0))
+def test_no_nan_or_inf_for_any_accepted_parameter_set(flat, program, position):
+    flat = dict(flat)
+    flat['initial.position'] = position * flat['cylinder.stroke']
+    try:
+        params = Params.from_flat(flat)
+    except ParamError:
+        assume(False)
+    plant = Plant(params)
+    for u, repeat in program:
+        for _ in range(repeat):
+            s = plant.step(u)
+            values = np.array(s[:-1], dtype=float)
+            assert np.all(np.isfinite(values)), (s, params)
+            assert 0.0 <= s.x <= params.cylinder.stroke
+            assert s.p_a >= params.fluid.cavitation_pressure
+            assert s.p_b >= params.fluid.cavitation_pressure
+            assert -1.0 <= s.spool <= 1.0
+            assert s.end_stop in (-1, 0, 1)
