@@ -12,7 +12,9 @@ from pathlib import Path
 
 import pytest
 import yaml
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
+from mcap.records import Message
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -190,7 +192,7 @@ def test_sigkill_loses_at_most_the_last_chunk_and_reindex_recovers(tmp_path):
     with isolated_domain() as env:
         rec = recorder(env, bag, 'chunk_interval:=0.2')
         wait_started(rec)
-        pub = start_publisher(env, '--count', 6000, '--rate', 1000, '--linger', 0)
+        pub = start_publisher(env, '--count', 4000, '--rate', 1000, '--linger', 0)
         mcap_path = bag / 'killed_0.mcap'
         wait_for(lambda: mcap_path.stat().st_size > 150_000, 30, what='the bag to grow')
         killed_at = time.time_ns()
@@ -198,9 +200,14 @@ def test_sigkill_loses_at_most_the_last_chunk_and_reindex_recovers(tmp_path):
         assert rec.returncode == -signal.SIGKILL
         finish_publisher(pub)
     assert not (bag / 'metadata.yaml').exists()
+    recovered = []
     with open(mcap_path, 'rb') as f:
-        records = list(StreamReader(f, skip_magic=False).records)
-    recovered = [r for r in records if type(r).__name__ == 'Message']
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Message):
+                    recovered.append(record)
+        except EndOfFile:
+            pass
     assert recovered
     assert killed_at - max(m.log_time for m in recovered) < 1.0e9
 
@@ -210,10 +217,11 @@ def test_sigkill_loses_at_most_the_last_chunk_and_reindex_recovers(tmp_path):
     assert str(len(recovered)) in info.stdout
     assert 'unfinished' in info.stdout.lower() or 'truncated' in info.stdout.lower()
 
-    reindex = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'reindex', str(bag)],
-                             capture_output=True, text=True, timeout=60)
+    fixed = tmp_path / 'recovered'
+    reindex = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'reindex', str(bag),
+                              '--out', str(fixed)], capture_output=True, text=True, timeout=60)
     assert reindex.returncode == 0, reindex.stderr
-    files = check_metadata(bag)
+    files = check_metadata(fixed)
     messages = [m for f in files for m in read_messages(f)]
     assert len(messages) == len(recovered)
     counts = check_fields(messages)
