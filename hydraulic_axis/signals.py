@@ -72,19 +72,22 @@ class ValveProgram:
         return 1.0 if index % 2 == 0 else -1.0
 
     def __call__(self, t: float) -> float:
-        """Command at time t [s] since program start; pulses are closed on the left."""
+        """Command at time t [s] since program start; pulses are closed on the left.
+
+        Times within 1 ns of an edge count as at the edge, so a 1 ms sample grid built as
+        k*dt switches exactly at the programmed instants despite rounding.
+        """
         t = float(t)
-        if not math.isfinite(t) or t < self.start_delay or t >= self.end_time:
+        if not math.isfinite(t):
             return 0.0
-        tau = t - self.start_delay
-        index = min(int(tau // self.period), self.repetitions - 1)
-        local = tau - index * self.period
-        # guard the floating-point boundary of a pulse start (t = start + i*period)
-        if local < 0.0:
-            index -= 1
-            local += self.period
-        if local >= self.on_time:
+        eps = 1e-9
+        index = int(math.floor((t - self.start_delay + eps) / self.period))
+        if index < 0 or index >= self.repetitions:
             return 0.0
+        local = t - (self.start_delay + index * self.period)
+        if local >= self.on_time - eps:
+            return 0.0
+        local = max(local, 0.0)
         level = self.amplitude * self._sign(index)
         if self.ramp_time > 0.0:
             level *= min(1.0, local / self.ramp_time, (self.on_time - local) / self.ramp_time)
