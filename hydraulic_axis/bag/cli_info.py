@@ -63,8 +63,10 @@ def format_info(bag):
     name_w = max((len(t.name) for t in topics), default=0)
     type_w = max((len(t.type) for t in topics), default=0)
     count_w = max((len(str(t.count)) for t in topics), default=0)
+    spans = bag.topic_times()
     for i, t in enumerate(topics):
-        rate = (t.count - 1) / (duration / 1e9) if t.count > 1 and duration > 0 else 0.0
+        first, last = spans.get(t.name, (0, 0))
+        rate = (t.count - 1) / ((last - first) / 1e9) if t.count > 1 and last > first else 0.0
         text = (f'Topic: {t.name:<{name_w}} | Type: {t.type:<{type_w}} | '
                 f'Count: {t.count:>{count_w}} | Rate: {rate:9.2f} Hz | '
                 'Serialization Format: cdr')

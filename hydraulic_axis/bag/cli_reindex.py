@@ -4,7 +4,8 @@ from hydraulic_axis.bag.reindex import reindex
 
 
 def add_arguments(parser):
-    parser.add_argument('bag', metavar='BAG', help='bag directory or .mcap file (truncated or not)')
+    parser.add_argument('bag', metavar='BAG',
+                        help='bag directory or .mcap file (truncated or not)')
     parser.add_argument('--out', metavar='DIR', default=None,
                         help='output bag directory (default: BAG_reindexed next to the input; '
                              'the input is never modified)')

@@ -72,6 +72,8 @@ class ChunkRef(NamedTuple):
     compressed_size: int
     uncompressed_size: int
     channels: frozenset  # channel ids with messages (empty: unknown)
+    index_offsets: dict = None  # channel id -> file offset of its MessageIndex record
+    index_length: int = 0       # bytes of MessageIndex records after the chunk
 
 
 class BagFile:
@@ -103,6 +105,8 @@ class BagFile:
         self.recovered_bytes = 0
         self.problem = ''
         self._chunk_cache = {}
+        self._scan_times = {}
+        self._channel_times = None
         self._load()
 
     # -- loading ------------------------------------------------------------------------------
@@ -144,7 +148,8 @@ class BagFile:
             self.chunks.append(ChunkRef(
                 self.index, ci.chunk_start_offset, ci.chunk_length, ci.message_start_time,
                 ci.message_end_time, ci.compression, ci.compressed_size, ci.uncompressed_size,
-                frozenset(ci.message_index_offsets)))
+                frozenset(ci.message_index_offsets), dict(ci.message_index_offsets),
+                ci.message_index_length))
         stats = summary.statistics
         self.channel_counts = dict(stats.channel_message_counts)
         self.message_count = stats.message_count
@@ -195,6 +200,7 @@ class BagFile:
         except Exception as exc:  # noqa: BLE001 - the end of the usable data
             self.problem = f'{type(exc).__name__}: {exc}'.strip()
         self.recovered_bytes = min(good_end, self.size)
+        self._channel_times = {cid: tuple(span) for cid, span in self._scan_times.items()}
         self.channel_counts = counts
         self.message_count = sum(counts.values())
         if times:
@@ -203,6 +209,7 @@ class BagFile:
     def _walk_counts(self, buf, counts):
         """Count messages per channel in a decompressed chunk; collect schemas and channels."""
         t_min, t_max = None, 0
+        times = self._scan_times
         pos, n = 0, len(buf)
         unpack_record = _RECORD.unpack_from
         unpack_message = _MESSAGE.unpack_from
@@ -215,6 +222,13 @@ class BagFile:
             if op == OP_MESSAGE:
                 cid, _, log_time, _ = unpack_message(buf, start)
                 counts[cid] = counts.get(cid, 0) + 1
+                span = times.get(cid)
+                if span is None:
+                    times[cid] = [log_time, log_time]
+                elif log_time < span[0]:
+                    span[0] = log_time
+                elif log_time > span[1]:
+                    span[1] = log_time
                 if t_min is None or log_time < t_min:
                     t_min = log_time
                 if log_time > t_max:
@@ -234,6 +248,35 @@ class BagFile:
             c = Channel.read(stream)
             self.channels.setdefault(c.id, (c.topic, c.schema_id, c.message_encoding,
                                             dict(c.metadata)))
+
+    def channel_times(self):
+        """Channel id -> (first, last) log time [ns], from the message indexes."""
+        if self._channel_times is not None:
+            return self._channel_times
+        spans = {}
+        with open(self.path, 'rb') as f:
+            for ref in self.chunks:
+                if not ref.index_length:
+                    continue
+                f.seek(ref.offset + ref.length)
+                block = f.read(ref.index_length)
+                pos = 0
+                while pos + 15 <= len(block):
+                    op, length = _RECORD.unpack_from(block, pos)
+                    if op == 0x07:
+                        (cid,) = struct.unpack_from('<H', block, pos + 9)
+                        (nbytes,) = _U32.unpack_from(block, pos + 11)
+                        pairs = np.frombuffer(block, dtype='<u8', count=nbytes // 8,
+                                              offset=pos + 15)
+                        if pairs.size:
+                            t = pairs[0::2]
+                            lo, hi = int(t.min()), int(t.max())
+                            old = spans.get(cid)
+                            spans[cid] = (lo, hi) if old is None else (min(old[0], lo),
+                                                                       max(old[1], hi))
+                    pos += 9 + length
+        self._channel_times = spans
+        return spans
 
     # -- chunk data ---------------------------------------------------------------------------
     def chunk_data(self, ref, f=None):
@@ -301,6 +344,39 @@ def _walk_messages(buf, wanted, cids, logs, pubs, datas):
                 append_l(log_time)
                 append_p(pub_time)
                 append_d(bytes(mv[start + 22:pos]))
+
+
+def _gather_u64(arr, positions):
+    """Little-endian uint64 values at arbitrary byte positions of a uint8 array."""
+    idx = positions[:, None] + np.arange(8)
+    return np.ascontiguousarray(arr[idx]).view('<u8').ravel()
+
+
+def _indexed_messages(bf, ref, cids, f):
+    """(log times, publish times, payloads) of channels ``cids`` in one indexed chunk."""
+    data = bf.chunk_data(ref, f)
+    offsets = []
+    for cid in cids:
+        at = ref.index_offsets.get(cid)
+        if at is None:
+            continue
+        f.seek(at)
+        head = f.read(15)
+        op, length = _RECORD.unpack_from(head, 0)
+        (nbytes,) = _U32.unpack_from(head, 11)
+        pairs = np.frombuffer(f.read(nbytes), dtype='<u8')
+        offsets.append(pairs[1::2])
+    if not offsets:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, []
+    pos = np.sort(np.concatenate(offsets)).astype(np.int64)
+    arr = np.frombuffer(data, dtype=np.uint8)
+    lengths = _gather_u64(arr, pos + 1).astype(np.int64)
+    log = _gather_u64(arr, pos + 9 + 6).astype(np.int64)
+    pub = _gather_u64(arr, pos + 9 + 14).astype(np.int64)
+    starts = (pos + 9 + 22).tolist()
+    ends = (pos + 9 + lengths).tolist()
+    return log, pub, [data[a:b] for a, b in zip(starts, ends)]
 
 
 def _file_sort_key(path):
@@ -410,6 +486,18 @@ class Bag:
                     out.setdefault(name, bytes(data).decode('utf-8', 'replace'))
         return out
 
+    def topic_times(self):
+        """Topic -> (first, last) log time [ns] of its messages."""
+        out = {}
+        for bf in self._bag_files:
+            for cid, (lo, hi) in bf.channel_times().items():
+                key = self._keys.get((bf.index, cid))
+                if key is None:
+                    continue
+                old = out.get(key[0])
+                out[key[0]] = (lo, hi) if old is None else (min(old[0], lo), max(old[1], hi))
+        return out
+
     @property
     def files(self):
         return [bf.path for bf in self._bag_files]
@@ -506,7 +594,10 @@ class Bag:
             yield group
 
     def _read_groups(self, topics, file_index=None):
-        """Yield (file_indices, channel_ids, log_times, publish_times, datas) sorted by log time."""
+        """Yield lists (file indices, channel ids, log times, publish times, payloads).
+
+        One yield per group of time-overlapping chunks, sorted by log time.
+        """
         wanted = self._wanted(topics)
         handles = {}
         try:
@@ -554,26 +645,53 @@ class Bag:
         keys = self._keys
         new = BagMessage._make
         for files, cids, logs, pubs, datas in self._read_groups(topics, file_index):
-            names = [keys[(fi, cid)] for fi, cid in zip(files, cids)] if len(
-                self._bag_files) > 1 else [keys[(files[0], cid)] for cid in cids] if files else []
+            names = [keys[key] for key in zip(files, cids)]
             for (topic, type_name), data, log_time, pub_time in zip(names, datas, logs, pubs):
                 yield new((topic, type_name, data, log_time, pub_time))
 
     def read_topic(self, topic):
         """All messages of one topic at once (the fast path).
 
+        Chunks with a message index are read through it (vectorised with numpy); others are
+        walked record by record.
+
         Returns
         -------
         TopicData
             ``log_time`` and ``publish_time`` as int64 arrays [ns], ``data`` a list of the CDR
-            payloads (bytes), in log-time order.
+            payloads (bytes), in log-time order (ties: file order).
         """
+        wanted = self._wanted([topic])
         logs, pubs, datas = [], [], []
-        for _, _, g_logs, g_pubs, g_datas in self._read_groups([topic]):
-            logs.extend(g_logs)
-            pubs.extend(g_pubs)
-            datas.extend(g_datas)
-        return TopicData(np.array(logs, dtype=np.int64), np.array(pubs, dtype=np.int64), datas)
+        try:
+            for bf in self._bag_files:
+                cids = wanted[bf.index]
+                if not cids:
+                    continue
+                with open(bf.path, 'rb') as f:
+                    for ref in bf.chunks:
+                        if ref.channels and not (ref.channels & cids):
+                            continue
+                        if ref.index_offsets and all(c in ref.index_offsets or c not in
+                                                     ref.channels for c in cids):
+                            part = _indexed_messages(bf, ref, cids, f)
+                        else:
+                            c_l, c_p, c_d = [], [], []
+                            _walk_messages(bf.chunk_data(ref, f), cids, [], c_l, c_p, c_d)
+                            part = (np.array(c_l, dtype=np.int64),
+                                    np.array(c_p, dtype=np.int64), c_d)
+                        logs.append(part[0])
+                        pubs.append(part[1])
+                        datas.extend(part[2])
+        except OSError as exc:
+            raise BagError(f'cannot read {self.path}: {exc.strerror or exc}') from None
+        log = np.concatenate(logs) if logs else np.zeros(0, dtype=np.int64)
+        pub = np.concatenate(pubs) if pubs else np.zeros(0, dtype=np.int64)
+        if log.size > 1 and np.any(log[1:] < log[:-1]):
+            order = np.argsort(log, kind='stable')
+            log, pub = log[order], pub[order]
+            datas = [datas[i] for i in order.tolist()]
+        return TopicData(log, pub, datas)
 
     def raw(self, topic):
         """The CDR payloads (list of bytes) of one topic in log-time order."""
