@@ -123,11 +123,7 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
         else:
             notes.append(f'{channel}: topic {spec.topic} not recorded; channel absent')
     topics = sorted({spec.topic for spec in wanted.values()})
-    datas = {topic: [] for topic in topics}
-    log_times = {topic: [] for topic in topics}
-    for message in bag.messages(topics=topics):
-        datas[message.topic].append(message.data)
-        log_times[message.topic].append(message.log_time)
+    datas, log_times = _read_topics(bag, topics)
     series = {}
     for channel, spec in wanted.items():
         topic_data = datas[spec.topic]
@@ -139,7 +135,7 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
         type_name = bag.topics[spec.topic].type
         field = spec.field or _DEFAULT_FIELDS.get(type_name, 'data')
         stamps, values, _ = decode_field(topic_data, type_name, field, spec.topic)
-        logs = np.asarray(log_times[spec.topic], dtype=np.int64)
+        logs = log_times[spec.topic]
         if stamps is None or not np.any(stamps):
             stamps = logs
         if spec.unit:
@@ -172,3 +168,83 @@ def _sorted_unique(stamps, values):
     keep = np.ones(stamps.size, dtype=bool)
     keep[1:] = np.diff(stamps) > 0
     return stamps[keep], values[keep]
+
+
+def _read_topics(bag, topics):
+    """{topic: [CDR bytes]}, {topic: log times [ns] as int64 array}."""
+    datas, log_times = {}, {}
+    if hasattr(bag, 'read_topic'):
+        for topic in topics:
+            topic_data = bag.read_topic(topic)
+            datas[topic] = list(topic_data.data)
+            log_times[topic] = np.asarray(topic_data.log_time, dtype=np.int64)
+        return datas, log_times
+    logs = {topic: [] for topic in topics}
+    datas = {topic: [] for topic in topics}
+    for message in bag.messages(topics=topics):
+        datas[message.topic].append(message.data)
+        logs[message.topic].append(message.log_time)
+    return datas, {topic: np.asarray(v, dtype=np.int64) for topic, v in logs.items()}
+
+
+def write_bag(trace, directory, namespace=DEFAULT_NAMESPACE, start_ns=1_000_000_000,
+              topics=None, latency_ns=0, overwrite=False, joint='piston'):
+    """Write a Trace as the plant would publish it, one message per sample and topic.
+
+    Real CDR (``rclpy.serialization``), written with :class:`hydraulic_axis.bag.BagWriter`;
+    header stamps are the sample times, log times the stamps plus ``latency_ns``. For turning a
+    ``trace.csv`` into a bag (tests, benchmarks, replay of an offline simulation).
+
+    Parameters
+    ----------
+    trace : Trace
+    directory : str or Path
+        The bag directory to create.
+    topics : iterable of str, optional
+        Relative topic names to write (default: every topic the trace has data for:
+        joint_states, pressure_a, pressure_b, supply_pressure, flow_a, flow_b, valve_command).
+    """
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import FluidPressure, JointState
+    from std_msgs.msg import Float64
+
+    from hydraulic_axis.bag import BagWriter
+
+    available = {'joint_states': trace.has('x'), 'pressure_a': True, 'pressure_b': True,
+                 'supply_pressure': trace.has('p_s'), 'flow_a': trace.has('q_a'),
+                 'flow_b': trace.has('q_b'), 'valve_command': trace.has('valve')}
+    topics = [name for name, ok in available.items() if ok] if topics is None else list(topics)
+    types = {'joint_states': 'sensor_msgs/msg/JointState',
+             'pressure_a': 'sensor_msgs/msg/FluidPressure',
+             'pressure_b': 'sensor_msgs/msg/FluidPressure',
+             'supply_pressure': 'sensor_msgs/msg/FluidPressure',
+             'flow_a': 'std_msgs/msg/Float64', 'flow_b': 'std_msgs/msg/Float64',
+             'valve_command': 'std_msgs/msg/Float64'}
+    fluid = {'pressure_a': 'p_a', 'pressure_b': 'p_b', 'supply_pressure': 'p_s'}
+    floats = {'flow_a': 'q_a', 'flow_b': 'q_b', 'valve_command': 'valve'}
+    stamps = start_ns + np.round((trace.t - trace.t[0]) * 1e9).astype(np.int64)
+    columns = {name: values.tolist() for name, values in trace.signals.items()}
+    velocity = columns.get('v', [0.0] * trace.t.size)
+    ns = namespace.rstrip('/')
+    with BagWriter(directory, overwrite=overwrite) as writer:
+        for topic in topics:
+            writer.add_topic(f'{ns}/{topic}', types[topic])
+        js, fp, f64 = JointState(), FluidPressure(), Float64()
+        js.name = [joint]
+        for i, stamp in enumerate(stamps.tolist()):
+            sec, nanosec = divmod(stamp, 1_000_000_000)
+            for topic in topics:
+                if topic == 'joint_states':
+                    js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
+                    js.position = [columns['x'][i]]
+                    js.velocity = [velocity[i]]
+                    data = serialize_message(js)
+                elif topic in fluid:
+                    fp.header.stamp.sec, fp.header.stamp.nanosec = sec, nanosec
+                    fp.fluid_pressure = columns[fluid[topic]][i]
+                    data = serialize_message(fp)
+                else:
+                    f64.data = columns[floats[topic]][i]
+                    data = serialize_message(f64)
+                writer.write(f'{ns}/{topic}', data, stamp + latency_ns, stamp)
+    return directory

@@ -16,9 +16,11 @@ that they do not move with the sample rate):
 ``t_end`` (end stop)
     From the position (``end='position'``): the first time after ``t_open`` that ``x`` comes
     within max(0.2 mm, 0.1 % of the travel) of its largest value before ``t_close``, provided it
-    stays there until ``t_close``. From the pressure (``end='pressure'``): in
+    stays there until ``t_close`` and for at least 5 ms (slower than 0.04 m/s: at rest).
+    From the pressure (``end='pressure'``): in
     [t_open + 0.1 s, t_close], the first crossing of ``p_lo + 0.1 (p_hi - p_lo)``, ``p_lo`` the
-    median and ``p_hi`` the maximum of ``p_A`` there; needs ``p_hi - p_lo`` >= 20 bar. No end
+    median and ``p_hi`` the maximum of ``p_A`` there; needs ``p_hi - p_lo`` >= 20 bar and the
+    crossing at least 5 ms before ``t_close``. No end
     stop before ``t_close``: the stroke is taken to end at ``t_close`` and the end features are
     absent (NaN).
 
@@ -69,6 +71,7 @@ MOTION_END_FRACTION = 0.9
 SETTLE_S = 0.1
 END_RISE_FRACTION = 0.1
 END_MIN_SPAN = 20.0 * BAR
+MIN_REST_S = 5e-3
 
 
 @dataclasses.dataclass
@@ -187,7 +190,7 @@ def find_end_stop(trace, t_open, t_close, end='auto'):
         level = top - max(2e-4, 1e-3 * travel)
         t_end = _crossing(t, x, level, start_index=max(int(i0) - 1, 0))
         k = int(np.searchsorted(t, t_end))
-        if not math.isfinite(t_end) or t_end >= t_close or np.any(x[k:i1] < level):
+        if not math.isfinite(t_end) or t_end > t_close - MIN_REST_S or np.any(x[k:i1] < level):
             return math.nan, end
         return t_end, end
     p_a = trace['p_a']
@@ -199,7 +202,7 @@ def find_end_stop(trace, t_open, t_close, end='auto'):
     if p_hi - p_lo < END_MIN_SPAN:
         return math.nan, end
     t_end = _crossing(t, p_a, p_lo + END_RISE_FRACTION * (p_hi - p_lo), start_index=j0)
-    if not math.isfinite(t_end) or t_end >= t_close:
+    if not math.isfinite(t_end) or t_end > t_close - MIN_REST_S:
         return math.nan, end
     return t_end, end
 

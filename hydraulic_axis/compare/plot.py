@@ -39,7 +39,7 @@ def plot_report(report, path, dpi=110):
             for edge in (sim_ev.valve_open_s, sim_ev.valve_open_s + sim_ev.t_close
                          - sim_ev.t_open):
                 ax.axvline(edge, color='0.6', ls=':', lw=1)
-            if math.isfinite(sim_ev.t_end):
+            if math.isfinite(sim_ev.t_end) and row == 0:
                 ax.axvline(float(sim_ev.to_paper_time(sim_ev.t_end)), color='tab:green',
                            ls='--', lw=0.8, label='end stop (sim.)')
             ax.set_xlim(*xlim)

@@ -137,12 +137,14 @@ def _column_plan(header, path):
                 unit = '-'
             else:
                 raise UserError(f'{path}: line 1, column {col} ({cell.strip()!r}): no unit in '
-                                f'the header; write it like "{cell.strip()} [{_example(quantity)}]"')
+                                f'the header; write it like '
+                                f'"{cell.strip()} [{_example(quantity)}]"')
         unit = unit.replace('³', '^3')
         factor = UNITS[quantity].get(unit)
         if factor is None:
+            known = ', '.join(k for k in UNITS[quantity] if k)
             raise UserError(f'{path}: line 1, column {col} ({cell.strip()!r}): unit {unit!r} is '
-                            f'not a {quantity} unit; use one of {sorted(k for k in UNITS[quantity] if k)}')
+                            f'not a {quantity} unit; use one of {known}')
         if channel in plan:
             raise UserError(f'{path}: line 1, column {col} ({cell.strip()!r}): {channel} appears '
                             f'twice (also column {plan[channel][0] + 1})')
@@ -219,7 +221,8 @@ def read_csv(path) -> Trace:
     t = rows[:, t_col] * t_factor
     if not np.all(np.isfinite(t)):
         bad = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise UserError(f'{path}: line {lines[bad + 1][0]}, column {t_col + 1}: time is not finite')
+        raise UserError(f'{path}: line {lines[bad + 1][0]}, column {t_col + 1}: time is not '
+                        f'finite')
     steps = np.diff(t)
     if np.any(steps <= 0):
         bad = int(np.flatnonzero(steps <= 0)[0]) + 1
@@ -262,3 +265,14 @@ def load_trace(path, bag_signals=None) -> Trace:
     if path.suffix.lower() in ('.csv', '.txt', '.tsv'):
         return read_csv(path)
     raise UserError(f'{path}: not a trace (expected a .csv file, a bag directory or an .mcap)')
+
+
+def from_model(trace, source='simulation') -> Trace:
+    """A :class:`Trace` from :func:`hydraulic_axis.model.simulate`'s result (no file)."""
+    names = {'valve': 'u', 'x': 'x', 'v': 'v', 'p_a': 'p_a', 'p_b': 'p_b', 'q_a': 'q_a',
+             'q_b': 'q_b'}
+    signals = {ch: np.asarray(getattr(trace, attr), dtype=float) for ch, attr in names.items()}
+    params = getattr(trace, 'params', None)
+    if params is not None and getattr(getattr(params, 'supply', None), 'mode', '') == 'pump':
+        signals['p_s'] = np.asarray(trace.p_s, dtype=float)
+    return Trace(t=np.asarray(trace.t, dtype=float), signals=signals, source=source).check()
