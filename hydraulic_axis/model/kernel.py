@@ -104,7 +104,9 @@ def rhs(y, spool, stuck, direction, p, dy):
         acc = 0.0
     else:
         vel = v
-        friction = p[SIGMA] * v + direction * (p[F_C] + p[F_S] * math.exp(-abs(v) / p[C_S]))
+        r = abs(v) / p[C_S]
+        stribeck = p[F_S] * math.exp(-r) if r < 40.0 else 0.0
+        friction = p[SIGMA] * v + direction * (p[F_C] + stribeck)
         acc = (hydraulic_force(p_a, p_b, p) - friction) / p[MASS]
     area = p[AREA]
     alpha = p[ALPHA]
@@ -214,6 +216,18 @@ def advance(s, u, p, dt, n):
     k3 = np.empty(N_ODE)
     k4 = np.empty(N_ODE)
     tmp = np.empty(N_ODE)
+    if s[STUCK] != 0.0 and s[SPOOL] == u:
+        # at rest with the spool settled: if every derivative is exactly zero and the force
+        # cannot break the piston loose, the state is an exact equilibrium of the step
+        for i in range(N_ODE):
+            y[i] = s[i]
+        rhs(y, u, 1.0, s[DIRECTION], p, k1)
+        force = hydraulic_force(s[PA], s[PB], p)
+        breakaway = p[F_C] + p[F_S]
+        held = not ((force > breakaway and s[X] < p[STROKE]) or
+                    (force < -breakaway and s[X] > 0.0))
+        if held and k1[2] == 0.0 and k1[3] == 0.0 and k1[4] == 0.0:
+            return
     for _ in range(n):
         substep(s, u, p, h, y, k1, k2, k3, k4, tmp)
 

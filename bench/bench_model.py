@@ -1,0 +1,146 @@
+"""Model benchmark: cost of one 1 ms Plant.step, the offline 3 s experiment, numba start-up,
+and a solve_ivp solution of the same model at the same accuracy, side by side.
+
+Prints the figures and writes bench/results/model.json.
+"""
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hydraulic_axis.model import Plant, load_preset, simulate
+from hydraulic_axis.model.reference import solve_reference
+from hydraulic_axis.signals import ValveProgram
+
+HERE = Path(__file__).resolve().parent
+BAR = 1e5
+
+
+def best_of(fn, repeat=5):
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times), float(np.median(times))
+
+
+def step_cost(params, program, steps=3000, repeat=5):
+    plant = Plant(params)
+    commands = [program(i * plant.dt) for i in range(steps)]
+    plant.step(0.0)
+
+    def loop():
+        plant.reset()
+        step = plant.step
+        for u in commands:
+            step(u)
+    best, median = best_of(loop, repeat)
+    return best / steps * 1e6, median / steps * 1e6, plant.n_substeps
+
+
+def errors(t, x, p_a, p_b, ref, program):
+    keep = np.ones(len(t), bool)
+    for ti in [e for e, _ in program.edges()] + [e for e, _ in ref.end_stop_times]:
+        keep &= ~((t >= ti) & (t < ti + 0.010))
+    return {'position_m': float(np.max(np.abs(x - ref.x))),
+            'p_a_bar': float(np.max(np.abs(p_a - ref.p_a)[keep]) / BAR),
+            'p_b_bar': float(np.max(np.abs(p_b - ref.p_b)[keep]) / BAR)}
+
+
+def startup(cache_dir):
+    code = ('import time; t0 = time.perf_counter(); '
+            'from hydraulic_axis.model import Plant, load_preset; '
+            'p = Plant(load_preset()); p.step(1.0); '
+            'print(time.perf_counter() - t0)')
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    start = time.perf_counter()
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                         check=True)
+    return float(out.stdout.strip()), time.perf_counter() - start
+
+
+def main() -> int:
+    params = load_preset('paper_rig')
+    program = ValveProgram()
+    duration = 3.0
+    with tempfile.TemporaryDirectory() as cache:
+        cold_in, cold_total = startup(cache)
+        warm_in, warm_total = startup(cache)
+    simulate(params, program, duration)
+    best, median = best_of(lambda: simulate(params, program, duration))
+    trace = simulate(params, program, duration)
+    step_best, step_median, n_sub = step_cost(params, program)
+    busy = ValveProgram(start_delay=0.0, on_time=0.25, pause=0.0, repetitions=12,
+                        direction='alternate')
+    busy_best, busy_median, _ = step_cost(params, busy)
+
+    tight_start = time.perf_counter()
+    ref = solve_reference(params, program.edges(), duration, trace.t, rtol=1e-9)
+    tight_time = time.perf_counter() - tight_start
+    plant_err = errors(trace.t, trace.x, trace.p_a, trace.p_b, ref, program)
+
+    # loosen solve_ivp until it is no more accurate than the plant; its cost at that accuracy
+    ivp = None
+    for rtol in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3):
+        start = time.perf_counter()
+        sol = solve_reference(params, program.edges(), duration, trace.t, rtol=rtol)
+        elapsed = time.perf_counter() - start
+        err = errors(trace.t, sol.x, sol.p_a, sol.p_b, ref, program)
+        as_good = all(err[key] <= max(plant_err[key], 1e-12) for key in err)
+        if as_good or ivp is None:
+            ivp = {'rtol': rtol, 'time_s': elapsed, 'errors': err, 'rhs_evaluations': sol.n_rhs}
+        if not as_good:
+            break
+    result = {
+        'machine': {'processor': platform.processor() or platform.machine(),
+                    'platform': platform.platform(), 'cpus': os.cpu_count()},
+        'date': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
+        'plant_step_us': {'best': step_best, 'median': step_median, 'substeps': n_sub,
+                          'target': 20.0,
+                          'note': 'mean over the paper experiment (valve-closed rest steps '
+                                  'are exact equilibria and skip the substeps)'},
+        'plant_step_us_always_moving': {'best': busy_best, 'median': busy_median,
+                                        'note': 'valve alternating +-1 every 0.25 s, every '
+                                                'step integrates all substeps'},
+        'offline_experiment': {'duration_s': duration, 'wall_s_best': best,
+                               'wall_s_median': median, 'real_time_factor': duration / best,
+                               'target_real_time_factor': 50.0},
+        'startup_import_and_first_step_s': {'cold_numba_compile': cold_in,
+                                            'warm_cached': warm_in,
+                                            'cold_process_total': cold_total,
+                                            'warm_process_total': warm_total},
+        'accuracy_vs_radau_rtol_1e-9': plant_err,
+        'reference_radau_rtol_1e-9_s': tight_time,
+        'solve_ivp_same_accuracy': ivp,
+        'ratio_solve_ivp_over_plant_offline': ivp['time_s'] / best,
+    }
+    (HERE / 'results').mkdir(exist_ok=True)
+    (HERE / 'results' / 'model.json').write_text(json.dumps(result, indent=2) + '\n')
+    print(f'Plant.step (1 ms, {n_sub} RK4 substeps, from Python): {step_best:.2f} us best, '
+          f'{step_median:.2f} us median (target <= 20 us), mean over the paper experiment')
+    print(f'Plant.step while always moving (valve +-1 every 0.25 s): {busy_best:.2f} us best, '
+          f'{busy_median:.2f} us median')
+    print(f'offline 3 s experiment (compiled loop): {best * 1e3:.2f} ms -> '
+          f'{duration / best:.0f}x real time (target >= 50x)')
+    print(f'start-up, import + first step: cold (numba compiles) {cold_in:.2f} s, '
+          f'warm (cache) {warm_in:.2f} s')
+    print(f'accuracy vs Radau rtol 1e-9: position {plant_err["position_m"] * 1e3:.4f} mm, '
+          f'p_a {plant_err["p_a_bar"]:.3f} bar, p_b {plant_err["p_b_bar"]:.3f} bar '
+          '(outside 10 ms after switches/impact)')
+    print(f'solve_ivp Radau at the same accuracy (rtol {ivp["rtol"]:g}): '
+          f'{ivp["time_s"]:.3f} s, {ivp["rhs_evaluations"]} rhs calls -> '
+          f'{ivp["time_s"] / best:.0f}x the compiled plant; Radau rtol 1e-9: {tight_time:.2f} s')
+    print(f'wrote {HERE / "results" / "model.json"}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
