@@ -392,3 +392,48 @@ def test_write_errors(tmp_path):
     writer.close()
     with pytest.raises(BagError, match='closed'):
         writer.write('/x', b'', T0, T0)
+
+
+FULL_DISK_SCRIPT = r'''
+import resource, signal, sys
+import hydraulic_axis
+from hydraulic_axis.bag import BagError, BagWriter
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)     # exceeding the limit: EFBIG, no signal
+w = BagWriter(sys.argv[1], chunk_size=4096, compression='none')
+w.add_topic('/x', 'std_msgs/msg/Float64', '')
+resource.setrlimit(resource.RLIMIT_FSIZE, (60000, 60000))
+k = 0
+try:
+    while k < 10**6:
+        w.write('/x', b'\0\1\0\0' + bytes(8), 10**18 + k, 10**18 + k)
+        k += 1
+except BagError as exc:
+    print('write', exc.errno, exc)
+try:
+    w.write('/x', b'\0\1\0\0' + bytes(8), 0, 0)
+except BagError as exc:
+    print('again', exc.errno, exc)
+try:
+    w.close()
+except BagError as exc:
+    print('close', exc)
+print('done', k)
+'''
+
+
+def test_file_size_limit_is_a_clear_bag_error(tmp_path):
+    # RLIMIT_FSIZE makes the kernel refuse the writes (EFBIG), as a full disk would (ENOSPC)
+    proc = subprocess.run([sys.executable, '-c', FULL_DISK_SCRIPT, str(tmp_path / 'full')],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    path = str(tmp_path / 'full' / 'full_0.mcap')
+    assert lines[0].startswith('write 27 cannot write ' + path)
+    assert lines[1].startswith('again 27 cannot write ' + path)
+    assert lines[2].startswith('close cannot write ' + path)
+    assert lines[3].startswith('done ') and 1000 < int(lines[3].split()[1]) < 10**6
+    assert os.listdir(tmp_path / 'full') == ['full_0.mcap']   # unfinished: no metadata.yaml
+    from hydraulic_axis.bag import open_bag
+    bag = open_bag(tmp_path / 'full')
+    written = int(lines[3].split()[1])
+    assert not bag.complete and written - 200 <= bag.message_count <= written

@@ -277,6 +277,9 @@ class BagWriter:
     def close(self):
         """Finish the file (summary section) and write ``metadata.yaml`` (idempotent).
 
+        After a write error (e.g. disk full) the file is left unfinished and no metadata.yaml
+        is written; :func:`hydraulic_axis.bag.reindex.reindex` recovers its complete chunks.
+
         Raises
         ------
         BagError
@@ -291,11 +294,14 @@ class BagWriter:
                 self._finish_file()
             except BagError as exc:
                 error = error or exc
-            try:
-                write_metadata(self.directory, self.metadata())
-            except BagError as exc:
-                error = error or exc
+            if error is None:
+                try:
+                    write_metadata(self.directory, self.metadata())
+                except BagError as exc:
+                    error = exc
             if error is not None:
+                # the last file is unfinished: no metadata.yaml that would contradict it
+                # (``hydraulic-axis reindex`` repairs the bag)
                 raise error
 
     def metadata(self):
@@ -323,10 +329,12 @@ class BagWriter:
         if self._closed:
             raise BagError(f'bag {self.directory} is closed')
         if self._failed is not None:
-            raise BagError(str(self._failed))
+            err = BagError(str(self._failed))
+            err.errno = self._failed.errno
+            raise err
 
     def _fail(self, exc):
-        self._failed = _oserror(self._files[-1]['path'] if self._files else self.directory, exc)
+        self._failed = _oserror(self.files[-1] if self._files else self.directory, exc)
         raise self._failed
 
     def _reset_chunk(self):
@@ -395,7 +403,7 @@ class BagWriter:
                 stream.flush()
                 os.fsync(stream.fileno())
         except OSError as exc:
-            self._failed = self._failed or _oserror(self._files[-1]['path'], exc)
+            self._failed = self._failed or _oserror(self.files[-1], exc)
             raise self._failed from None
         finally:
             self._reset_chunk()
