@@ -20,6 +20,7 @@ from hydraulic_axis.errors import UserError
 
 FIELD_RE = re.compile(r'^([A-Za-z_][A-Za-z0-9_.]*)(?:\[(-?\d+|[A-Za-z_][\w\-]*)\])?$')
 
+MAX_TEMPLATES = 8
 _HEADER_TYPES = ('sensor_msgs/msg/JointState', 'sensor_msgs/msg/FluidPressure')
 
 
@@ -186,6 +187,28 @@ def _slow(datas, type_name, field, topic):
     return (stamps if has_header else None), values
 
 
+def _decode_block(block, type_name, field, values, stamps, rows):
+    """Decode the rows of ``block`` laid out like its first row; mask of the rows done.
+
+    None when the first row cannot be laid out (unknown type or field, not LE plain CDR).
+    """
+    template = block[0].tobytes()
+    try:
+        stamp_off, value_off, fixed = _layout(template, type_name, field)
+    except _Layout:
+        return None
+    ok = np.ones(block.shape[0], dtype=bool)
+    for a, b in fixed:
+        ok &= np.all(block[:, a:b] == block[0, a:b], axis=1)
+    good, sub = rows[ok], block[ok]
+    values[good] = np.ascontiguousarray(sub[:, value_off:value_off + 8]).view('<f8')[:, 0]
+    if stamp_off is not None:
+        sec = np.ascontiguousarray(sub[:, stamp_off:stamp_off + 4]).view('<i4')[:, 0]
+        nsec = np.ascontiguousarray(sub[:, stamp_off + 4:stamp_off + 8]).view('<u4')[:, 0]
+        stamps[good] = sec.astype(np.int64) * 1_000_000_000 + nsec
+    return ok
+
+
 def decode_field(datas, type_name, field, topic=''):
     """Decode one numeric field (and the header stamp, where there is one) from CDR payloads.
 
@@ -222,26 +245,18 @@ def decode_field(datas, type_name, field, topic=''):
     slow_rows = []
     for length in np.unique(lengths):
         rows = np.flatnonzero(lengths == length)
-        template = datas[rows[0]]
-        try:
-            stamp_off, value_off, fixed = _layout(template, type_name, field)
-        except _Layout:
-            slow_rows.extend(rows.tolist())
-            continue
         block = np.frombuffer(b''.join([datas[i] for i in rows]), dtype=np.uint8).reshape(
             rows.size, int(length))
-        ok = np.ones(rows.size, dtype=bool)
-        tmpl = np.frombuffer(template, dtype=np.uint8)
-        for a, b in fixed:
-            ok &= np.all(block[:, a:b] == tmpl[a:b], axis=1)
-        good = rows[ok]
-        block = block[ok]
-        values[good] = np.ascontiguousarray(block[:, value_off:value_off + 8]).view('<f8')[:, 0]
-        if stamp_off is not None:
-            sec = np.ascontiguousarray(block[:, stamp_off:stamp_off + 4]).view('<i4')[:, 0]
-            nsec = np.ascontiguousarray(block[:, stamp_off + 4:stamp_off + 8]).view('<u4')[:, 0]
-            stamps[good] = sec.astype(np.int64) * 1_000_000_000 + nsec
-        slow_rows.extend(rows[~ok].tolist())
+        for _ in range(MAX_TEMPLATES):
+            if rows.size == 0:
+                break
+            ok = _decode_block(block, type_name, field, values, stamps, rows)
+            if ok is None:
+                slow_rows.append(int(rows[0]))
+                rows, block = rows[1:], block[1:]
+            else:
+                rows, block = rows[~ok], block[~ok]
+        slow_rows.extend(rows.tolist())
     if slow_rows:
         slow_rows.sort()
         slow_stamps, slow_values = _slow([datas[i] for i in slow_rows], type_name, field, topic)
