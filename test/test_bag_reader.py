@@ -3,6 +3,7 @@
 import os
 import shutil
 
+import numpy as np
 import pytest
 
 import hydraulic_axis  # noqa: F401
@@ -63,6 +64,17 @@ def test_topic_selection_and_fast_path(tmp_path):
     assert data.publish_time.tolist() == [m[3] for m in want]
     with pytest.raises(BagError, match='no topic /nope'):
         bag.read_topic('/nope')
+    assert_read_topics_match(bag)
+
+
+def assert_read_topics_match(bag):
+    """read_topics (indexed or walked) gives what messages() gives, topic by topic."""
+    every = bag.read_topics(list(bag.topics))
+    for topic in bag.topics:
+        want = [(m.data, m.log_time, m.publish_time) for m in bag.messages(topics=[topic])]
+        data = every[topic]
+        assert list(zip(data.data, data.log_time.tolist(), data.publish_time.tolist())) == want
+        assert data.log_time.dtype == np.int64
 
 
 def test_messages_come_in_log_time_order(tmp_path):
@@ -80,6 +92,7 @@ def test_messages_come_in_log_time_order(tmp_path):
     writer.close()
     result = got(open_bag(tmp_path / 'b'))
     assert result == sorted(written, key=lambda m: m[2])   # stable: ties keep file order
+    assert_read_topics_match(open_bag(tmp_path / 'b'))
 
 
 def test_split_bag_reads_as_one(tmp_path):
@@ -90,6 +103,7 @@ def test_split_bag_reads_as_one(tmp_path):
     assert bag.complete and bag.message_count == len(messages)
     assert got(bag) == stored(messages)
     assert sum(bf.message_count for bf in bag.bag_files) == len(messages)
+    assert_read_topics_match(bag)
     assert got(bag, file_index=1) == stored(messages)[
         bag.bag_files[0].message_count:
         bag.bag_files[0].message_count + bag.bag_files[1].message_count]
@@ -123,6 +137,7 @@ def test_truncated_file_recovers_every_complete_chunk(tmp_path, fraction):
     assert result == stored(messages)[:len(expected)]
     assert [(d, t) for _, d, t, _ in result] == expected
     assert bag.topics['/clock'].count == sum(1 for m in result if m[0] == '/clock')
+    assert_read_topics_match(bag)
     assert len(bag.notes) == 1 and 'unfinished' in bag.notes[0]
     assert f'recovered {len(expected)} messages' in bag.notes[0]
     if fraction < 0.9:

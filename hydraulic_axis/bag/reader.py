@@ -352,24 +352,13 @@ def _gather_u64(arr, positions):
     return np.ascontiguousarray(arr[idx]).view('<u8').ravel()
 
 
-def _indexed_messages(bf, ref, cids, f):
-    """(log times, publish times, payloads) of channels ``cids`` in one indexed chunk."""
-    data = bf.chunk_data(ref, f)
-    offsets = []
-    for cid in cids:
-        at = ref.index_offsets.get(cid)
-        if at is None:
-            continue
-        f.seek(at)
-        head = f.read(15)
-        op, length = _RECORD.unpack_from(head, 0)
-        (nbytes,) = _U32.unpack_from(head, 11)
-        pairs = np.frombuffer(f.read(nbytes), dtype='<u8')
-        offsets.append(pairs[1::2])
-    if not offsets:
-        empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, []
-    pos = np.sort(np.concatenate(offsets)).astype(np.int64)
+def _indexed_messages(data, ref, cid, f):
+    """(log times, publish times, payloads) of channel ``cid`` in one indexed chunk."""
+    f.seek(ref.index_offsets[cid])
+    head = f.read(15)
+    (nbytes,) = _U32.unpack_from(head, 11)
+    pairs = np.frombuffer(f.read(nbytes), dtype='<u8')
+    pos = np.sort(pairs[1::2]).astype(np.int64)
     arr = np.frombuffer(data, dtype=np.uint8)
     lengths = _gather_u64(arr, pos + 1).astype(np.int64)
     log = _gather_u64(arr, pos + 9 + 6).astype(np.int64)
@@ -650,10 +639,7 @@ class Bag:
                 yield new((topic, type_name, data, log_time, pub_time))
 
     def read_topic(self, topic):
-        """All messages of one topic at once (the fast path).
-
-        Chunks with a message index are read through it (vectorised with numpy); others are
-        walked record by record.
+        """All messages of one topic at once (the fast path); see :meth:`read_topics`.
 
         Returns
         -------
@@ -661,8 +647,24 @@ class Bag:
             ``log_time`` and ``publish_time`` as int64 arrays [ns], ``data`` a list of the CDR
             payloads (bytes), in log-time order (ties: file order).
         """
-        wanted = self._wanted([topic])
-        logs, pubs, datas = [], [], []
+        return self.read_topics([topic])[topic]
+
+    def read_topics(self, topics):
+        """Several topics in one pass over the chunks (each chunk decompressed once).
+
+        Chunks with a message index are read through it (vectorised with numpy); others are
+        walked record by record.
+
+        Returns
+        -------
+        dict
+            topic -> :class:`TopicData` (log-time order, ties in file order).
+        """
+        if isinstance(topics, str):
+            topics = [topics]
+        topics = list(dict.fromkeys(topics))
+        wanted = self._wanted(topics)
+        parts = {t: ([], [], []) for t in topics}
         try:
             for bf in self._bag_files:
                 cids = wanted[bf.index]
@@ -670,28 +672,45 @@ class Bag:
                     continue
                 with open(bf.path, 'rb') as f:
                     for ref in bf.chunks:
-                        if ref.channels and not (ref.channels & cids):
+                        relevant = (cids & ref.channels) if ref.channels else cids
+                        if not relevant:
                             continue
-                        if ref.index_offsets and all(c in ref.index_offsets or c not in
-                                                     ref.channels for c in cids):
-                            part = _indexed_messages(bf, ref, cids, f)
-                        else:
-                            c_l, c_p, c_d = [], [], []
-                            _walk_messages(bf.chunk_data(ref, f), cids, [], c_l, c_p, c_d)
-                            part = (np.array(c_l, dtype=np.int64),
-                                    np.array(c_p, dtype=np.int64), c_d)
-                        logs.append(part[0])
-                        pubs.append(part[1])
-                        datas.extend(part[2])
+                        data = bf.chunk_data(ref, f)
+                        if ref.index_offsets and all(c in ref.index_offsets for c in relevant):
+                            for cid in sorted(relevant):
+                                log, pub, datas = _indexed_messages(data, ref, cid, f)
+                                self._add_part(parts, bf.index, cid, log, pub, datas)
+                            continue
+                        c_c, c_l, c_p, c_d = [], [], [], []
+                        _walk_messages(data, relevant, c_c, c_l, c_p, c_d)
+                        chan = np.array(c_c, dtype=np.int64)
+                        log = np.array(c_l, dtype=np.int64)
+                        pub = np.array(c_p, dtype=np.int64)
+                        for cid in sorted(relevant):
+                            if len(relevant) == 1:
+                                self._add_part(parts, bf.index, cid, log, pub, c_d)
+                                continue
+                            sel = np.flatnonzero(chan == cid)
+                            self._add_part(parts, bf.index, cid, log[sel], pub[sel],
+                                           [c_d[i] for i in sel.tolist()])
         except OSError as exc:
             raise BagError(f'cannot read {self.path}: {exc.strerror or exc}') from None
-        log = np.concatenate(logs) if logs else np.zeros(0, dtype=np.int64)
-        pub = np.concatenate(pubs) if pubs else np.zeros(0, dtype=np.int64)
-        if log.size > 1 and np.any(log[1:] < log[:-1]):
-            order = np.argsort(log, kind='stable')
-            log, pub = log[order], pub[order]
-            datas = [datas[i] for i in order.tolist()]
-        return TopicData(log, pub, datas)
+        out = {}
+        for topic, (logs, pubs, datas) in parts.items():
+            log = np.concatenate(logs) if logs else np.zeros(0, dtype=np.int64)
+            pub = np.concatenate(pubs) if pubs else np.zeros(0, dtype=np.int64)
+            if log.size > 1 and np.any(log[1:] < log[:-1]):
+                order = np.argsort(log, kind='stable')
+                log, pub = log[order], pub[order]
+                datas = [datas[i] for i in order.tolist()]
+            out[topic] = TopicData(log, pub, datas)
+        return out
+
+    def _add_part(self, parts, file_index, cid, log, pub, datas):
+        logs, pubs, all_datas = parts[self._keys[(file_index, cid)][0]]
+        logs.append(log)
+        pubs.append(pub)
+        all_datas.extend(datas)
 
     def raw(self, topic):
         """The CDR payloads (list of bytes) of one topic in log-time order."""
