@@ -6,9 +6,9 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
+import yaml
 
 from hydraulic_axis.bag import BagWriter
 from hydraulic_axis.compare.measurements import default_path
