@@ -202,6 +202,32 @@ def test_metadata_matches_file(tmp_path):
         assert meta['offered_qos_profiles'][0]['deadline'] == {'sec': 0, 'nsec': 0}
 
 
+def test_rosbag2_metadata_record_is_complete(tmp_path):
+    messages = sample_messages(600)
+    write_bag(tmp_path / 'rec', messages, max_bag_size=30_000)
+    with open(tmp_path / 'rec' / 'metadata.yaml') as f:
+        final = yaml.safe_load(f)['rosbag2_bagfile_information']
+    assert len(final['files']) >= 2
+    for i, entry in enumerate(final['files']):
+        with open(tmp_path / 'rec' / entry['path'], 'rb') as f:
+            reader = make_reader(f)
+            records = [m for m in reader.iter_metadata() if m.name == 'rosbag2']
+            stats = reader.get_summary().statistics
+        assert len(records) == 1 and list(records[0].metadata) == ['serialized_metadata']
+        info = yaml.safe_load(records[0].metadata['serialized_metadata'])[
+            'rosbag2_bagfile_information']
+        assert list(info) == ['version', 'storage_identifier', 'duration', 'starting_time',
+                              'message_count', 'topics_with_message_count',
+                              'compression_format', 'compression_mode', 'relative_file_paths',
+                              'files', 'custom_data', 'ros_distro']
+        assert info['version'] == 9 and info['ros_distro'] == 'jazzy'
+        assert info['files'] == final['files'][:i + 1]
+        assert info['files'][-1]['message_count'] == stats.message_count
+        assert [t['topic_metadata'] for t in info['topics_with_message_count']] == [
+            t['topic_metadata'] for t in final['topics_with_message_count']]
+    assert info == final
+
+
 def test_qos_yaml_round_trip_and_infinite_durations():
     from rclpy.duration import Duration
     from hydraulic_axis.bag import qos_profiles_from_yaml
@@ -242,13 +268,15 @@ def test_chunks_bounded_by_size(tmp_path):
 def test_flush_if_due_closes_a_quiet_chunk(tmp_path):
     import time
     qos = qos_profiles_to_yaml([QoSProfile(depth=10)])
-    writer = BagWriter(tmp_path / 'b', chunk_interval=0.05)
+    writer = BagWriter(tmp_path / 'b', chunk_interval=0.2)
     writer.add_topic('/x', 'std_msgs/msg/Float64', qos)
     writer.write('/x', serialize_message(Float64(data=1.0)), T0, T0)
-    assert not writer.flush_if_due() or True
-    time.sleep(0.06)
     path = writer.files[0]
-    writer.flush_if_due()
+    with open(path, 'rb') as f:
+        assert not any(isinstance(r, Message) for r in _records_until_eof(f))
+    time.sleep(0.25)
+    assert writer.flush_if_due()
+    assert not writer.flush_if_due()    # nothing open any more
     with open(path, 'rb') as f:
         records = list(_records_until_eof(f))
     assert sum(isinstance(r, Message) for r in records) == 1
@@ -318,7 +346,10 @@ def test_split_by_size(tmp_path):
         assert entry['duration']['nanoseconds'] == (stats.message_end_time
                                                     - stats.message_start_time)
         assert len(summary.channels) == 4 and len(summary.schemas) == 4
-        assert os.path.getsize(path) < 40_000 + 12_000
+        # split at the first chunk boundary past max_bag_size (chunks <= max_bag_size / 4);
+        # the summary and the rosbag2 metadata record come on top
+        last = max(ci.chunk_start_offset + ci.chunk_length for ci in summary.chunk_indexes)
+        assert last < 40_000 + 10_000
         total += stats.message_count
     assert total == info['message_count'] == len(messages)
     assert sum(t['message_count'] for t in info['topics_with_message_count']) == total

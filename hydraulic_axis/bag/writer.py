@@ -8,7 +8,8 @@ import time
 from mcap.writer import CompressionType, IndexType, Writer
 
 from hydraulic_axis.bag.errors import BagError
-from hydraulic_axis.bag.metadata import METADATA_FILE, build_metadata, write_metadata
+from hydraulic_axis.bag.metadata import (METADATA_FILE, build_metadata, dump_metadata,
+                                         write_metadata)
 from hydraulic_axis.bag.msgdef import message_definition, split_type_name
 from hydraulic_axis.bag.qosyaml import load_profiles
 
@@ -399,6 +400,11 @@ class BagWriter:
             return
         try:
             if self._failed is None:
+                self._mcap.flush()
+                # rosbag2's own record (read by `ros2 bag info/play FILE.mcap`): the complete
+                # metadata of the bag so far, this file included
+                self._mcap.add_metadata(
+                    'rosbag2', {'serialized_metadata': dump_metadata(self.metadata())})
                 self._mcap.finish()
                 stream.flush()
                 os.fsync(stream.fileno())
