@@ -20,12 +20,13 @@ import re
 import signal
 
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -96,9 +97,9 @@ class RecorderNode(Node):
                       'bag directory to create (files <name>_<index>.mcap and metadata.yaml '
                       'inside); an existing bag is refused unless overwrite is true')
         self._declare('overwrite', False, 'replace an existing bag in output')
-        self._declare('topics', [], 'topics to record (relative names resolve in the node '
+        self._declare('topics', Parameter.Type.STRING_ARRAY, 'topics to record (relative names resolve in the node '
                       'namespace); empty: every topic in the namespace plus /clock',
-                      type_=ParameterType.PARAMETER_STRING_ARRAY)
+                      )
         self._declare('exclude', '', 'regular expression; topics it matches (re.search on the '
                       'full name) are not recorded; empty: none excluded')
         self._declare('compression', 'zstd', 'chunk compression: zstd, lz4 or none')
@@ -118,8 +119,12 @@ class RecorderNode(Node):
                       'publishers [s] (steady clock)', float_range=(0.01, 60.0))
         self._declare('start_paused', False, 'start paused (call ~/resume to record)')
 
+        try:
+            explicit = list(self.get_parameter('topics').value)
+        except ParameterUninitializedException:
+            explicit = []
         p = {name: self.get_parameter(name).value for name in (
-            'output', 'overwrite', 'topics', 'exclude', 'compression', 'chunk_size',
+            'output', 'overwrite', 'exclude', 'compression', 'chunk_size',
             'chunk_interval', 'max_bag_size', 'max_bag_duration', 'queue_depth',
             'drain_period', 'discovery_period', 'start_paused')}
         if p['compression'] not in COMPRESSIONS:
@@ -130,7 +135,7 @@ class RecorderNode(Node):
         except re.error as exc:
             raise UserError(f'exclude: not a valid regular expression ({exc}): '
                             f'{p["exclude"]!r}') from None
-        self._explicit = [self.resolve_topic_name(t) for t in p['topics'] if t]
+        self._explicit = [self.resolve_topic_name(t) for t in explicit if t]
         self._depth = p['queue_depth']
         self._paused = p['start_paused']
         self.output = os.path.abspath(p['output'])
@@ -148,6 +153,7 @@ class RecorderNode(Node):
         self._subs = {}
         self._types = {}
         self._offered = {}
+        self._last_log = {}
         self.counts = {}
         self._skipped = set()
         self._group = _NeverExecutorGroup()
@@ -167,11 +173,8 @@ class RecorderNode(Node):
             + (', paused' if self._paused else '') + ')')
         self.discover()
 
-    def _declare(self, name, default, description, type_=None, int_range=None,
-                 float_range=None):
+    def _declare(self, name, default, description, int_range=None, float_range=None):
         descriptor = ParameterDescriptor(description=description, read_only=True)
-        if type_ is not None:
-            descriptor.type = type_
         if int_range is not None:
             descriptor.integer_range = [IntegerRange(
                 from_value=int_range[0], to_value=int_range[1], step=0)]
@@ -261,6 +264,12 @@ class RecorderNode(Node):
                                f'{qos.reliability.name.lower()}, {qos.durability.name.lower()}')
 
     def _time_offset(self):
+        """Node clock minus system clock [ns]: moves reception times onto sim time.
+
+        Under ``use_sim_time`` the log time is the reception time shifted by this offset
+        (measured at each drain), kept non-decreasing per topic, so that messages are not all
+        stamped with the time of the drain that took them.
+        """
         if not self._use_sim_time:
             return 0
         return self.get_clock().now().nanoseconds - self._system_clock.now().nanoseconds
@@ -281,6 +290,8 @@ class RecorderNode(Node):
         handle = sub.handle
         msg_type = sub.msg_type
         write = self._writer.write
+        sim = self._use_sim_time
+        last = self._last_log.get(topic, 0)
         n = 0
         try:
             with handle:
@@ -291,13 +302,18 @@ class RecorderNode(Node):
                     if self._paused:
                         continue
                     data, info = taken
-                    write(topic, data, info['received_timestamp'] + offset,
-                          info['source_timestamp'])
+                    log_time = info['received_timestamp'] + offset
+                    if sim:
+                        if log_time < last:
+                            log_time = last
+                        last = log_time
+                    write(topic, data, log_time, info['source_timestamp'])
                     n += 1
         except (BagError, OSError) as exc:
             self.counts[topic] += n
             self._fail(exc)
         self.counts[topic] += n
+        self._last_log[topic] = last
 
     def _fail(self, exc):
         self._closed = True

@@ -1,0 +1,239 @@
+"""hydraulic-axis replay: a bag published again over DDS into real subscribers."""
+
+import importlib.util
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
+from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
+
+ROOT = Path(__file__).resolve().parents[1]
+NS = '/hydraulic_axis'
+_spec = importlib.util.spec_from_file_location('load_publisher',
+                                               ROOT / 'bench' / 'load_publisher.py')
+load_publisher = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(load_publisher)
+
+TOPICS = [(f'{NS}/{name}', type_name) for name, type_name in load_publisher.PLANT_TOPICS[:3]]
+TOPICS.append((f'{NS}/{load_publisher.PLANT_TOPICS[4][0]}', 'std_msgs/msg/Float64'))
+STEPS = 1200
+T0 = 1_700_000_000_000_000_000
+
+
+def log_time(i):
+    """Bag time of step i [ns]: 1 kHz with a 60 ms pause after step 600."""
+    return T0 + i * 1_000_000 + (60_000_000 if i > 600 else 0)
+
+
+@pytest.fixture(scope='module')
+def bag(tmp_path_factory):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
+
+    path = tmp_path_factory.mktemp('replay') / 'source'
+    reliable = qos_profiles_to_yaml([QoSProfile(depth=10)])
+    best_effort = qos_profiles_to_yaml([QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)])
+    with BagWriter(path, chunk_interval=0.2) as writer:
+        for k, (topic, type_name) in enumerate(TOPICS):
+            writer.add_topic(topic, type_name, best_effort if k == 3 else reliable)
+        for i in range(STEPS):
+            for k, (topic, type_name) in enumerate(TOPICS):
+                data = serialize_message(load_publisher.make_message(type_name, k, i))
+                t = log_time(i) + k * 20_000
+                writer.write(topic, data, t, t - 5_000)
+    return path
+
+
+def replay(env, bag_path, *args):
+    return subprocess.Popen([sys.executable, '-m', 'hydraulic_axis.cli', 'replay',
+                             str(bag_path), *map(str, args)], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+class Listener:
+    """Raw subscriptions in this process; keeps (topic, data, received_timestamp)."""
+
+    def __init__(self, topics, clock=False):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node('listener', context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.received = []
+        self.clock = []
+        qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
+        reliable = QoSProfile(depth=5000)
+        for topic, type_name in topics:
+            msg_class = getattr(__import__(type_name.split('/')[0] + '.msg',
+                                           fromlist=['msg']), type_name.split('/')[2])
+            self.node.create_subscription(
+                msg_class, topic,
+                lambda data, info, topic=topic: self.received.append(
+                    (topic, data, info['received_timestamp'])),
+                qos if topic == TOPICS[3][0] else reliable, raw=True)
+        if clock:
+            from rosgraph_msgs.msg import Clock
+            self.node.create_subscription(
+                Clock, '/clock', lambda m: self.clock.append(
+                    m.clock.sec * 10**9 + m.clock.nanosec), qos)
+
+    def spin_while(self, proc, timeout=60):
+        deadline = time.monotonic() + timeout
+        while proc.poll() is None and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            self.executor.spin_once(timeout_sec=0.02)
+        out, err = proc.communicate(timeout=10)
+        return proc.returncode, out, err
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def test_same_messages_same_order_recorded_timing(bag):
+    source = list(open_bag(bag).messages())
+    with isolated_domain() as env:
+        listener = Listener(TOPICS)
+        try:
+            proc = replay(env, bag, '--wait-subscribers', 15)
+            code, out, err = listener.spin_while(proc)
+        finally:
+            listener.close()
+    assert code == 0, err
+    assert f'replayed {len(source)} messages' in out
+    got = listener.received
+    for topic, _ in TOPICS:
+        sent = [m.data for m in source if m.topic == topic]
+        received = [d for t, d, _ in got if t == topic]
+        if topic != TOPICS[3][0]:
+            assert received == sent
+        else:  # recorded best effort, so replayed best effort: in order, nearly all
+            position = {d: i for i, d in enumerate(sent)}
+            assert np.all(np.diff([position[d] for d in received]) > 0)
+            assert len(received) >= 0.9 * len(sent)
+    index = {(m.topic, m.data): m.log_time for m in source}
+    got.sort(key=lambda r: r[2])
+    bag_times = np.array([index[(t, d)] for t, d, _ in got], dtype=np.int64)
+    arrival = np.array([r for _, _, r in got], dtype=np.int64)
+    lag = (arrival - arrival[0]) - (bag_times - bag_times[0])
+    error = np.abs(lag - np.median(lag)) * 1e-9
+    assert np.median(error) < 0.002
+    assert np.percentile(error, 95) < 0.005
+    # arrival order is bag order wherever the bag times are more than 5 ms apart
+    assert np.all(np.maximum.accumulate(bag_times) - bag_times < 5_000_000)
+
+
+def test_rate_topics_remap_clock_and_qos(bag):
+    from rclpy.qos import ReliabilityPolicy
+
+    joint, pressure, flow = TOPICS[0][0], TOPICS[1][0], TOPICS[3][0]
+    renamed = '/elsewhere/pressure'
+    with isolated_domain() as env:
+        listener = Listener([(renamed, TOPICS[1][1]), TOPICS[0], TOPICS[3]], clock=True)
+        try:
+            proc = replay(env, bag, '--rate', 2, '--topics', pressure, flow, '--remap',
+                          f'{pressure}:={renamed}', '--clock', 200, '--wait-subscribers', 15)
+            wait_for(lambda: (listener.executor.spin_once(timeout_sec=0.02) or
+                              listener.node.count_publishers(flow) > 0), 30,
+                     what='the replay publishers')
+            offered = {t: listener.node.get_publishers_info_by_topic(t)[0].qos_profile
+                       for t in (renamed, flow)}
+            assert listener.node.count_publishers(joint) == 0
+            code, out, err = listener.spin_while(proc)
+        finally:
+            listener.close()
+    assert code == 0, err
+    assert offered[renamed].reliability == ReliabilityPolicy.RELIABLE
+    assert offered[flow].reliability == ReliabilityPolicy.BEST_EFFORT
+    got = listener.received
+    assert {t for t, _, _ in got} == {renamed, flow}
+    assert sum(t == renamed for t, _, _ in got) == STEPS
+    arrivals = [r for t, _, r in got if t == renamed]
+    span = (log_time(STEPS - 1) - log_time(0)) * 1e-9
+    assert (max(arrivals) - min(arrivals)) * 1e-9 == pytest.approx(span / 2, rel=0.2)
+    clock = np.array(listener.clock)
+    assert len(clock) > 0.5 * 200 * span / 2
+    assert np.all(np.diff(clock) >= 0)
+    assert clock[0] >= T0 and clock[-1] <= log_time(STEPS - 1) + 50_000_000
+
+
+def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
+    with isolated_domain() as env:
+        listener = Listener(TOPICS[:1])
+        try:
+            proc = replay(env, bag, '--loop', '--rate', 4, '--wait-subscribers', 15)
+            wait_for(lambda: (listener.executor.spin_once(timeout_sec=0.02) or
+                              len(listener.received) > STEPS * 1.5), 60,
+                     what='the second pass of the loop')
+            proc.send_signal(signal.SIGINT)
+            code, out, err = listener.spin_while(proc, timeout=15)
+        finally:
+            listener.close()
+    assert code == 0, err
+    assert 'stopped' in out
+    assert 'Traceback' not in err
+
+
+def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path):
+    out_bag = tmp_path / 'again'
+    with isolated_domain() as env:
+        with NodeProcess('recorder_node', env=env, log_dir=tmp_path, ros_args=[
+                '-r', f'__ns:={NS}', '-p', f'output:={out_bag}', '-p', 'use_sim_time:=true',
+                '-p', f'topics:=[{TOPICS[0][0]}]']) as rec:
+            wait_for(lambda: 'recording into' in rec.log_path.read_text(), 20,
+                     what='the recorder')
+            proc = replay(env, bag, '--clock', 500, '--topics', TOPICS[0][0],
+                          '--wait-subscribers', 15)
+            out, err = proc.communicate(timeout=60)
+            assert proc.returncode == 0, err
+            time.sleep(0.5)
+            assert rec.stop() == 0
+    source = list(open_bag(bag).messages([TOPICS[0][0]]))
+    again = list(open_bag(out_bag).messages())
+    assert [m.data for m in again] == [m.data for m in source]
+    shift = np.array([a.log_time - s.log_time for a, s in zip(again, source)]) * 1e-9
+    assert np.median(np.abs(shift)) < 0.02
+    assert np.percentile(np.abs(shift), 95) < 0.05
+
+
+@pytest.mark.parametrize('make, message', [
+    (lambda d: d / 'missing', 'missing'),
+    (lambda d: (d / 'notes.mcap').write_text('hello') and d / 'notes.mcap', 'notes.mcap'),
+])
+def test_bad_input_is_one_line_and_status_2(tmp_path, make, message):
+    path = make(tmp_path)
+    proc = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'replay', str(path)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and 'error' in lines[0]
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--remap', 'nonsense'], 'OLD:=NEW'),
+    (['--topics', '/not/there'], '/not/there'),
+    (['--rate', '0'], '--rate'),
+    (['--start-offset', '100'], '--start-offset'),
+])
+def test_bad_options_are_one_line_and_status_2(bag, args, message):
+    with isolated_domain() as env:
+        proc = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'replay', str(bag),
+                               '--wait-subscribers', '0', *args],
+                              env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0]
