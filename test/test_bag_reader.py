@@ -176,3 +176,35 @@ def test_metadata_listing_a_missing_file(tmp_path):
     os.remove(tmp_path / 'bag' / 'bag_0.mcap')
     with pytest.raises(BagError, match='missing file'):
         open_bag(tmp_path / 'bag')
+
+
+def test_unchunked_mcap_complete_and_truncated(tmp_path):
+    # rosbag2's "fastwrite" preset writes messages outside chunks
+    from mcap.writer import Writer
+    from hydraulic_axis.bag import message_definition
+    messages = sample_messages(200)
+    path = tmp_path / 'flat.mcap'
+    with open(path, 'wb') as f:
+        writer = Writer(f, use_chunking=False)
+        writer.start(profile='ros2', library='test')
+        ids = {}
+        for topic, type_name in TOPICS.items():
+            sid = writer.register_schema(type_name, 'ros2msg',
+                                         message_definition(type_name).encode())
+            ids[topic] = writer.register_channel(topic, 'cdr', sid,
+                                                 {'offered_qos_profiles': ''})
+        for topic, _, log, pub, data in messages:
+            writer.add_message(ids[topic], log, data, pub)
+        writer.finish()
+    bag = open_bag(path)
+    assert bag.complete and bag.message_count == len(messages)
+    assert got(bag) == stored(messages)
+    assert_read_topics_match(bag)
+    data = path.read_bytes()
+    cut = tmp_path / 'flat_cut.mcap'
+    cut.write_bytes(data[:len(data) // 2])
+    bag = open_bag(cut)
+    assert not bag.complete
+    n = len(complete_chunk_messages(cut))
+    assert 0 < bag.message_count == n < len(messages)
+    assert got(bag) == stored(messages)[:n]

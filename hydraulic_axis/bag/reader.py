@@ -27,6 +27,7 @@ OP_MESSAGE = 0x05
 OP_CHUNK = 0x06
 _RECORD = struct.Struct('<BQ')
 _MESSAGE = struct.Struct('<HIQQ')
+_MESSAGE_RECORD = struct.Struct('<BQHIQQ')
 _CHUNK_HEAD = struct.Struct('<QQQII')
 _U32 = struct.Struct('<I')
 _U64 = struct.Struct('<Q')
@@ -151,12 +152,15 @@ class BagFile:
                 frozenset(ci.message_index_offsets), dict(ci.message_index_offsets),
                 ci.message_index_length))
         stats = summary.statistics
+        self.complete = True
+        self.recovered_bytes = self.size
+        if stats.message_count and not self.chunks:
+            self._scan(f)   # messages outside chunks (an unchunked file): read them linearly
+            return True
         self.channel_counts = dict(stats.channel_message_counts)
         self.message_count = stats.message_count
         self.start_time = stats.message_start_time
         self.end_time = stats.message_end_time
-        self.complete = True
-        self.recovered_bytes = self.size
         return True
 
     def _scan(self, f):
@@ -166,6 +170,7 @@ class BagFile:
         good_end = 8
         counts = {}
         times = []
+        loose = []
         try:
             for record in StreamReader(f, emit_chunks=True, record_size_limit=None).records:
                 if isinstance(record, Chunk):
@@ -180,7 +185,6 @@ class BagFile:
                     self.chunks.append(ChunkRef(
                         self.index, offset, end - offset, t_min, t_max, record.compression,
                         len(record.data), record.uncompressed_size, frozenset(chunk_counts)))
-                    self._chunk_cache[offset] = data
                     for cid, n in chunk_counts.items():
                         counts[cid] = counts.get(cid, 0) + n
                     if chunk_counts:
@@ -194,17 +198,37 @@ class BagFile:
                     self.channels[record.id] = (record.topic, record.schema_id,
                                                 record.message_encoding, dict(record.metadata))
                 elif isinstance(record, Message):
-                    counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
-                    times.append(record.log_time)
+                    # an unchunked file: gather its messages into in-memory pseudo-chunks
+                    loose.append(_MESSAGE_RECORD.pack(
+                        OP_MESSAGE, 22 + len(record.data), record.channel_id, record.sequence,
+                        record.log_time, record.publish_time) + record.data)
+                    if len(loose) >= 4096:
+                        self._loose_chunk(loose, counts, times)
                 good_end = f.tell()
         except Exception as exc:  # noqa: BLE001 - the end of the usable data
             self.problem = f'{type(exc).__name__}: {exc}'.strip()
+        self._loose_chunk(loose, counts, times)
         self.recovered_bytes = min(good_end, self.size)
         self._channel_times = {cid: tuple(span) for cid, span in self._scan_times.items()}
         self.channel_counts = counts
         self.message_count = sum(counts.values())
         if times:
             self.start_time, self.end_time = min(times), max(times)
+
+    def _loose_chunk(self, loose, counts, times):
+        if not loose:
+            return
+        data = b''.join(loose)
+        loose.clear()
+        chunk_counts = {}
+        t_min, t_max = self._walk_counts(data, chunk_counts)
+        key = -1 - len(self._chunk_cache)
+        self._chunk_cache[key] = data
+        self.chunks.append(ChunkRef(self.index, key, 0, t_min, t_max, '', len(data), len(data),
+                                    frozenset(chunk_counts)))
+        for cid, n in chunk_counts.items():
+            counts[cid] = counts.get(cid, 0) + n
+        times.extend((t_min, t_max))
 
     def _walk_counts(self, buf, counts):
         """Count messages per channel in a decompressed chunk; collect schemas and channels."""
@@ -544,7 +568,10 @@ class Bag:
     def _wanted(self, topics):
         """Per file: set of channel ids to read (None: all)."""
         if topics is None:
-            return {bf.index: None for bf in self._bag_files}
+            known = {bf.index: set() for bf in self._bag_files}
+            for index, cid in self._keys:
+                known[index].add(cid)
+            return known   # messages on a channel without a Channel record are skipped
         if isinstance(topics, str):
             topics = [topics]
         names = set(topics)
