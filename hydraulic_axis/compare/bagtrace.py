@@ -173,6 +173,11 @@ def _sorted_unique(stamps, values):
 def _read_topics(bag, topics):
     """{topic: [CDR bytes]}, {topic: log times [ns] as int64 array}."""
     datas, log_times = {}, {}
+    if hasattr(bag, 'read_topics'):
+        for topic, topic_data in bag.read_topics(topics).items():
+            datas[topic] = list(topic_data.data)
+            log_times[topic] = np.asarray(topic_data.log_time, dtype=np.int64)
+        return datas, log_times
     if hasattr(bag, 'read_topic'):
         for topic in topics:
             topic_data = bag.read_topic(topic)

@@ -94,6 +94,7 @@ def _layout(data, type_name, field):
         return stamp, offsets[name], walker.fixed
     if type_name == 'sensor_msgs/msg/JointState':
         stamp = walker.header()
+        walker.align(4)
         start = walker.pos
         names = [walker.string() for _ in range(walker.u32())]
         walker.fixed.append((start, walker.pos))
@@ -197,10 +198,10 @@ def _decode_block(block, type_name, field, values, stamps, rows):
         stamp_off, value_off, fixed = _layout(template, type_name, field)
     except _Layout:
         return None
-    ok = np.ones(block.shape[0], dtype=bool)
-    for a, b in fixed:
-        ok &= np.all(block[:, a:b] == block[0, a:b], axis=1)
-    good, sub = rows[ok], block[ok]
+    cols = np.concatenate([np.arange(a, b) for a, b in fixed])
+    key = np.ascontiguousarray(block[:, cols]).view(f'V{cols.size}')[:, 0]
+    ok = key == key[0]
+    good, sub = (rows, block) if ok.all() else (rows[ok], block[ok])
     values[good] = np.ascontiguousarray(sub[:, value_off:value_off + 8]).view('<f8')[:, 0]
     if stamp_off is not None:
         sec = np.ascontiguousarray(sub[:, stamp_off:stamp_off + 4]).view('<i4')[:, 0]
