@@ -14,7 +14,7 @@ from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_prof
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
-from mcap.records import Chunk, Message
+from mcap.records import Message
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.serialization import serialize_message
@@ -468,3 +468,54 @@ def test_file_size_limit_is_a_clear_bag_error(tmp_path):
     bag = open_bag(tmp_path / 'full')
     written = int(lines[3].split()[1])
     assert not bag.complete and written - 200 <= bag.message_count <= written
+
+
+THING_MSG = '''# A made-up message using every .msg feature rosbag2's scan has to cope with.
+# Other fields mentioned in a comment: Point p  (not a dependency)
+uint8 MODE_A=1
+uint8 MODE_B = 2          # constant with a comment
+string GREETING="hi # not a comment"
+
+Other[2] pair             # same-package type, fixed array
+Other[] many
+Other[<=3] few
+geometry_msgs/Point p
+int32[<=5] small
+string<=10 short_name
+string<=8[<=2] names
+float64 gain 1.5          # default value
+string label "x y"
+bool[3] flags
+'''
+OTHER_MSG = '''# nested, with a dependency of its own
+builtin_interfaces/Time stamp
+float32 value
+'''
+
+
+def test_schema_text_with_bounds_constants_defaults(tmp_path, monkeypatch):
+    prefix = tmp_path / 'prefix'
+    msg_dir = prefix / 'share' / 'hax_test_msgs' / 'msg'
+    msg_dir.mkdir(parents=True)
+    (msg_dir / 'Thing.msg').write_text(THING_MSG)
+    (msg_dir / 'Other.msg').write_text(OTHER_MSG)
+    index = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages'
+    index.mkdir(parents=True)
+    (index / 'hax_test_msgs').write_text('')
+    monkeypatch.setenv('AMENT_PREFIX_PATH',
+                       f'{prefix}{os.pathsep}{os.environ["AMENT_PREFIX_PATH"]}')
+    text = message_definition('hax_test_msgs/msg/Thing')
+    assert text == (THING_MSG + section('geometry_msgs/Point')
+                    + '\n' + '=' * 80 + '\nMSG: hax_test_msgs/Other\n' + OTHER_MSG
+                    + section('builtin_interfaces/Time'))
+    from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
+    encode = serialize_dynamic('hax_test_msgs/msg/Thing', text)['hax_test_msgs/msg/Thing']
+    decode = generate_dynamic('hax_test_msgs/msg/Thing', text)['hax_test_msgs/msg/Thing']
+    other = {'stamp': {'sec': 3, 'nanosec': 4}, 'value': 2.5}
+    value = {'pair': [other, other], 'many': [other], 'few': [], 'p': {'x': 1.0, 'y': 2.0,
+             'z': 3.0}, 'small': [1, 2], 'short_name': 'abc', 'names': ['a', 'b'],
+             'gain': 0.25, 'label': 'q', 'flags': [False, True, False]}
+    decoded = decode(encode(value))
+    assert decoded.pair[1].stamp.nanosec == 4 and decoded.p.z == 3.0
+    assert list(decoded.small) == [1, 2] and decoded.names == ['a', 'b']
+    assert decoded.short_name == 'abc' and list(decoded.flags) == [False, True, False]

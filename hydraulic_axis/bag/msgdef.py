@@ -9,6 +9,7 @@ uses it.
 import functools
 import os
 import re
+import sys
 
 from hydraulic_axis.bag.errors import BagError
 
@@ -39,35 +40,29 @@ def split_type_name(type_name):
     raise BagError(f'message type {type_name!r} is not of the form pkg/msg/Type')
 
 
-def _share_directories():
-    dirs = []
+def _share_candidates(pkg):
+    """Share directories that may hold ``pkg``: ament index first, then each prefix."""
     try:
-        from ament_index_python.packages import get_package_share_directory  # noqa: F401
-        prefixes = os.environ.get('AMENT_PREFIX_PATH', '')
-        dirs.extend(os.path.join(p, 'share') for p in prefixes.split(os.pathsep) if p)
-    except ImportError:
+        from ament_index_python.packages import get_package_share_directory
+        yield get_package_share_directory(pkg)
+    except Exception:  # noqa: BLE001 - not indexed / no AMENT_PREFIX_PATH: try the prefixes
         pass
-    return dirs
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in prefixes + [sys.prefix]:
+        yield os.path.join(prefix, 'share', pkg)
 
 
 def msg_file(type_name):
-    """Path of the installed ``.msg`` file of ``type_name`` (``pkg/msg/Type`` or ``pkg/Type``)."""
+    """Path of the installed ``.msg`` file of ``type_name`` (``pkg/msg/Type`` or ``pkg/Type``).
+
+    Raises
+    ------
+    BagError
+        If no such file is installed.
+    """
     pkg, name = split_type_name(type_name)
-    try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-        try:
-            share = get_package_share_directory(pkg)
-        except (PackageNotFoundError, LookupError, OSError, ValueError):
-            share = None
-        if share is not None:
-            path = os.path.join(share, 'msg', name + '.msg')
-            if os.path.isfile(path):
-                return path
-    except ImportError:
-        pass
-    for share in _share_directories():
-        path = os.path.join(share, pkg, 'msg', name + '.msg')
+    for share in _share_candidates(pkg):
+        path = os.path.join(share, 'msg', name + '.msg')
         if os.path.isfile(path):
             return path
     raise BagError(
