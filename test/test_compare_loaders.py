@@ -133,6 +133,15 @@ def test_bag_round_trip_dir_and_mcap(tmp_path, model_trace):
         assert any('supply_pressure' in note for note in trace.notes)
 
 
+def test_log_times_on_another_clock_are_shifted(tmp_path, model_trace):
+    """Recorder on wall time, plant stamps on simulated time: Float64 topics are re-based."""
+    write_bag(model_trace, tmp_path / 'bag', latency_ns=1_700_000_000_000_000_000)
+    trace = load_trace(tmp_path / 'bag')
+    np.testing.assert_array_equal(trace['valve'], model_trace['valve'])
+    np.testing.assert_allclose(trace['q_a'], model_trace['q_a'], rtol=0, atol=1e-15)
+    assert any('another clock' in note for note in trace.notes)
+
+
 def test_bag_report_equals_csv_report(tmp_path, model_trace):
     write_bag(model_trace, tmp_path / 'bag')
     from_bag = compare(load_trace(tmp_path / 'bag')).to_dict()

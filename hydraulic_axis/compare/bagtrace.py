@@ -6,7 +6,9 @@ package's plant topics in the namespace ``/hydraulic_axis``. A signal is given a
 ``joint_states:position[piston]``); a relative topic is put in the namespace.
 
 Time comes from the header stamps where the message has a header (and the stamp is set), from
-the bag's log_time otherwise (``std_msgs/Float64``). The trace's time base is that of ``p_a``;
+the bag's log_time otherwise (``std_msgs/Float64``); when the log times run on another clock
+than the stamps (median difference over 0.5 s: a recorder on wall time, a plant on simulated
+time), log-timed topics are shifted by that difference. The trace's time base is that of ``p_a``;
 the other channels are interpolated onto it (the valve command with zero-order hold, closed
 before its first message).
 """
@@ -31,6 +33,7 @@ DEFAULT_SIGNALS = {
     'p_s': 'supply_pressure:fluid_pressure',
 }
 REQUIRED = ('p_a', 'p_b')
+CLOCK_MISMATCH_NS = 500_000_000
 _DEFAULT_FIELDS = {
     'sensor_msgs/msg/FluidPressure': 'fluid_pressure',
     'std_msgs/msg/Float64': 'data',
@@ -124,7 +127,7 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
             notes.append(f'{channel}: topic {spec.topic} not recorded; channel absent')
     topics = sorted({spec.topic for spec in wanted.values()})
     datas, log_times = _read_topics(bag, topics)
-    series = {}
+    series, clock_offsets = {}, []
     for channel, spec in wanted.items():
         topic_data = datas[spec.topic]
         if not topic_data:
@@ -136,11 +139,23 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
         field = spec.field or _DEFAULT_FIELDS.get(type_name, 'data')
         stamps, values, _ = decode_field(topic_data, type_name, field, spec.topic)
         logs = log_times[spec.topic]
-        if stamps is None or not np.any(stamps):
+        stamped = stamps is not None and bool(np.any(stamps))
+        if not stamped:
             stamps = logs
+        elif stamps.size == logs.size:
+            clock_offsets.append(int(np.median(logs - stamps)))
         if spec.unit:
             values = values * UNITS[CHANNELS[channel][0]][spec.unit]
-        series[channel] = (stamps, values)
+        series[channel] = (stamps, values, stamped)
+    offset = int(np.median(clock_offsets)) if clock_offsets else 0
+    for channel, (stamps, values, stamped) in list(series.items()):
+        if not stamped and abs(offset) > CLOCK_MISMATCH_NS:
+            series[channel] = (stamps - offset, values)
+            notes.append(f'{channel}: topic {specs[channel].topic} has no header stamps and '
+                         f'the log times run {offset * 1e-9:.3f} s from the header stamps of '
+                         f'the other topics (another clock); shifted onto the stamps')
+        else:
+            series[channel] = (series[channel][0], values)
     t_ns, p_a = _sorted_unique(*series['p_a'])
     t0 = t_ns[0]
     t = (t_ns - t0) * 1e-9
