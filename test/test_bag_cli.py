@@ -166,3 +166,28 @@ def test_reindex_single_truncated_file(tmp_path):
     fixed = open_bag(tmp_path / 'cut_reindexed')
     assert fixed.complete and fixed.message_count == n and fixed.compression == ['lz4']
     assert fixed.definitions == open_bag(tmp_path / 'bag').definitions
+
+
+def test_reindex_in_place_when_asked(tmp_path):
+    bag = killed_bag(tmp_path)
+    recovered = open_bag(bag)
+    expected = [(m.topic, m.data, m.log_time, m.publish_time) for m in recovered.messages()]
+    names = sorted(os.listdir(bag))
+    proc = cli('reindex', bag, '--in-place')
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(os.listdir(tmp_path)) == ['killed']
+    assert sorted(os.listdir(bag)) == sorted(names + ['metadata.yaml'])
+    fixed = open_bag(bag)
+    assert fixed.complete and not fixed.notes
+    assert [(m.topic, m.data, m.log_time, m.publish_time) for m in fixed.messages()] == expected
+    # a single truncated file is replaced by its complete version
+    write_bag(tmp_path / 'one', sample_messages(300), chunk_size=3000)
+    data = (tmp_path / 'one' / 'one_0.mcap').read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(data[:len(data) // 2])
+    n = open_bag(cut).message_count
+    proc = cli('reindex', cut, '--in-place')
+    assert proc.returncode == 0, proc.stderr
+    with open(cut, 'rb') as f:
+        assert make_reader(f).get_summary().statistics.message_count == n
+    assert sorted(os.listdir(tmp_path)) == ['cut.mcap', 'killed', 'one']

@@ -8,15 +8,19 @@ def add_arguments(parser):
                         help='bag directory or .mcap file (truncated or not)')
     parser.add_argument('--out', metavar='DIR', default=None,
                         help='output bag directory (default: BAG_reindexed next to the input; '
-                             'the input is never modified)')
+                             'the input is not modified unless --in-place)')
     parser.add_argument('--overwrite', action='store_true',
                         help='replace an existing bag at --out')
+    parser.add_argument('--in-place', action='store_true',
+                        help='replace the input by the complete copy (written to a temporary '
+                             'directory first)')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default=None,
                         help='chunk compression of the output (default: as the input)')
 
 
 def run(args):
-    result = reindex(args.bag, args.out, overwrite=args.overwrite, compression=args.compression)
+    result = reindex(args.bag, args.out, overwrite=args.overwrite, compression=args.compression,
+                     in_place=args.in_place)
     state = 'complete' if result.source_complete else 'unfinished'
     print(f'read {result.source_message_count} messages from the {state} bag {args.bag}')
     print(f'wrote {result.message_count} messages to {result.output} '

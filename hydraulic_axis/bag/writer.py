@@ -104,6 +104,8 @@ class BagWriter:
         limit [s].
     overwrite : bool
         Replace an existing bag in ``directory`` (its ``*.mcap`` and ``metadata.yaml`` only).
+    file_stem : str, optional
+        Files are ``<file_stem>_<index>.mcap`` (default: the directory's name).
 
     Raises
     ------
@@ -113,7 +115,7 @@ class BagWriter:
 
     def __init__(self, directory, compression='zstd', chunk_size=DEFAULT_CHUNK_SIZE,
                  chunk_interval=DEFAULT_CHUNK_INTERVAL, max_bag_size=0, max_bag_duration=0.0,
-                 overwrite=False):
+                 overwrite=False, file_stem=None):
         if compression not in COMPRESSIONS:
             raise BagError(f'compression {compression!r} is not one of zstd, lz4, none')
         if int(chunk_size) <= 0:
@@ -123,7 +125,9 @@ class BagWriter:
         if int(max_bag_size) < 0 or float(max_bag_duration) < 0.0:
             raise BagError('max_bag_size [bytes] and max_bag_duration [s] must be >= 0')
         self.directory = os.path.abspath(os.fspath(directory)).rstrip(os.sep) or os.sep
-        self.name = os.path.basename(self.directory)
+        self.name = file_stem or os.path.basename(self.directory)
+        if os.sep in self.name:
+            raise BagError(f'file_stem {file_stem!r} must be a plain name')
         self.compression = 'none' if compression == '' else compression
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration = float(max_bag_duration)
