@@ -267,3 +267,14 @@ def test_measurement_in_pa_is_converted(tmp_path):
     path.write_text(text)
     f = load_measurement(path).features['p_a_peak_bar']
     assert (f.value, f.uncertainty, f.unit) == (10.0, 1.0, 'bar')
+
+
+def test_compare_paths_api_writes_the_three_files(tmp_path, model_trace):
+    from hydraulic_axis.compare import compare_paths
+    write_bag(model_trace, tmp_path / 'bag')
+    report = compare_paths(tmp_path / 'bag', out_dir=tmp_path / 'run')
+    assert sorted(p.name for p in report.written) == ['comparison.png', 'report.json',
+                                                      'report.md']
+    assert report.exit_code == (0 if report.passed else 1)
+    assert report.to_dict()['events']['simulation']['edge_from'] == 'valve'
+    assert report.table().startswith('| feature | simulated |')
