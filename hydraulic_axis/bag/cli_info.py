@@ -36,10 +36,16 @@ def format_info(bag):
     def row(label, value):
         lines.append(f'{label + ":":<{width}}{value}')
 
-    names = [os.path.basename(p) for p in bag.files]
-    row('Files', names[0] if names else '')
-    for name in names[1:]:
-        lines.append(' ' * width + name)
+    files = bag.bag_files
+    name_w = max(len(os.path.basename(bf.path)) for bf in files)
+    for i, bf in enumerate(files):
+        state = '' if bf.complete else ', unfinished'
+        text = (f'{os.path.basename(bf.path):<{name_w}}  ({bf.message_count} messages, '
+                f'{human_size(bf.size)}{state})')
+        if i == 0:
+            row('Files', text)
+        else:
+            lines.append(' ' * width + text)
     row('Bag size', f'{human_size(bag.size)} ({bag.size} bytes)')
     row('Storage id', 'mcap')
     if bag.metadata is not None:
