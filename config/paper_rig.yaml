@@ -58,6 +58,7 @@
       volume_b: 0.0001005         # same pipeline to B
     fluid:
       bulk_modulus: 1800000000.0  # E' = 18 000 bar (paper, from Jelali & Kroll), constant
+      air_fraction: 0.0           # E' constant, as the paper (entrained-air model switched off)
       cavitation_pressure: -90000.0  # -0.9 bar gauge floor (numerical/physical assumption)
     leakage:
       internal: 0.0               # ignored in the paper's simulation (eq. 9 with C_Li = 0)

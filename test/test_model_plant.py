@@ -253,3 +253,17 @@ def test_paper_experiment_reproduction():
     assert abs(trace.p_b[1999]) / BAR < 0.05
     early = (trace.t > 1.0) & (trace.t < 1.05)
     assert trace.p_a[early].max() > 1.2 * np.median(trace.p_a[steady])   # breakaway peak
+
+
+def test_entrained_air_bulk_modulus_hand_values():
+    prm = RIG.replace(fluid__air_fraction=0.01)
+    p = prm.to_array()
+    e = prm.fluid.bulk_modulus
+    assert k.bulk_modulus(1e5, RIG.to_array()) == e
+    for p_gauge in (0.0, 5e5, 210e5):
+        p_abs = p_gauge + 1e5
+        r = 0.01 / 0.99 * (1e5 / p_abs) ** (1 / 1.4)
+        expected = (1 + r) / (1 / e + r / (1.4 * p_abs))
+        assert k.bulk_modulus(p_gauge, p) == pytest.approx(expected, rel=1e-12)
+    assert k.bulk_modulus(0.0, p) < 0.02 * e          # 1 % air at 1 bar: very soft
+    assert k.bulk_modulus(210e5, p) > 0.9 * e         # at 210 bar close to E'

@@ -56,3 +56,14 @@ def test_stick_slip_and_retraction_match_reference():
     assert np.max(np.abs(trace.p_a - ref.p_a)[keep]) < 0.5 * BAR
     assert np.max(np.abs(trace.p_b - ref.p_b)[keep]) < 0.5 * BAR
 
+
+
+def test_entrained_air_model_matches_reference():
+    params = load_preset().replace(fluid__air_fraction=0.01)
+    trace, ref, keep = compare(params, ValveProgram(), 3.0)
+    assert np.max(np.abs(trace.x - ref.x)) < 1e-4
+    assert np.max(np.abs(trace.p_a - ref.p_a)[keep]) < 0.5 * BAR
+    assert np.max(np.abs(trace.p_b - ref.p_b)[keep]) < 0.5 * BAR
+    # softer oil at low pressure: the breakaway takes longer than with constant E'
+    stiff = simulate(load_preset(), ValveProgram(), 1.1)
+    assert np.argmax(trace.x > 1e-4) > np.argmax(stiff.x > 1e-4)

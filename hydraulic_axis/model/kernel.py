@@ -37,8 +37,10 @@ N_ODE = 5
  CV_PA, CV_AT, CV_PB, CV_BT, P_TRANSITION, TAU_SPOOL,
  AREA, ALPHA, STROKE, V_A0, V_B0,
  BULK, P_CAV, C_LI, C_LEA, C_LEB,
- SIGMA, F_C, F_S, C_S, MASS, F_EXT) = range(28)
-N_PARAM = 28
+ SIGMA, F_C, F_S, C_S, MASS, F_EXT, AIR) = range(29)
+N_PARAM = 29
+P_ATM = 1.0e5      # absolute pressure of gauge 0 [Pa]
+KAPPA = 1.4        # polytropic exponent of entrained air (adiabatic)
 
 # output indices of ``outputs``
 OUT_QA, OUT_QB, OUT_PS, OUT_FORCE, OUT_END = range(5)
@@ -54,6 +56,22 @@ def orifice(dp, p_tr):
         return r if dp > 0.0 else -r
     z = dp / p_tr
     return dp / math.sqrt(p_tr) * (1.25 - 0.25 * z * z)
+
+
+@njit(cache=True)
+def bulk_modulus(p_gauge, p):
+    """Effective bulk modulus [Pa]: E' of the oil, lowered by entrained air when AIR > 0.
+
+    Air volume fraction eps at atmospheric pressure, compressed polytropically:
+    r = eps/(1-eps)*(p_atm/p_abs)**(1/kappa), E_eff = E'(1 + r)/(1 + r*E'/(kappa*p_abs)).
+    """
+    e = p[BULK]
+    eps = p[AIR]
+    if eps <= 0.0:
+        return e
+    p_abs = max(p_gauge + P_ATM, 1e3)
+    r = eps / (1.0 - eps) * (P_ATM / p_abs) ** (1.0 / KAPPA)
+    return e * (1.0 + r) / (1.0 + r * e / (KAPPA * p_abs))
 
 
 @njit(cache=True)
@@ -114,15 +132,15 @@ def rhs(y, spool, stuck, direction, p, dy):
     vol_a = p[V_A0] + area * x_c
     vol_b = p[V_B0] + alpha * area * (p[STROKE] - x_c)
     q_li = p[C_LI] * (p_a - p_b)
-    dpa = p[BULK] / vol_a * (q1 - q2 - area * vel - q_li - p[C_LEA] * p_a)
-    dpb = p[BULK] / vol_b * (q3 - q4 + alpha * area * vel + q_li - p[C_LEB] * p_b)
+    dpa = bulk_modulus(p_a, p) / vol_a * (q1 - q2 - area * vel - q_li - p[C_LEA] * p_a)
+    dpb = bulk_modulus(p_b, p) / vol_b * (q3 - q4 + alpha * area * vel + q_li - p[C_LEB] * p_b)
     if p_a <= p[P_CAV] and dpa < 0.0:
         dpa = 0.0
     if p_b <= p[P_CAV] and dpb < 0.0:
         dpb = 0.0
     dps = 0.0
     if p[MODE] != 0.0:
-        dps = p[BULK] / p[V_SUPPLY] * (p[Q_PUMP] - relief_flow(p_s, p) - q1 - q3)
+        dps = bulk_modulus(p_s, p) / p[V_SUPPLY] * (p[Q_PUMP] - relief_flow(p_s, p) - q1 - q3)
         if p_s <= p[P_CAV] and dps < 0.0:
             dps = 0.0
     dy[0] = vel
@@ -140,18 +158,22 @@ def _spool_at(s0, u, tau, t):
 
 
 @njit(cache=True)
-def substep(s, u, p, h, y, k1, k2, k3, k4, tmp):
-    """One RK4 substep of length h [s] followed by the hybrid events (stops, stick/slip)."""
+def _rk4(s, u, p, h, w):
+    """Classical RK4 over h [s] of the continuous states, mode (stuck, direction) frozen.
+
+    The spool follows its first-order lag exactly (memoryless exponential). w is a (6, N_ODE)
+    scratch array.
+    """
+    y, k1, k2, k3, k4, tmp = w[0], w[1], w[2], w[3], w[4], w[5]
     for i in range(N_ODE):
         y[i] = s[i]
     s0 = s[SPOOL]
     tau = p[TAU_SPOOL]
     stuck = s[STUCK]
     direction = s[DIRECTION]
-    sp0 = _spool_at(s0, u, tau, 0.0)
     sp1 = _spool_at(s0, u, tau, 0.5 * h)
     sp2 = _spool_at(s0, u, tau, h)
-    rhs(y, sp0, stuck, direction, p, k1)
+    rhs(y, _spool_at(s0, u, tau, 0.0), stuck, direction, p, k1)
     for i in range(N_ODE):
         tmp[i] = y[i] + 0.5 * h * k1[i]
     rhs(tmp, sp1, stuck, direction, p, k2)
@@ -178,10 +200,16 @@ def substep(s, u, p, h, y, k1, k2, k3, k4, tmp):
         s[PSUP] = p[P_SUPPLY]
     elif s[PSUP] < p_cav:
         s[PSUP] = p_cav
-    breakaway = p[F_C] + p[F_S]
-    force = hydraulic_force(s[PA], s[PB], p)
     if stuck != 0.0:
         s[V] = 0.0
+
+
+@njit(cache=True)
+def _settle(s, p):
+    """Mode change at the end of a piece without locating it inside (used after a split)."""
+    breakaway = p[F_C] + p[F_S]
+    force = hydraulic_force(s[PA], s[PB], p)
+    if s[STUCK] != 0.0:
         if force > breakaway and s[X] < p[STROKE]:
             s[STUCK] = 0.0
             s[DIRECTION] = 1.0
@@ -189,20 +217,84 @@ def substep(s, u, p, h, y, k1, k2, k3, k4, tmp):
             s[STUCK] = 0.0
             s[DIRECTION] = -1.0
         return
-    if s[X] <= 0.0 and s[V] <= 0.0:
+    if s[X] <= 0.0:
         s[X] = 0.0
         s[V] = 0.0
         s[STUCK] = 1.0
-    elif s[X] >= p[STROKE] and s[V] >= 0.0:
+    elif s[X] >= p[STROKE]:
         s[X] = p[STROKE]
         s[V] = 0.0
         s[STUCK] = 1.0
-    elif s[V] * direction <= 0.0:
+    elif s[V] * s[DIRECTION] <= 0.0:
+        s[V] = 0.0
         if abs(force) <= breakaway:
-            s[V] = 0.0
             s[STUCK] = 1.0
         else:
-            s[DIRECTION] = -direction
+            s[DIRECTION] = -s[DIRECTION]
+
+
+@njit(cache=True)
+def substep(s, u, p, h, w, save):
+    """One RK4 substep of h [s] with the hybrid events located inside it.
+
+    Breakaway (|F| crosses F_c0 + F_s0 while stuck), end-stop impact (x crosses 0 or the
+    stroke) and velocity reversal (stick if |F| <= breakaway, else slide on reversed) are
+    located by linear interpolation within the substep; the substep is then redone in two
+    pieces, before and after the event, with the new mode.
+    """
+    for i in range(N_STATE):
+        save[i] = s[i]
+    _rk4(s, u, p, h, w)
+    breakaway = p[F_C] + p[F_S]
+    stroke = p[STROKE]
+    theta = 2.0
+    event = 0
+    if save[STUCK] != 0.0:
+        f1 = hydraulic_force(s[PA], s[PB], p)
+        if f1 > breakaway and s[X] < stroke:
+            event = 4
+            target = breakaway
+        elif f1 < -breakaway and s[X] > 0.0:
+            event = 5
+            target = -breakaway
+        else:
+            return
+        f0 = hydraulic_force(save[PA], save[PB], p)
+        theta = (target - f0) / (f1 - f0) if f1 != f0 else 1.0
+    else:
+        x0, v0, x1, v1 = save[X], save[V], s[X], s[V]
+        if x1 <= 0.0 and x1 < x0:
+            theta, event = x0 / (x0 - x1), 1
+        elif x1 >= stroke and x1 > x0:
+            theta, event = (stroke - x0) / (x1 - x0), 2
+        if v1 * save[DIRECTION] <= 0.0:
+            tv = v0 / (v0 - v1) if v0 != v1 else 0.0
+            if tv < theta:
+                theta, event = tv, 3
+        if event == 0:
+            return
+    theta = min(max(theta, 0.0), 1.0)
+    for i in range(N_STATE):
+        s[i] = save[i]
+    for piece in range(2):
+        length = theta * h if piece == 0 else (1.0 - theta) * h
+        if length > 0.0:
+            _rk4(s, u, p, length, w)
+        if piece == 1:
+            _settle(s, p)
+        elif event == 1 or event == 2:
+            s[X] = 0.0 if event == 1 else stroke
+            s[V] = 0.0
+            s[STUCK] = 1.0
+        elif event == 3:
+            s[V] = 0.0
+            if abs(hydraulic_force(s[PA], s[PB], p)) <= breakaway:
+                s[STUCK] = 1.0
+            else:
+                s[DIRECTION] = -s[DIRECTION]
+        else:
+            s[STUCK] = 0.0
+            s[DIRECTION] = 1.0 if event == 4 else -1.0
 
 
 @njit(cache=True)
@@ -210,26 +302,23 @@ def advance(s, u, p, dt, n):
     """Advance state s in place by exactly dt [s] with command u, in n equal RK4 substeps."""
     u = min(max(u, -1.0), 1.0)
     h = dt / n
-    y = np.empty(N_ODE)
-    k1 = np.empty(N_ODE)
-    k2 = np.empty(N_ODE)
-    k3 = np.empty(N_ODE)
-    k4 = np.empty(N_ODE)
-    tmp = np.empty(N_ODE)
+    w = np.empty((6, N_ODE))
+    save = np.empty(N_STATE)
     if s[STUCK] != 0.0 and s[SPOOL] == u:
         # at rest with the spool settled: if every derivative is exactly zero and the force
         # cannot break the piston loose, the state is an exact equilibrium of the step
+        y, d = w[0], w[1]
         for i in range(N_ODE):
             y[i] = s[i]
-        rhs(y, u, 1.0, s[DIRECTION], p, k1)
+        rhs(y, u, 1.0, s[DIRECTION], p, d)
         force = hydraulic_force(s[PA], s[PB], p)
         breakaway = p[F_C] + p[F_S]
         held = not ((force > breakaway and s[X] < p[STROKE]) or
                     (force < -breakaway and s[X] > 0.0))
-        if held and k1[2] == 0.0 and k1[3] == 0.0 and k1[4] == 0.0:
+        if held and d[2] == 0.0 and d[3] == 0.0 and d[4] == 0.0:
             return
     for _ in range(n):
-        substep(s, u, p, h, y, k1, k2, k3, k4, tmp)
+        substep(s, u, p, h, w, save)
 
 
 @njit(cache=True)

@@ -144,6 +144,8 @@ PARAM_SPECS = (
     _f('line.volume_b', 1.005e-4, 'm^3', 0.0, 1.0,
        'pipeline volume between valve port B and chamber B, V_pl,B [m^3]', True),
     _f('fluid.bulk_modulus', 1.8e9, 'Pa', 1e8, 1e10, "effective bulk modulus E' [Pa]"),
+    _f('fluid.air_fraction', 0.0, '', 0.0, 0.1,
+       'entrained free air volume fraction at 1 bar abs., 0 = constant E\' [-]'),
     _f('fluid.cavitation_pressure', -0.9e5, 'Pa', -1e5, 0.0,
        'gauge pressure floor of every volume (vapour/air release) [Pa]'),
     _f('leakage.internal', 0.0, 'm^3/(s*Pa)', 0.0, 1e-9,
@@ -276,6 +278,8 @@ class Params:
         """Characteristic times [s] of this parameter set, see :class:`Stiffness`."""
         c, v, f = self.cylinder, self.valve, self.friction
         e = self.fluid.bulk_modulus
+        if self.fluid.air_fraction > 0.0:
+            e = max(e, 1.4 * (self.supply.pressure + self.supply.relief_pressure + 2e5))
         va_min, _ = self.chamber_volumes(0.0)
         _, vb_min = self.chamber_volumes(c.stroke)
         k_h = e * c.piston_area ** 2 * (1.0 / va_min + c.area_ratio ** 2 / vb_min)
@@ -355,6 +359,7 @@ class Params:
         p[k.C_S] = f.stribeck_velocity
         p[k.MASS] = self.load.mass
         p[k.F_EXT] = self.load.force
+        p[k.AIR] = self.fluid.air_fraction
         return p
 
 

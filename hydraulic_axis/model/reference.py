@@ -51,6 +51,15 @@ def _relief(p_s, prm):
     return g * d * d / (2 * w) if d < w else g * (d - 0.5 * w)
 
 
+def _bulk(p_gauge, prm):
+    e, eps = prm.fluid.bulk_modulus, prm.fluid.air_fraction
+    if eps <= 0.0:
+        return e
+    p_abs = max(p_gauge + 1e5, 1e3)
+    r = eps / (1 - eps) * (1e5 / p_abs) ** (1 / 1.4)
+    return e * (1 + r) / (1 + r * e / (1.4 * p_abs))
+
+
 class _Model:
     """Equations (2)-(11) for solve_ivp; y = (x, v, p_a, p_b, p_s, spool)."""
 
@@ -79,7 +88,6 @@ class _Model:
         self.n_rhs += 1
         prm = self.prm
         c, f, lk = prm.cylinder, prm.friction, prm.leakage
-        e = prm.fluid.bulk_modulus
         x, v, p_a, p_b, p_s = y[:5]
         q1, q2, q3, q4 = self.flows(y)
         if stuck:
@@ -92,9 +100,10 @@ class _Model:
         xc = min(max(x, 0.0), c.stroke)
         vol_a, vol_b = prm.chamber_volumes(xc)
         q_li = lk.internal * (p_a - p_b)
-        dpa = e / vol_a * (q1 - q2 - c.piston_area * vel - q_li - lk.external_a * p_a)
-        dpb = e / vol_b * (q3 - q4 + c.area_ratio * c.piston_area * vel + q_li
-                           - lk.external_b * p_b)
+        dpa = _bulk(p_a, prm) / vol_a * (q1 - q2 - c.piston_area * vel - q_li
+                                          - lk.external_a * p_a)
+        dpb = _bulk(p_b, prm) / vol_b * (q3 - q4 + c.area_ratio * c.piston_area * vel + q_li
+                                          - lk.external_b * p_b)
         p_cav = prm.fluid.cavitation_pressure
         if p_a <= p_cav and dpa < 0:
             dpa = 0.0
@@ -102,7 +111,8 @@ class _Model:
             dpb = 0.0
         dps = 0.0
         if prm.supply.mode == 'pump':
-            dps = e / prm.supply.volume * (prm.pump_flow - _relief(p_s, prm) - q1 - q3)
+            dps = _bulk(p_s, prm) / prm.supply.volume * (
+                prm.pump_flow - _relief(p_s, prm) - q1 - q3)
             if p_s <= p_cav and dps < 0:
                 dps = 0.0
         tau = prm.valve.time_constant
