@@ -519,3 +519,19 @@ def test_schema_text_with_bounds_constants_defaults(tmp_path, monkeypatch):
     assert decoded.pair[1].stamp.nanosec == 4 and decoded.p.z == 3.0
     assert list(decoded.small) == [1, 2] and decoded.names == ['a', 'b']
     assert decoded.short_name == 'abc' and list(decoded.flags) == [False, True, False]
+
+
+def test_split_into_an_existing_file_stops_cleanly(tmp_path):
+    writer = BagWriter(tmp_path / 's')
+    writer.add_topic('/x', 'std_msgs/msg/Float64', '')
+    writer.write('/x', b'\0\1\0\0' + bytes(8), T0, T0)
+    (tmp_path / 's' / 's_1.mcap').write_bytes(b'not mine to replace')
+    with pytest.raises(BagError, match='s_1.mcap already exists'):
+        writer.split()
+    with pytest.raises(BagError, match='already exists'):
+        writer.write('/x', b'\0\1\0\0' + bytes(8), T0 + 1, T0 + 1)
+    assert (tmp_path / 's' / 's_1.mcap').read_bytes() == b'not mine to replace'
+    with pytest.raises(BagError):
+        writer.close()
+    with open(tmp_path / 's' / 's_0.mcap', 'rb') as f:
+        assert make_reader(f).get_summary().statistics.message_count == 1

@@ -424,5 +424,9 @@ class BagWriter:
 
     def _split(self):
         self._split_pending = False
-        self._finish_file()
-        self._open_file()
+        try:
+            self._finish_file()
+            self._open_file()
+        except BagError as exc:
+            self._failed = self._failed or exc
+            raise
