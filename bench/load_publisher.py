@@ -10,7 +10,8 @@ Profiles:
   Float64), each at ``--rate``.
 - ``joint_states``: ``--topics`` JointState topics ``joint_states_0`` … each at ``--rate``.
 
-When done, one JSON line goes to stdout: ``{"published": {topic: count}, "elapsed": s}``.
+On stdout: a JSON line ``{"started": unix time}`` when publishing begins, and when done
+``{"published": {topic: count}, "elapsed": s, "sent_bytes": n}``.
 """
 
 import argparse
@@ -117,6 +118,7 @@ def main(argv=None):
             if args.wait_subscribers > 0:
                 print('load_publisher: no subscriber on every topic', file=sys.stderr)
                 return 1
+        print(json.dumps({'started': time.time()}), flush=True)
         period = 1.0 / args.rate
         pairs = list(zip(pubs, payloads))
         sent = 0
@@ -135,7 +137,8 @@ def main(argv=None):
             pub.wait_for_all_acked(Duration(seconds=5))
         time.sleep(args.linger)
         print(json.dumps({'published': {p.topic_name: sent for p in pubs},
-                          'elapsed': elapsed}), flush=True)
+                          'elapsed': elapsed, 'sent_bytes': sum(
+                              len(d) for data in payloads for d in data[:sent])}), flush=True)
     except KeyboardInterrupt:
         return 130
     finally:

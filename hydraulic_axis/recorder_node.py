@@ -111,7 +111,7 @@ class RecorderNode(Node):
                       '0: no limit', int_range=(0, 1 << 62))
         self._declare('max_bag_duration', 0.0, 'split into the next file after this span of '
                       'log time [s]; 0: no limit', float_range=(0.0, 1.0e9))
-        self._declare('queue_depth', 1000, 'subscription history depth [messages]: what may '
+        self._declare('queue_depth', 10000, 'subscription history depth [messages]: what may '
                       'queue up between two drains', int_range=(1, 1000000))
         self._declare('drain_period', 0.01, 'period of taking queued messages [s] (steady '
                       'clock)', float_range=(0.0005, 1.0))
