@@ -60,8 +60,12 @@ def resolve_params(preset=None, params_file=None, overrides=()):
     return Params.from_flat(flat, base=params) if flat else params
 
 
-def summarise(trace, program):
-    """Reported figures of the experiment from a trace (SI units), keyed by name."""
+def summarise(trace, program, fine=None):
+    """Reported figures of the experiment from a trace (SI units), keyed by name.
+
+    ``fine``: optional finer-sampled trace of the start of motion for the breakaway peaks
+    (the hydraulic natural frequency of the rig, ~700 Hz, is not resolved by 1 ms samples).
+    """
     t = trace.t
     on, off = program.edges()[0][0], program.edges()[1][0]
     moving = (t >= on) & (t < off) & (trace.v > 0.5 * np.max(np.abs(trace.v), initial=0.0))
@@ -73,14 +77,15 @@ def summarise(trace, program):
 
     def med(a):
         return float(np.median(a[steady])) if steady.any() else math.nan
-    early = (t >= on) & (t < on + 0.1)
+    peaks = fine if fine is not None else trace
+    early = (peaks.t >= on) & (peaks.t < on + 0.1)
     before_off = int(np.searchsorted(t, off)) - 1
     return {
         'q_a': med(trace.q_a), 'q_b': med(trace.q_b), 'v': med(trace.v),
         'end_stop_time': t_end,
         'p_a_motion': med(trace.p_a), 'p_b_motion': med(trace.p_b),
-        'p_a_peak': float(trace.p_a[early].max()) if early.any() else math.nan,
-        'p_b_peak': float(trace.p_b[early].max()) if early.any() else math.nan,
+        'p_a_peak': float(peaks.p_a[early].max()) if early.any() else math.nan,
+        'p_b_peak': float(peaks.p_b[early].max()) if early.any() else math.nan,
         'p_a_end': float(trace.p_a[before_off]), 'p_b_end': float(trace.p_b[before_off]),
         'x_final': float(trace.x[-1]),
         'p_a_final': float(trace.p_a[-1]), 'p_b_final': float(trace.p_b[-1]),
@@ -104,8 +109,8 @@ PAPER_ROWS = (
 
 NOTES = {
     'p_a_motion': 'force balance with printed friction (PAPER.md inconsistency 2)',
-    'p_a_peak': 'paper: 25 % below measured ~10 bar',
-    'p_b_peak': 'paper: 20 % below measured ~10 bar',
+    'p_a_peak': 'true peak (10 us samples); paper: 25 % below measured ~10 bar',
+    'p_b_peak': 'true peak (10 us samples); paper: 20 % below measured ~10 bar',
     'q_b': 'continuity: alpha * Q_A',
 }
 
@@ -121,8 +126,11 @@ def table(summary) -> str:
     return '\n'.join(lines)
 
 
-def plot(trace, path, title='') -> None:
-    """The paper's Figs. 4-9 as six panels, written to path (PNG)."""
+def plot(trace, path, title='', fine=None) -> None:
+    """The paper's Figs. 4-9 as six panels, written to path (PNG).
+
+    ``fine``: optional finer-sampled trace for the 0.9-1.2 s pressure detail (Fig. 9).
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -138,21 +146,32 @@ def plot(trace, path, title='') -> None:
     ax = axes[0, 1]
     ax.plot(t, trace.q_a / LPM, label='$Q_A$ into A')
     ax.plot(t, trace.q_b / LPM, label='$Q_B$ out of B')
+    for value in (15.9, 9.9):
+        ax.axhline(value, color='0.4', ls=':', lw=1.0)
+    ax.plot([], [], color='0.4', ls=':', label='paper: 15.9 / 9.9 l/min')
     ax.set(title='Flow through the valve (Fig. 5)', ylabel='Q [l/min]')
-    ax.legend(loc='upper right')
+    ax.legend(loc='lower center')
     ax = axes[1, 0]
     ax.plot(t, trace.v, color='tab:green')
+    ax.axhline(0.2, color='0.4', ls=':', lw=1.0, label='paper: 0.2 m/s')
     ax.set(title='Piston velocity (Fig. 6)', ylabel='v [m/s]')
+    ax.legend(loc='upper right')
     ax = axes[1, 1]
     ax.plot(t, trace.x, color='tab:purple')
     ax.set(title='Piston position (Fig. 7)', ylabel='x [m]')
-    for ax, (lo, hi), name in ((axes[2, 0], (t[0], t[-1]), 'Chamber pressures (Fig. 8)'),
-                               (axes[2, 1], (0.9, 1.2), 'Pressure detail (Fig. 9)')):
-        sel = (t >= lo) & (t <= hi)
-        ax.plot(t[sel], trace.p_a[sel] / BAR, label='$p_A$')
-        ax.plot(t[sel], trace.p_b[sel] / BAR, label='$p_B$')
-        if pump:
-            ax.plot(t[sel], trace.p_s[sel] / BAR, label='$p_s$ supply', color='0.5', lw=0.8)
+    detail = fine if fine is not None else trace
+    for ax, tr, (lo, hi), name in (
+            (axes[2, 0], trace, (t[0], t[-1]), 'Chamber pressures (Fig. 8)'),
+            (axes[2, 1], detail, (0.9, 1.2), 'Pressure detail (Fig. 9)'
+             + (f', {detail.dt * 1e6:.0f} \u00b5s samples' if fine is not None else ''))):
+        sel = (tr.t >= lo) & (tr.t <= hi)
+        ax.plot(tr.t[sel], tr.p_a[sel] / BAR, label='$p_A$', lw=1.0)
+        ax.plot(tr.t[sel], tr.p_b[sel] / BAR, label='$p_B$', lw=1.0)
+        if pump and hi - lo >= 1:
+            ax.plot(tr.t[sel], tr.p_s[sel] / BAR, label='$p_s$ supply', color='0.5', lw=0.8)
+        if hi - lo < 1:
+            ax.axhline(4.0, color='tab:blue', ls=':', lw=1.2, label='paper $p_A$ = 4 bar')
+            ax.axhline(6.5, color='tab:orange', ls=':', lw=1.2, label='paper $p_B$ = 6.5 bar')
         ax.set(title=name, ylabel='p [bar]', xlim=(lo, hi))
         ax.legend(loc='upper right' if hi - lo < 1 else 'center left')
     for ax in axes.flat:
@@ -179,13 +198,14 @@ def run(args) -> int:
         raise UserError(f'--out {out}: cannot create directory ({exc.strerror})') from None
     trace = simulate(params, program, args.duration)
     trace.write_csv(out / 'trace.csv')
+    fine = simulate(params, program, min(args.duration, 1.2), dt=1e-5)
     source = args.params or f'preset {args.preset or "paper_rig"}'
-    plot(trace, out / 'simulation.png',
+    plot(trace, out / 'simulation.png', fine=fine,
          title=f'Gregov & Siminiati (2010) experiment, simulated ({source}, '
                f'supply {params.supply.mode})')
     print(f'simulated {args.duration:g} s ({source}, supply {params.supply.mode}); '
           f'valve +1 from {program.edges()[0][0]:g} s to {program.edges()[1][0]:g} s')
     if args.duration >= program.end_time:
-        print(table(summarise(trace, program)))
+        print(table(summarise(trace, program, fine)))
     print(f'wrote {out / "trace.csv"} and {out / "simulation.png"}')
     return 0

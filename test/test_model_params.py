@@ -9,6 +9,7 @@ from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import (DEFAULT_PRESET, PARAM_SPECS, ParamError, Params, list_presets,
                                   load_params, load_preset)
 from hydraulic_axis.model.operating_point import BAR, LPM, derive
+from hydraulic_axis.model.params import SPECS_BY_NAME, params_from_ros_yaml
 from hydraulic_axis.paths import config_dir
 
 
@@ -94,6 +95,10 @@ def test_preset_file_is_ros_params_form_with_comment_on_every_value():
         data = yaml.safe_load(path.read_text())
         assert list(data) == ['/**/plant']
         assert 'ros__parameters' in data['/**/plant']
+        flat = params_from_ros_yaml(data)
+        assert sorted(flat) == sorted(s.name for s in PARAM_SPECS)   # every parameter given
+        for key, value in flat.items():   # exact YAML types, as rclpy requires (no int for float)
+            assert type(value) is SPECS_BY_NAME[key].type, key
         for line in path.read_text().splitlines():
             if ':' in line and not line.lstrip().startswith('#') and line.strip()[-1] != ':':
                 assert '#' in line, f'{name}: value without source comment: {line!r}'
@@ -134,7 +139,6 @@ def test_load_params_errors_name_the_file(tmp_path):
 
 
 def test_spec_parse_command_line_text():
-    from hydraulic_axis.model.params import SPECS_BY_NAME
     assert SPECS_BY_NAME['friction.coulomb'].parse('150') == 150.0
     assert SPECS_BY_NAME['supply.mode'].parse('pump') == 'pump'
     with pytest.raises(ParamError, match='expected a number'):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from hydraulic_axis.model import Params, Plant, Sample, load_preset, simulate
+from hydraulic_axis.model import Plant, Sample, load_preset, simulate
 from hydraulic_axis.model import kernel as k
 from hydraulic_axis.model.operating_point import BAR, LPM, derive
 from hydraulic_axis.signals import ValveProgram

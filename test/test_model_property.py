@@ -17,8 +17,8 @@ def value_strategy(spec):
         return st.just(None)            # drawn as a fraction of the stroke below
     edges = st.sampled_from([lo, hi, spec.default])
     if lo is not None and lo > 0 and hi / lo > 100:
-        inner = st.floats(math.log10(lo), math.log10(hi)).map(lambda e: min(max(10 ** e, lo),
-                                                                          hi))
+        inner = st.floats(math.log10(lo), math.log10(hi)).map(
+            lambda e: min(max(10 ** e, lo), hi))
     elif lo == 0.0 and hi > 0:
         inner = st.one_of(st.just(0.0), st.floats(-8, 0).map(lambda e: hi * 10 ** e))
     else:

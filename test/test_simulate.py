@@ -37,7 +37,7 @@ def test_default_run_writes_trace_figure_and_table(tmp_path):
     for label in ('Q_A during motion', 'Q_B during motion', 'end stop reached at',
                   'p_A during motion', 'p_B during motion', 'breakaway peak'):
         assert label in text
-    line = next(l for l in text.splitlines() if l.startswith('Q_A during motion'))
+    line = next(row for row in text.splitlines() if row.startswith('Q_A during motion'))
     assert line.split()[3:5] == ['15.9', '15.90']
 
 
