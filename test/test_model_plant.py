@@ -210,6 +210,19 @@ def test_plant_api_time_clamp_reset_set_params():
     assert s.end_stop == -1
     with pytest.raises(ValueError):
         Plant(RIG, dt=0.0)
+    before = plant.state
+    with pytest.raises(ValueError, match='finite'):
+        plant.step(float('nan'))
+    np.testing.assert_array_equal(plant.state, before)
+
+
+@pytest.mark.parametrize('dt', [1e-4, 5e-4, 2e-3])
+def test_other_output_steps_agree(dt):
+    coarse = simulate(RIG, ValveProgram(), 2.5, dt=dt)
+    fine = simulate(RIG, ValveProgram(), 2.5)
+    idx = np.round(coarse.t / 1e-3).astype(int)
+    np.testing.assert_allclose(coarse.x, fine.x[idx], atol=2e-4)
+    assert coarse.p_a[-1] == pytest.approx(fine.p_a[-1], rel=1e-6)
 
 
 def test_simulate_matches_step_by_step_plant():

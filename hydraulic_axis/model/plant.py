@@ -96,8 +96,14 @@ class Plant:
         return self._s.copy()
 
     def step(self, u: float) -> Sample:
-        """Advance by dt with valve command u [-]; return the outputs at the new time."""
-        u = min(max(float(u), -1.0), 1.0)
+        """Advance by dt with valve command u [-]; return the outputs at the new time.
+
+        u is clamped to -1..1; a non-finite u raises ValueError (the state is left unchanged).
+        """
+        u = float(u)
+        if not math.isfinite(u):
+            raise ValueError(f'u: expected a finite valve command in -1..1, got {u!r}')
+        u = min(max(u, -1.0), 1.0)
         k.step_out(self._s, u, self._p, self.dt, self.n_substeps, self._out)
         self._u = u
         self._k += 1
