@@ -87,18 +87,29 @@ def main() -> int:
     tight_time = time.perf_counter() - tight_start
     plant_err = errors(trace.t, trace.x, trace.p_a, trace.p_b, ref, program)
 
-    # loosen solve_ivp until it is no more accurate than the plant; its cost at that accuracy
-    ivp = None
+    # solve_ivp (Radau, same equations and events) at loosening tolerances
+    scan = []
     for rtol in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3):
         start = time.perf_counter()
-        sol = solve_reference(params, program.edges(), duration, trace.t, rtol=rtol)
+        try:
+            sol = solve_reference(params, program.edges(), duration, trace.t, rtol=rtol)
+        except RuntimeError as exc:
+            scan.append({'rtol': rtol, 'failed': str(exc)})
+            continue
         elapsed = time.perf_counter() - start
-        err = errors(trace.t, sol.x, sol.p_a, sol.p_b, ref, program)
-        as_good = all(err[key] <= max(plant_err[key], 1e-12) for key in err)
-        if as_good or ivp is None:
-            ivp = {'rtol': rtol, 'time_s': elapsed, 'errors': err, 'rhs_evaluations': sol.n_rhs}
-        if not as_good:
-            break
+        scan.append({'rtol': rtol, 'time_s': elapsed, 'rhs_evaluations': sol.n_rhs,
+                     'errors': errors(trace.t, sol.x, sol.p_a, sol.p_b, ref, program)})
+    ok = [r for r in scan if 'errors' in r]
+    # (a) as accurate as the plant: each error within 1.25x the plant's, or below the
+    # resolution of the rtol 1e-9 reference itself (1 um, 0.02 bar)
+    floor = {'position_m': 1e-6, 'p_a_bar': 0.02, 'p_b_bar': 0.02}
+    matching = [r for r in ok if all(r['errors'][key] <= max(1.25 * plant_err[key], floor[key])
+                                     for key in plant_err)]
+    # (b) meeting the issue's tolerances (0.1 mm, 0.5 bar)
+    spec = [r for r in ok if r['errors']['position_m'] < 1e-4 and r['errors']['p_a_bar'] < 0.5
+            and r['errors']['p_b_bar'] < 0.5]
+    ivp = max(matching, key=lambda r: r['rtol']) if matching else ok[0]
+    ivp_spec = max(spec, key=lambda r: r['rtol']) if spec else ok[0]
     result = {
         'machine': {'processor': platform.processor() or platform.machine(),
                     'platform': platform.platform(), 'cpus': os.cpu_count()},
@@ -121,6 +132,9 @@ def main() -> int:
         'reference_radau_rtol_1e-9_s': tight_time,
         'solve_ivp_same_accuracy': ivp,
         'ratio_solve_ivp_over_plant_offline': ivp['time_s'] / best,
+        'solve_ivp_meeting_issue_tolerances': ivp_spec,
+        'ratio_solve_ivp_tolerances_over_plant_offline': ivp_spec['time_s'] / best,
+        'solve_ivp_scan': scan,
     }
     (HERE / 'results').mkdir(exist_ok=True)
     (HERE / 'results' / 'model.json').write_text(json.dumps(result, indent=2) + '\n')
@@ -135,9 +149,19 @@ def main() -> int:
     print(f'accuracy vs Radau rtol 1e-9: position {plant_err["position_m"] * 1e3:.4f} mm, '
           f'p_a {plant_err["p_a_bar"]:.3f} bar, p_b {plant_err["p_b_bar"]:.3f} bar '
           '(outside 10 ms after switches/impact)')
-    print(f'solve_ivp Radau at the same accuracy (rtol {ivp["rtol"]:g}): '
+    print(f'solve_ivp Radau as accurate as the plant (rtol {ivp["rtol"]:g}): '
           f'{ivp["time_s"]:.3f} s, {ivp["rhs_evaluations"]} rhs calls -> '
-          f'{ivp["time_s"] / best:.0f}x the compiled plant; Radau rtol 1e-9: {tight_time:.2f} s')
+          f'{ivp["time_s"] / best:.0f}x the compiled plant offline')
+    print(f'solve_ivp Radau just meeting 0.1 mm / 0.5 bar (rtol {ivp_spec["rtol"]:g}): '
+          f'{ivp_spec["time_s"]:.3f} s -> {ivp_spec["time_s"] / best:.0f}x; '
+          f'Radau rtol 1e-9: {tight_time:.2f} s')
+    for r in scan:
+        if 'errors' in r:
+            e = r['errors']
+            print(f'  rtol {r["rtol"]:g}: {r["time_s"]:.3f} s, position {e["position_m"]:.2e} m, '
+                  f'p_a {e["p_a_bar"]:.3f} bar, p_b {e["p_b_bar"]:.3f} bar')
+        else:
+            print(f'  rtol {r["rtol"]:g}: failed ({r["failed"]})')
     print(f'wrote {HERE / "results" / "model.json"}')
     return 0
 
