@@ -143,3 +143,17 @@ def test_spec_parse_command_line_text():
     assert SPECS_BY_NAME['supply.mode'].parse('pump') == 'pump'
     with pytest.raises(ParamError, match='expected a number'):
         SPECS_BY_NAME['friction.coulomb'].parse('abc')
+
+
+def test_params_file_with_several_nodes_and_node_parameters(tmp_path):
+    path = tmp_path / 'lab.yaml'
+    path.write_text('/**/valve_command:\n  ros__parameters:\n    on_time: 0.5\n'
+                    '/**/plant:\n  ros__parameters:\n    clock: simulated\n'
+                    '    friction:\n      coulomb: 123.0\n')
+    with pytest.raises(ParamError, match="unknown parameter 'clock'"):
+        load_params(path)
+    assert load_params(path, ignore_unknown=True).friction.coulomb == 123.0
+    other = tmp_path / 'other.yaml'
+    other.write_text('/**/recorder:\n  ros__parameters:\n    topic: x\n')
+    with pytest.raises(ParamError, match="no ros__parameters section for node 'plant'"):
+        load_params(other)

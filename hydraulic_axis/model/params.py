@@ -372,24 +372,39 @@ def _flatten(tree, prefix=''):
             yield name, value
 
 
-def params_from_ros_yaml(data, source='parameters') -> dict:
+def params_from_ros_yaml(data, source='parameters', node='plant') -> dict:
     """Flat {dotted name: value} from a ROS params-file tree (``/**/plant: ros__parameters``).
 
-    A plain nested mapping without the node/ros__parameters levels is accepted as well.
+    The section of ``node`` is taken (keys ``plant``, ``/**/plant``, ``/ns/plant``, ``/**``);
+    a plain nested mapping without the node/ros__parameters levels is accepted as well.
     """
     if not isinstance(data, dict):
         raise ParamError(f'{source}: expected a YAML mapping at the top level')
-    for node_key, node in data.items():
-        if isinstance(node, dict) and 'ros__parameters' in node:
-            tree = node['ros__parameters']
-            if not isinstance(tree, dict):
-                raise ParamError(f'{source}: {node_key}.ros__parameters must be a mapping')
-            return dict(_flatten(tree))
-    return dict(_flatten(data))
+    sections = {key: value for key, value in data.items()
+                if isinstance(value, dict) and 'ros__parameters' in value}
+    if not sections:
+        return dict(_flatten(data))
+    chosen = [key for key in sections if str(key).rstrip('/').split('/')[-1] == node]
+    if not chosen:
+        chosen = [key for key in sections if key in ('/**', '**')]
+    if not chosen:
+        raise ParamError(f'{source}: no ros__parameters section for node {node!r} '
+                         f'(found: {", ".join(map(str, sections))})')
+    flat = {}
+    for key in chosen:
+        tree = sections[key]['ros__parameters']
+        if not isinstance(tree, dict):
+            raise ParamError(f'{source}: {key}.ros__parameters must be a mapping')
+        flat.update(_flatten(tree))
+    return flat
 
 
-def load_params(path, base: Optional[Params] = None) -> Params:
-    """Read a ROS params-file YAML and return validated Params (defaults for missing names)."""
+def load_params(path, base: Optional[Params] = None, ignore_unknown: bool = False) -> Params:
+    """Read a ROS params-file YAML and return validated Params (defaults for missing names).
+
+    ``ignore_unknown``: skip names that are not model parameters (e.g. the plant node's own
+    parameters in the same section) instead of raising ParamError.
+    """
     import yaml
     path = Path(path)
     try:
@@ -401,6 +416,8 @@ def load_params(path, base: Optional[Params] = None) -> Params:
     except yaml.YAMLError as exc:
         raise ParamError(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
     flat = params_from_ros_yaml(data, str(path))
+    if ignore_unknown:
+        flat = {name: value for name, value in flat.items() if name in SPECS_BY_NAME}
     try:
         return Params.from_flat(flat, base)
     except ParamError as exc:
