@@ -252,6 +252,27 @@ def test_split_by_size_and_by_duration(tmp_path):
         assert max(times) - min(times) < 1.0e9
 
 
+def test_topic_list_exclude_regex_and_sigterm(tmp_path):
+    excluding, listing = tmp_path / 'excluding', tmp_path / 'listing'
+    with isolated_domain() as env:
+        rec_a = recorder(env, excluding, 'exclude:=pressure_[ab]$')
+        rec_b = recorder(env, listing, 'topics:=[pressure_a, /hydraulic_axis/pressure_b]',
+                         name='recorder_b')
+        wait_started(rec_a)
+        wait_started(rec_b)
+        published = finish_publisher(start_publisher(env, '--count', 1500, '--rate', 1000))
+        assert rec_a.stop(signal.SIGTERM) == 0, log_text(rec_a)
+        assert rec_b.stop(signal.SIGINT) == 0, log_text(rec_b)
+    got = {}
+    for bag in (excluding, listing):
+        messages = [m for f in check_metadata(bag) for m in read_messages(f)]
+        got[bag.name] = check_fields(messages)
+    assert set(got['excluding']) == {f'{NS}/{t}' for t in (
+        'joint_states', 'supply_pressure', 'flow_a', 'flow_b')}
+    assert set(got['listing']) == {f'{NS}/pressure_a', f'{NS}/pressure_b'}
+    assert {**got['excluding'], **got['listing']} == published
+
+
 def test_services_split_pause_and_stop(tmp_path):
     import rclpy
     import rclpy.executors
@@ -338,31 +359,18 @@ def test_full_disk_stops_the_recorder_not_the_publisher(tmp_path):
 @pytest.mark.skipif(not (ROOT / 'hydraulic_axis' / 'plant_node.py').exists(),
                     reason='plant_node not in the tree yet')
 def test_records_the_plant(tmp_path):
-    import rclpy
-    from rclpy.qos import QoSProfile
-    from sensor_msgs.msg import JointState
-
     bag = tmp_path / 'plant'
     with isolated_domain() as env:
         rec = recorder(env, bag)
         wait_started(rec)
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx)
-        node = rclpy.create_node('observer', namespace=NS, context=ctx)
-        received = []
-        node.create_subscription(JointState, 'joint_states', received.append, QoSProfile(
-            depth=1000))
-        try:
-            with NodeProcess('plant_node', ros_args=['-r', f'__ns:={NS}'], env=env,
-                             log_dir=tmp_path) as plant:
-                wait_for(lambda: (rclpy.spin_once(node, timeout_sec=0.05) or
-                                  len(received) > 2000 or not plant.alive()), 60,
-                         what='2000 joint states from the plant')
-                assert plant.alive(), log_text(plant)
-            assert rec.stop() == 0, log_text(rec)
-        finally:
-            node.destroy_node()
-            rclpy.try_shutdown(context=ctx)
+        with NodeProcess('plant_node', ros_args=['-r', f'__ns:={NS}'], env=env,
+                         log_dir=tmp_path) as plant:
+            _started.append(plant)
+            wait_for(lambda: 'recording /hydraulic_axis/joint_states' in log_text(rec), 30,
+                     what='the recorder to subscribe to the plant')
+            time.sleep(3.0)
+            assert plant.alive(), log_text(plant)
+        assert rec.stop() == 0, log_text(rec)
     files = check_metadata(bag)
     messages = [m for f in files for m in read_messages(f)]
     topics = {m[0] for m in messages}
