@@ -97,9 +97,9 @@ class RecorderNode(Node):
                       'bag directory to create (files <name>_<index>.mcap and metadata.yaml '
                       'inside); an existing bag is refused unless overwrite is true')
         self._declare('overwrite', False, 'replace an existing bag in output')
-        self._declare('topics', Parameter.Type.STRING_ARRAY, 'topics to record (relative names resolve in the node '
-                      'namespace); empty: every topic in the namespace plus /clock',
-                      )
+        self._declare('topics', Parameter.Type.STRING_ARRAY,
+                      'topics to record (relative names resolve in the node namespace); '
+                      'empty: every topic in the namespace plus /clock')
         self._declare('exclude', '', 'regular expression; topics it matches (re.search on the '
                       'full name) are not recorded; empty: none excluded')
         self._declare('compression', 'zstd', 'chunk compression: zstd, lz4 or none')
@@ -249,12 +249,13 @@ class RecorderNode(Node):
         """Re-subscribe best effort / volatile when a later publisher offers less."""
         qos = subscription_qos(offered, self._depth)
         old = self._offered[topic]
-        if (qos.reliability == old.reliability or
-                qos.reliability == ReliabilityPolicy.RELIABLE) and (
-                qos.durability == old.durability or
-                qos.durability == DurabilityPolicy.TRANSIENT_LOCAL):
+        weaker = (old.reliability == ReliabilityPolicy.RELIABLE
+                  and qos.reliability == ReliabilityPolicy.BEST_EFFORT) or (
+                  old.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                  and qos.durability == DurabilityPolicy.VOLATILE)
+        if not weaker:
             return
-        self._drain_one(topic, self._subs[topic])
+        self._drain_one(topic, self._subs[topic], self._time_offset())
         msg_class = self._subs[topic].msg_type
         self.destroy_subscription(self._subs[topic])
         self._subs[topic] = self.create_subscription(
@@ -344,7 +345,8 @@ class RecorderNode(Node):
             raise RecorderFailure(f'cannot finish bag {self.output}: {exc}') from None
         total = sum(self.counts.values())
         per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(self.counts.items()))
-        self.get_logger().info(f'bag closed: {self.output}, {total} messages'
+        files = len(self._writer.files)
+        self.get_logger().info(f'bag closed: {self.output}, {files} file(s), {total} messages'
                                + (f' ({per_topic})' if per_topic else ''))
 
     def _on_stop(self, request, response):

@@ -165,6 +165,24 @@ def check_metadata(bag):
     return [bag / f for f in files]
 
 
+def test_subscription_qos_is_compatible_with_every_publisher():
+    from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
+
+    from hydraulic_axis.recorder_node import subscription_qos
+
+    def offer(r, d):
+        return QoSProfile(depth=10, reliability=r, durability=d)
+
+    q = subscription_qos([offer(R.RELIABLE, D.TRANSIENT_LOCAL)] * 2, 5000)
+    assert (q.reliability, q.durability, q.depth) == (R.RELIABLE, D.TRANSIENT_LOCAL, 5000)
+    q = subscription_qos([offer(R.RELIABLE, D.TRANSIENT_LOCAL), offer(R.BEST_EFFORT,
+                                                                       D.VOLATILE)], 10)
+    assert (q.reliability, q.durability) == (R.BEST_EFFORT, D.VOLATILE)
+    q = subscription_qos([offer(R.RELIABLE, D.VOLATILE), offer(R.RELIABLE,
+                                                                D.TRANSIENT_LOCAL)], 10)
+    assert (q.reliability, q.durability) == (R.RELIABLE, D.VOLATILE)
+
+
 def test_records_every_message_and_field_at_1khz(tmp_path):
     bag = tmp_path / 'plant_bag'
     with isolated_domain() as env:
@@ -173,7 +191,7 @@ def test_records_every_message_and_field_at_1khz(tmp_path):
         published = finish_publisher(start_publisher(env, '--count', 3000, '--rate', 1000))
         assert rec.stop() == 0, log_text(rec)
     log = log_text(rec)
-    assert 'bag closed' in log and '18000 messages' in log
+    assert 'bag closed' in log and '1 file(s), 18000 messages' in log
     files = check_metadata(bag)
     assert len(files) == 1
     messages = read_messages(files[0])

@@ -210,6 +210,23 @@ def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path):
     assert np.percentile(np.abs(shift), 95) < 0.05
 
 
+def test_publisher_qos_and_remap_parsing():
+    from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
+
+    from hydraulic_axis.errors import UserError
+    from hydraulic_axis.replay import parse_remaps, publisher_qos
+
+    q = publisher_qos([QoSProfile(depth=1, durability=D.TRANSIENT_LOCAL)])
+    assert (q.reliability, q.durability, q.depth) == (R.RELIABLE, D.TRANSIENT_LOCAL, 1)
+    q = publisher_qos([QoSProfile(depth=1, reliability=R.BEST_EFFORT)])
+    assert (q.reliability, q.durability, q.depth) == (R.BEST_EFFORT, D.VOLATILE, 1000)
+    q = publisher_qos([])
+    assert q.reliability == R.RELIABLE
+    assert parse_remaps(['/a:=/b', 'c:=d']) == {'/a': '/b', 'c': 'd'}
+    with pytest.raises(UserError, match='OLD:=NEW'):
+        parse_remaps(['/a=/b'])
+
+
 @pytest.mark.parametrize('make, message', [
     (lambda d: d / 'missing', 'missing'),
     (lambda d: (d / 'notes.mcap').write_text('hello') and d / 'notes.mcap', 'notes.mcap'),
