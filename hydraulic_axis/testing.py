@@ -19,8 +19,10 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
+from typing import Any, List, NamedTuple
 
 
 @contextlib.contextmanager
@@ -32,7 +34,11 @@ def isolated_domain():
     """
     import domain_coordinator
 
-    with domain_coordinator.domain_id() as domain:
+    # domain_coordinator's generator catches OSError (TimeoutError among them) around its
+    # yield and would retry instead of propagating: leave it always without an exception.
+    reservation = domain_coordinator.domain_id()
+    domain = reservation.__enter__()
+    try:
         saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
         os.environ['ROS_DOMAIN_ID'] = str(domain)
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -47,6 +53,8 @@ def isolated_domain():
                     os.environ.pop(key, None)
                 else:
                     os.environ[key] = value
+    finally:
+        reservation.__exit__(None, None, None)
 
 
 def executable(name: str) -> str:
@@ -105,7 +113,8 @@ class NodeProcess:
         return self.returncode
 
     def output(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors='replace')
 
     def __enter__(self):
@@ -123,3 +132,223 @@ def wait_for(predicate, timeout=10.0, interval=0.02, what='condition'):
             return
         time.sleep(interval)
     raise TimeoutError(f'timed out after {timeout} s waiting for {what}')
+
+
+class Received(NamedTuple):
+    """One message taken by an :class:`Observer`: the message (bytes if raw), reception and
+    source (publisher) times [ns, system clock, from the middleware]."""
+
+    msg: Any
+    received_ns: int
+    source_ns: int
+
+
+def stamp_ns(msg) -> int:
+    """``header.stamp`` of a message as integer nanoseconds."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+class Observer:
+    """A test's own rclpy node: collects messages per topic, waits for the graph, calls services.
+
+    Runs in a fresh rclpy Context, created on entry and shut down on exit (use it inside
+    :func:`isolated_domain`). Subscriptions are drained by a background thread (every
+    ``drain_period``) without per-message executor callbacks, so 1 kHz topics cost little; the
+    same thread spins an executor for service and parameter clients::
+
+        with isolated_domain() as env, NodeProcess('plant_node', env=env) as plant, \\
+                Observer(namespace='/hydraulic_axis') as obs:
+            obs.subscribe('joint_states', JointState)
+            obs.wait_for_count('joint_states', 1000)
+            result = obs.set_parameters('plant', {'load.mass': 5.0})[0]
+    """
+
+    def __init__(self, name='test_observer', namespace='/', drain_period=0.005):
+        self.name = name
+        self.namespace = namespace
+        self.drain_period = drain_period
+        self.context = None
+        self.node = None
+        self._subs = {}
+        self._data = {}
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = None
+
+    def __enter__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(self.name, namespace=self.namespace,
+                                      context=self.context)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, name='observer', daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        import rclpy
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        self._executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def _spin(self):
+        while not self._stop.is_set():
+            try:
+                self.drain()
+                self._executor.spin_once(timeout_sec=self.drain_period)
+            except Exception:  # noqa: B902 - the context is going away at exit
+                if self._stop.is_set():
+                    return
+                raise
+
+    def drain(self):
+        """Take every queued message of every subscription now."""
+        with self._lock:
+            for topic, (sub, raw) in list(self._subs.items()):
+                store = self._data[topic]
+                with sub.handle:
+                    while True:
+                        taken = sub.handle.take_message(sub.msg_type, raw)
+                        if taken is None:
+                            break
+                        msg, info = taken
+                        store.append(Received(msg, info['received_timestamp'],
+                                              info['source_timestamp']))
+
+    # --- topics ---------------------------------------------------------------------------
+
+    def subscribe(self, topic, msg_type, qos=None, raw=False):
+        """Collect ``topic`` from now on (reliable, volatile, deep queue unless ``qos``)."""
+        from rclpy.callback_groups import CallbackGroup
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        class _Never(CallbackGroup):
+            def can_execute(self, entity):
+                return False
+
+            def beginning_execution(self, entity):
+                return False
+
+            def ending_execution(self, entity):
+                pass
+
+        if qos is None:
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        with self._lock:
+            sub = self.node.create_subscription(msg_type, topic, lambda *a: None, qos,
+                                                callback_group=_Never(), raw=raw)
+            self._subs[topic] = (sub, raw)
+            self._data.setdefault(topic, [])
+        return sub
+
+    def messages(self, topic) -> List[Received]:
+        """Copy of what ``topic`` delivered so far (oldest first)."""
+        with self._lock:
+            return list(self._data.get(topic, ()))
+
+    def values(self, topic) -> list:
+        """The messages of ``topic`` without reception information."""
+        return [r.msg for r in self.messages(topic)]
+
+    def count(self, topic) -> int:
+        with self._lock:
+            return len(self._data.get(topic, ()))
+
+    def clear(self, topic=None):
+        with self._lock:
+            for name in ([topic] if topic else list(self._data)):
+                self._data[name] = []
+
+    def wait_for_count(self, topic, n, timeout=10.0):
+        wait_for(lambda: self.count(topic) >= n, timeout, what=f'{n} messages on {topic}')
+
+    def wait_for(self, topic, predicate, timeout=10.0, what=None):
+        """Wait until a message of ``topic`` satisfies ``predicate(msg)``; return it."""
+        found = []
+
+        def check():
+            for r in self.messages(topic):
+                if predicate(r.msg):
+                    found.append(r.msg)
+                    return True
+            return False
+
+        wait_for(check, timeout, what=what or f'a matching message on {topic}')
+        return found[0]
+
+    def publisher(self, topic, msg_type, qos=None):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        qos = qos or QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def wait_for_publishers(self, topic, n=1, timeout=10.0):
+        """Wait until the graph shows ``n`` publishers on ``topic`` (relative to namespace)."""
+        wait_for(lambda: self.node.count_publishers(topic) >= n, timeout,
+                 what=f'{n} publisher(s) on {topic}')
+
+    def wait_for_subscribers(self, topic, n=1, timeout=10.0):
+        wait_for(lambda: self.node.count_subscribers(topic) >= n, timeout,
+                 what=f'{n} subscriber(s) on {topic}')
+
+    def wait_for_matched(self, endpoint, n=1, timeout=10.0):
+        """Wait until a subscription has ``n`` matched publishers (or a publisher subscribers)."""
+        count = getattr(endpoint, 'get_publisher_count', None) or endpoint.get_subscription_count
+        wait_for(lambda: count() >= n, timeout, what=f'{n} matched endpoint(s)')
+
+    def wait_for_node(self, name, namespace=None, timeout=10.0):
+        namespace = namespace or self.namespace
+        wait_for(lambda: (name, namespace) in self.node.get_node_names_and_namespaces(),
+                 timeout, what=f'node {namespace.rstrip("/")}/{name}')
+
+    # --- services and parameters ------------------------------------------------------------
+
+    def call(self, srv_type, service, request=None, timeout=10.0):
+        """Call ``service`` and return its response (TimeoutError if none arrives)."""
+        client = self.node.create_client(srv_type, service)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise TimeoutError(f'service {service} not available after {timeout} s')
+            future = client.call_async(request if request is not None else srv_type.Request())
+            wait_for(future.done, timeout, what=f'the response of {service}')
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node_name, values, timeout=10.0):
+        """Set parameters of node ``node_name``; return one SetParametersResult per name."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        request = SetParameters.Request()
+        request.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+        return self.call(SetParameters, f'{node_name}/set_parameters', request, timeout).results
+
+    def get_parameters(self, node_name, names, timeout=10.0) -> dict:
+        """Values of parameters ``names`` of node ``node_name`` as Python values."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+
+        request = GetParameters.Request(names=list(names))
+        response = self.call(GetParameters, f'{node_name}/get_parameters', request, timeout)
+        return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
+
+
+def plant_topics(pump=False) -> dict:
+    """Output topics of ``plant_node`` (relative names) and their message classes."""
+    from sensor_msgs.msg import FluidPressure, JointState
+    from std_msgs.msg import Float64
+
+    topics = {'joint_states': JointState, 'pressure_a': FluidPressure,
+              'pressure_b': FluidPressure, 'flow_a': Float64, 'flow_b': Float64}
+    if pump:
+        topics['supply_pressure'] = FluidPressure
+    return topics

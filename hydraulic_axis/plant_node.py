@@ -1,0 +1,718 @@
+"""``plant_node``: the hydraulic axis at 1 kHz over ROS 2 (node ``plant``).
+
+A thin adapter around :class:`hydraulic_axis.model.Plant`: every model parameter is a ROS
+parameter (generated from ``PARAM_SPECS``), the valve command comes in on ``valve_command``,
+and every 1 ms step publishes ``joint_states``, ``pressure_a``, ``pressure_b``, ``flow_a``,
+``flow_b`` (and ``supply_pressure`` in pump mode), all messages of one step stamped with the
+simulation time of that step.
+
+Threads
+-------
+A dedicated stepping thread owns the model and the publishers; the main thread runs the rclpy
+executor for parameters and services. The ``valve_command`` subscription sits in a callback
+group the executor never waits on: the stepping thread takes the queued commands itself at the
+start of every step (``Subscription.handle.take_message``), so commands never wait for the
+Python executor and the executor thread holds the GIL only for parameter and service calls.
+
+Real-time mode (``clock_mode: realtime``, default)
+--------------------------------------------------
+Step k starts at the absolute deadline ``t0 + k * 1 ms`` of the steady clock (no drift). The
+thread sleeps until ``spin_margin`` before the deadline and busy-waits the rest. A late step
+is caught up, never skipped; a step that starts more than one period late counts as an
+overrun (throttled warning). Stamps are ``epoch + k * 1 ms`` with ``epoch`` the ROS time at
+the first step, so they are exactly 1 ms apart. A command is applied from the first step that
+starts after it arrived.
+
+Simulated-clock mode (``clock_mode: simulated``) and its determinism
+-------------------------------------------------------------------
+The plant owns time (starting at 0) and publishes ``/clock`` (reliable, transient local) at
+every sync point, i.e. every ``sync_period`` (10 ms by default). Lockstep with the command
+publishers makes two runs identical regardless of scheduling:
+
+1. At a sync point t_k the plant publishes ``/clock`` = t_k, then the outputs of t_k.
+2. It waits until every publisher matched on ``valve_command`` has delivered one message
+   since that ``/clock`` (``valve_command_node`` with ``use_sim_time`` answers every
+   ``/clock`` message with exactly one command, the program's value at t_k).
+3. The last command received is applied over [t_k, t_k + sync_period); nothing received
+   between sync points changes the steps in between.
+
+Simulated time does not advance while fewer than ``sync_min_publishers`` publishers are
+matched (default 1: the simulation waits at t = 0 for its command source), and the first sync
+point (t = 0) waits without a time limit until every matched publisher has answered. Later, a
+publisher that does not answer within ``sync_timeout`` seconds of wall time is not waited for
+at that sync point; such timeouts are counted and warned about, because they break the
+determinism (a late answer is taken for the next sync point's).
+Command edges therefore land on the sync grid: the paper's program (edges at whole seconds)
+is exact with any sync period that divides 1 s; ``sync_period: 0.001`` places any edge on
+its own step at a lower speed. ``real_time_factor`` paces simulated against wall time
+(0 = as fast as possible). The watchdog counts simulated time in this mode.
+"""
+
+import ctypes
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+import rclpy.exceptions
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import FluidPressure, JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from hydraulic_axis.errors import UserError
+from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
+
+STEP = 1e-3             # [s] fixed output step (1 kHz)
+STEP_NS = 1_000_000
+OUTPUT_DEPTH = 1000     # publisher history: 1 s of bursts at 1 kHz
+COMMAND_DEPTH = 100
+WARN_PERIOD = 5.0       # [s] throttle of repeated warnings
+HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
+CLOCK_MODES = ('realtime', 'simulated')
+SPECS = {spec.name: spec for spec in PARAM_SPECS}
+
+OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=OUTPUT_DEPTH,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=COMMAND_DEPTH,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
+          str: ParameterType.PARAMETER_STRING, bool: ParameterType.PARAMETER_BOOL}
+_TYPE_NAMES = {float: 'double', int: 'integer', str: 'string', bool: 'bool'}
+
+
+def _descriptor(name, ptype, description, unit='', lo=None, hi=None, choices=None,
+                read_only=False):
+    if unit and f'[{unit}]' not in description:
+        description = f'{description} [{unit}]'
+    d = ParameterDescriptor(name=name, type=_TYPES[ptype], description=description,
+                            read_only=read_only)
+    if choices:
+        d.additional_constraints = 'one of: ' + ', '.join(choices)
+    elif ptype is float and (lo is not None or hi is not None):
+        d.floating_point_range = [FloatingPointRange(
+            from_value=-sys.float_info.max if lo is None else float(lo),
+            to_value=sys.float_info.max if hi is None else float(hi), step=0.0)]
+    elif ptype is int and (lo is not None or hi is not None):
+        d.integer_range = [IntegerRange(from_value=-2 ** 63 if lo is None else int(lo),
+                                        to_value=2 ** 63 - 1 if hi is None else int(hi),
+                                        step=1)]
+    return d
+
+
+# Node parameters: name, type, default, unit, min, max, choices, read_only, description.
+NODE_PARAMETERS = (
+    ('clock_mode', str, 'realtime', '', None, None, CLOCK_MODES, True,
+     'realtime: 1 kHz against the wall clock; simulated: the plant owns /clock '
+     '(deterministic lockstep with the command publishers)'),
+    ('real_time_factor', float, 0.0, '', 0.0, 1000.0, None, False,
+     'simulated mode: simulated seconds per wall second, 0 = as fast as possible [-]'),
+    ('step_size', float, STEP, 's', STEP, STEP, None, True,
+     'model step = publish period, fixed 1 ms (1 kHz) [s]'),
+    ('command_timeout', float, 0.5, 's', 0.0, 3600.0, None, False,
+     'watchdog: no valid command for this long -> valve centre (closed); 0 = off [s]'),
+    ('frame_id', str, 'cylinder', '', None, None, None, False,
+     'header.frame_id of joint_states and the pressure messages'),
+    ('joint_name', str, 'piston', '', None, None, None, True,
+     'JointState joint name of the piston'),
+    ('sync_period', float, 0.01, 's', STEP, 1.0, None, True,
+     'simulated mode: /clock and command lockstep period, a multiple of step_size [s]'),
+    ('sync_timeout', float, 1.0, 's', 0.001, 60.0, None, False,
+     'simulated mode: wall time to wait for a command publisher at a sync point [s]'),
+    ('sync_min_publishers', int, 1, '', 0, 1000, None, False,
+     'simulated mode: time does not advance with fewer valve_command publishers [-]'),
+    ('spin_margin', float, 1.5e-4, 's', 0.0, 1e-3, None, False,
+     'realtime mode: busy-wait this long before each deadline instead of sleeping [s]'),
+    ('thread_priority', int, 0, '', 0, 99, None, True,
+     'realtime mode: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling '
+     '(needs CAP_SYS_NICE or an rtprio limit) [-]'),
+    ('stats_file', str, '', '', None, None, None, True,
+     'write the step-loop statistics as JSON to this file at shutdown ("" = none)'),
+)
+
+
+def parameter_descriptors():
+    """All parameters of the node as ``(name, default, ParameterDescriptor)``, model first."""
+    out = []
+    for spec in PARAM_SPECS:
+        out.append((spec.name, spec.default,
+                    _descriptor(spec.name, spec.type, spec.description, spec.unit, spec.min,
+                                spec.max, spec.choices, spec.read_only)))
+    for name, ptype, default, unit, lo, hi, choices, read_only, text in NODE_PARAMETERS:
+        out.append((name, default, _descriptor(name, ptype, text, unit, lo, hi, choices,
+                                               read_only)))
+    return out
+
+
+def _range_text(d):
+    if d.floating_point_range:
+        r = d.floating_point_range[0]
+        lo = '' if r.from_value <= -sys.float_info.max else f'{r.from_value:g}'
+        hi = '' if r.to_value >= sys.float_info.max else f'{r.to_value:g}'
+        return f'{lo} … {hi}'
+    if d.integer_range:
+        r = d.integer_range[0]
+        return f'{r.from_value} … {r.to_value}'
+    return d.additional_constraints.replace('one of: ', '')
+
+
+def parameter_table_markdown() -> str:
+    """The README's parameter table, generated from the node's ParameterDescriptors."""
+    names = {v: k for k, v in _TYPES.items()}
+    lines = ['| parameter | type | default | range | read-only | description |',
+             '| --- | --- | --- | --- | --- | --- |']
+    for name, default, d in parameter_descriptors():
+        shown = f'{default:g}' if isinstance(default, float) else repr(default) \
+            if isinstance(default, str) else str(default)
+        lines.append(f'| `{name}` | {_TYPE_NAMES[names[d.type]]} | {shown} | {_range_text(d)} '
+                     f'| {"yes" if d.read_only else ""} | {d.description.replace("|", "/")} |')
+    return '\n'.join(lines)
+
+
+class _NeverExecutorGroup(CallbackGroup):
+    """Callback group the executor never waits on: the stepping thread takes its messages."""
+
+    def can_execute(self, entity):
+        return False
+
+    def beginning_execution(self, entity):
+        return False
+
+    def ending_execution(self, entity):
+        pass
+
+
+class SubscriptionWaiter:
+    """Block (GIL released) until a subscription has a message, without an executor."""
+
+    def __init__(self, subscription, context):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        self._sub = subscription
+        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
+
+    def wait(self, timeout):
+        """True when a message is ready within ``timeout`` [s]."""
+        ws = self._wait_set
+        with self._sub.handle:
+            ws.clear_entities()
+            ws.add_subscription(self._sub.handle)
+            ws.wait(int(timeout * 1e9))
+            return bool(ws.get_ready_entities('subscription'))
+
+
+def _set_timer_slack(ns=1):
+    """Let the calling thread's sleeps end on time (Linux timer slack, default 50 us)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(29, ctypes.c_ulong(ns), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+class StepStats:
+    """Step-loop statistics: lateness of each step start against its deadline [us]."""
+
+    def __init__(self):
+        self.hist = np.zeros(HIST_US + 1, dtype=np.int64)
+        self.period_hist = np.zeros(HIST_US + 1, dtype=np.int64)
+        self.steps = 0
+        self.overruns = 0
+        self.max_late_ns = 0
+        self.max_period_dev_ns = 0
+        self.first_ns = None
+        self.last_ns = None
+
+    def add(self, late_ns, start_ns):
+        self.steps += 1
+        self.hist[min(late_ns // 1000, HIST_US)] += 1
+        if late_ns > self.max_late_ns:
+            self.max_late_ns = late_ns
+        if late_ns > STEP_NS:
+            self.overruns += 1
+        if self.last_ns is not None:
+            dev = abs(start_ns - self.last_ns - STEP_NS)
+            self.period_hist[min(dev // 1000, HIST_US)] += 1
+            if dev > self.max_period_dev_ns:
+                self.max_period_dev_ns = dev
+        else:
+            self.first_ns = start_ns
+        self.last_ns = start_ns
+
+    @staticmethod
+    def _percentile(hist, q):
+        total = int(hist.sum())
+        if total == 0:
+            return 0.0
+        index = int(np.searchsorted(np.cumsum(hist), math.ceil(q * total)))
+        return float(min(index, HIST_US))
+
+    def summary(self) -> dict:
+        wall = (self.last_ns - self.first_ns) * 1e-9 if self.steps > 1 else 0.0
+        return {
+            'steps': self.steps,
+            'wall_time_s': wall,
+            'steps_per_s': (self.steps - 1) / wall if wall > 0 else 0.0,
+            'lateness_p50_us': self._percentile(self.hist, 0.5),
+            'lateness_p99_us': self._percentile(self.hist, 0.99),
+            'lateness_max_us': self.max_late_ns / 1000.0,
+            'period_jitter_p50_us': self._percentile(self.period_hist, 0.5),
+            'period_jitter_p99_us': self._percentile(self.period_hist, 0.99),
+            'period_jitter_max_us': self.max_period_dev_ns / 1000.0,
+            'overruns': self.overruns,
+        }
+
+
+class PlantNode(Node):
+    """The hydraulic axis as a ROS 2 node; see the module docstring for modes and timing."""
+
+    def __init__(self, **kwargs):
+        super().__init__('plant', **kwargs)
+        self._declaring = True
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        for name, default, descriptor in parameter_descriptors():
+            try:
+                self.declare_parameter(name, default, descriptor)
+            except rclpy.exceptions.InvalidParameterTypeException as exc:
+                raise UserError(f'parameter {name}: expected a {_TYPE_NAMES[type(default)]} '
+                                f'value ({exc})') from None
+            except rclpy.exceptions.InvalidParameterValueException as exc:
+                raise UserError(f'parameter {name}: {exc}') from None
+        self._declaring = False
+        self._flat = {spec.name: self.get_parameter(spec.name).value for spec in PARAM_SPECS}
+        try:
+            params = Params.from_flat(self._flat)
+        except ParamError as exc:
+            raise UserError(f'parameters of node plant: {exc}') from None
+        p = {name: self.get_parameter(name).value for name, *_ in NODE_PARAMETERS}
+        period = p['sync_period'] / STEP
+        if abs(period - round(period)) > 1e-6:
+            raise UserError(f'sync_period: expected a multiple of {STEP:g} s, '
+                            f'got {p["sync_period"]:g}')
+        self.simulated = p['clock_mode'] == 'simulated'
+        self.sync_steps = int(round(period))
+        self._rtf = p['real_time_factor']
+        self._timeout_ns = int(p['command_timeout'] * 1e9)
+        self._frame_id = p['frame_id']
+        self._sync_timeout = p['sync_timeout']
+        self._sync_min = p['sync_min_publishers']
+        self._spin_margin_ns = int(p['spin_margin'] * 1e9)
+        self.stats_file = p['stats_file']
+        self._priority = p['thread_priority']
+
+        Plant(params, STEP).step(0.0)  # load or compile the model kernel before timing starts
+        self.plant = Plant(params, STEP)
+        self._pending_params = None
+        self._reset_requested = False
+        self._rebase = False
+        self._stop = threading.Event()
+
+        self.pub_joint = self.create_publisher(JointState, 'joint_states', OUTPUT_QOS)
+        self.pub_pa = self.create_publisher(FluidPressure, 'pressure_a', OUTPUT_QOS)
+        self.pub_pb = self.create_publisher(FluidPressure, 'pressure_b', OUTPUT_QOS)
+        self.pub_qa = self.create_publisher(Float64, 'flow_a', OUTPUT_QOS)
+        self.pub_qb = self.create_publisher(Float64, 'flow_b', OUTPUT_QOS)
+        self.pub_ps = None
+        if params.supply.mode == 'pump':
+            self.pub_ps = self.create_publisher(FluidPressure, 'supply_pressure', OUTPUT_QOS)
+        self.pub_clock = None
+        if self.simulated:
+            self.pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+        self._command_group = _NeverExecutorGroup()
+        self.sub_command = self.create_subscription(
+            Float64, 'valve_command', lambda msg: None, COMMAND_QOS,
+            callback_group=self._command_group)
+        self._waiter = SubscriptionWaiter(self.sub_command, self.context)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+
+        self._make_messages(p['joint_name'])
+        self.stats = StepStats()
+        self.counts = dict(commands=0, ignored=0, clamped=0, watchdog=0, sync_timeouts=0,
+                           resets=0, bad_outputs=0)
+        self._command = 0.0
+        self._last_command_ns = None
+        self._clamping = False
+        self._watchdog_active = False
+        self._last_warn = {}
+        self._thread = threading.Thread(target=self._run, name='plant_step', daemon=True)
+        mode = (f'simulated clock (sync every {self.sync_steps} steps, real_time_factor '
+                f'{self._rtf:g})' if self.simulated else 'real time')
+        self.get_logger().info(f'plant ready: 1 kHz, {mode}, supply {params.supply.mode}')
+
+    # --- parameters -------------------------------------------------------------------
+
+    def _validate_parameters(self, parameters):
+        """Refuse a parameter set the model would reject (with the model's reason)."""
+        if self._declaring:
+            return SetParametersResult(successful=True)
+        changes = {p.name: p.value for p in parameters if p.name in SPECS}
+        if changes:
+            try:
+                Params.from_flat({**self._flat, **changes})
+            except ParamError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters):
+        if self._declaring:
+            return
+        model = {p.name: p.value for p in parameters if p.name in SPECS}
+        if model:
+            self._flat.update(model)
+            self._pending_params = Params.from_flat(self._flat)
+            self.get_logger().info('parameters changed (effective at the next step): ' +
+                                   ', '.join(f'{k}={v!r}' for k, v in model.items()))
+        for p in parameters:
+            if p.name == 'real_time_factor':
+                self._rtf = p.value
+                self._rebase = True
+            elif p.name == 'command_timeout':
+                self._timeout_ns = int(p.value * 1e9)
+            elif p.name == 'frame_id':
+                self._frame_id = p.value
+            elif p.name == 'sync_timeout':
+                self._sync_timeout = p.value
+            elif p.name == 'sync_min_publishers':
+                self._sync_min = p.value
+            elif p.name == 'spin_margin':
+                self._spin_margin_ns = int(p.value * 1e9)
+
+    def _on_reset(self, request, response):
+        self._reset_requested = True
+        response.success = True
+        response.message = 'plant back to its initial state from the next step'
+        return response
+
+    # --- messages ---------------------------------------------------------------------
+
+    def _make_messages(self, joint_name):
+        self.msg_joint = JointState()
+        self.msg_joint.name = [joint_name]
+        self.msg_joint.position = [0.0]
+        self.msg_joint.velocity = [0.0]
+        self.msg_joint.effort = [0.0]
+        self.msg_pa = FluidPressure()
+        self.msg_pb = FluidPressure()
+        self.msg_ps = FluidPressure()
+        self.msg_qa = Float64()
+        self.msg_qb = Float64()
+        self.msg_clock = Clock()
+
+    def _publish(self, s, stamp_ns):
+        """Publish the outputs of Sample ``s`` stamped ``stamp_ns``; False if not finite."""
+        if not math.isfinite(s.x + s.v + s.p_a + s.p_b + s.q_a + s.q_b + s.force + s.p_s):
+            self.counts['bad_outputs'] += 1
+            return False
+        stamp = Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+        frame = self._frame_id
+        js = self.msg_joint
+        js.header.stamp = stamp
+        js.header.frame_id = frame
+        js.position[0] = s.x
+        js.velocity[0] = s.v
+        js.effort[0] = s.force
+        self.pub_joint.publish(js)
+        for pub, msg, value in ((self.pub_pa, self.msg_pa, s.p_a),
+                                (self.pub_pb, self.msg_pb, s.p_b),
+                                (self.pub_ps, self.msg_ps, s.p_s)):
+            if pub is not None:
+                msg.header.stamp = stamp
+                msg.header.frame_id = frame
+                msg.fluid_pressure = value
+                pub.publish(msg)
+        self.msg_qa.data = s.q_a
+        self.pub_qa.publish(self.msg_qa)
+        self.msg_qb.data = s.q_b
+        self.pub_qb.publish(self.msg_qb)
+        return True
+
+    def _warn(self, key, text):
+        now = time.monotonic()
+        if now - self._last_warn.get(key, -math.inf) >= WARN_PERIOD:
+            self._last_warn[key] = now
+            self.get_logger().warning(text)
+
+    # --- commands ---------------------------------------------------------------------
+
+    def _take_commands(self, now_ns):
+        """Take every queued command; return how many messages arrived (valid or not)."""
+        handle = self.sub_command.handle
+        n = 0
+        with handle:
+            while True:
+                taken = handle.take_message(Float64, False)
+                if taken is None:
+                    return n
+                n += 1
+                self._accept(taken[0].data, now_ns)
+
+    def _accept(self, value, now_ns):
+        if not math.isfinite(value):
+            self.counts['ignored'] += 1
+            self._warn('ignored', f'ignored non-finite valve command ({value!r}); '
+                       f'{self.counts["ignored"]} ignored so far')
+            return
+        if value > 1.0 or value < -1.0:
+            self.counts['clamped'] += 1
+            if not self._clamping:
+                self._clamping = True
+                self.get_logger().warning(
+                    f'valve command {value:g} out of range -1..1, clamped (no further warning '
+                    f'until the command is back in range)')
+            value = 1.0 if value > 0 else -1.0
+        else:
+            self._clamping = False
+        self.counts['commands'] += 1
+        self._command = value
+        self._last_command_ns = now_ns
+        if self._watchdog_active:
+            self._watchdog_active = False
+            self.get_logger().info('valve command received again: watchdog released')
+
+    def _command_now(self, now_ns):
+        """Command to apply from now on, with the watchdog (time base: ``now_ns``)."""
+        if self._timeout_ns > 0:
+            last = self._last_command_ns
+            since = now_ns - (self._start_ns if last is None else last)
+            if since > self._timeout_ns:
+                if not self._watchdog_active:
+                    self._watchdog_active = True
+                    self.counts['watchdog'] += 1
+                    if last is not None or self._command != 0.0:
+                        self.get_logger().warning(
+                            f'no valid valve command for {since * 1e-9:.3g} s (command_timeout):'
+                            f' valve centred')
+                self._command = 0.0
+        return self._command
+
+    # --- stepping ---------------------------------------------------------------------
+
+    def start(self):
+        self._thread.start()
+
+    def stop(self):
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+
+    def _between_steps(self):
+        if self._pending_params is not None:
+            params, self._pending_params = self._pending_params, None
+            self.plant.set_params(params)
+        if self._reset_requested:
+            self._reset_requested = False
+            self.plant.reset()
+            self.counts['resets'] += 1
+            self.get_logger().info('reset: plant back to its initial state')
+
+    def _run(self):
+        _set_timer_slack()
+        if self._priority > 0 and not self.simulated:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+            except (OSError, AttributeError) as exc:
+                self.get_logger().warning(f'thread_priority {self._priority}: SCHED_FIFO not '
+                                          f'permitted ({exc}); normal scheduling')
+        try:
+            if self.simulated:
+                self._run_simulated()
+            else:
+                self._run_realtime()
+        except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
+            if not self._stop.is_set() and rclpy.ok(context=self.context):
+                self.get_logger().error(f'step loop failed: {exc!r}')
+                raise
+
+    def _run_realtime(self):
+        clock = time.monotonic_ns
+        stop = self._stop.is_set
+        stats = self.stats
+        plant = self.plant
+        epoch = self.get_clock().now().nanoseconds
+        t0 = clock() + STEP_NS
+        self._start_ns = t0
+        sample = plant.sample()
+        k = 0
+        while not stop():
+            deadline = t0 + k * STEP_NS
+            now = clock()
+            if now < deadline:
+                remaining = deadline - now - self._spin_margin_ns
+                if remaining > 0:
+                    time.sleep(remaining * 1e-9)
+                now = clock()
+                while now < deadline:
+                    now = clock()
+            late = now - deadline
+            stats.add(late, now)
+            if late > STEP_NS:
+                self._warn('overrun', f'step loop {late * 1e-6:.1f} ms behind schedule, '
+                           f'catching up ({stats.overruns} overruns so far)')
+            if not self._publish(sample, epoch + k * STEP_NS):
+                self._bad_output()
+            self._take_commands(now)
+            u = self._command_now(now)
+            self._between_steps()
+            sample = plant.step(u)
+            k += 1
+
+    def _bad_output(self):
+        self.get_logger().error('model produced a non-finite output: not published, '
+                                'plant reset')
+        self.plant.reset()
+
+    def _run_simulated(self):
+        clock = time.monotonic_ns
+        stop = self._stop.is_set
+        stats = self.stats
+        plant = self.plant
+        n_sync = self.sync_steps
+        sample = plant.sample()
+        self._start_ns = 0
+        k = 0
+        wall0, k0 = clock(), 0
+        while not stop():
+            t_ns = k * STEP_NS
+            if k % n_sync == 0:
+                self._take_commands(t_ns)
+                self.msg_clock.clock = Time(sec=t_ns // 1_000_000_000,
+                                            nanosec=t_ns % 1_000_000_000)
+                self.pub_clock.publish(self.msg_clock)
+                if not self._sync(t_ns, first=(k == 0)):
+                    break
+                if k == 0:
+                    wall0 = clock()
+            if self._rebase:
+                self._rebase = False
+                wall0, k0 = clock(), k
+            if self._rtf > 0.0:
+                target = wall0 + int((k - k0) * STEP_NS / self._rtf)
+                now = clock()
+                if now < target:
+                    time.sleep((target - now) * 1e-9)
+            now = clock()
+            stats.add(0, now)
+            if not self._publish(sample, t_ns):
+                self._bad_output()
+            u = self._command_now(t_ns)
+            self._between_steps()
+            sample = plant.step(u)
+            k += 1
+
+    def _sync(self, t_ns, first):
+        """Lockstep at sync time ``t_ns``; False when the node is stopping."""
+        sub = self.sub_command
+        stop = self._stop.is_set
+        answered = 0
+        deadline = time.monotonic() + self._sync_timeout
+        held = False
+        while not stop():
+            answered += self._take_commands(t_ns)
+            matched = sub.get_publisher_count()
+            if matched >= self._sync_min and answered >= matched:
+                if held:
+                    self.get_logger().info(
+                        f'{matched} valve_command publisher(s): simulated time runs from '
+                        f'{t_ns * 1e-9:.3f} s')
+                return True
+            if matched < self._sync_min or first:
+                if not held:
+                    held = True
+                    self.get_logger().info(
+                        f'simulated time held at {t_ns * 1e-9:.3f} s: waiting for '
+                        f'{max(self._sync_min, 1) if first else self._sync_min} valve_command '
+                        f'publisher(s) to answer /clock ({matched} matched)')
+                deadline = time.monotonic() + self._sync_timeout
+            elif time.monotonic() > deadline:
+                self.counts['sync_timeouts'] += 1
+                self._warn('sync', f'sync at {t_ns * 1e-9:.3f} s: {matched - answered} of '
+                           f'{matched} valve_command publisher(s) did not answer /clock within '
+                           f'{self._sync_timeout:g} s (determinism lost; '
+                           f'{self.counts["sync_timeouts"]} timeouts so far)')
+                return True
+            self._waiter.wait(min(0.05, max(deadline - time.monotonic(), 1e-4)))
+        return False
+
+    def statistics(self) -> dict:
+        out = self.stats.summary()
+        out.update(self.counts)
+        out['clock_mode'] = 'simulated' if self.simulated else 'realtime'
+        out['simulated_time_s'] = self.stats.steps * STEP
+        if self.simulated and out['wall_time_s'] > 0:
+            out['real_time_factor'] = out['simulated_time_s'] / out['wall_time_s']
+        return out
+
+    def log_statistics(self):
+        s = self.statistics()
+        text = (f'{s["steps"]} steps in {s["wall_time_s"]:.3f} s wall '
+                f'({s["steps_per_s"]:.1f} steps/s); ')
+        if self.simulated:
+            text += (f'real-time factor {s.get("real_time_factor", 0.0):.1f}, '
+                     f'{s["sync_timeouts"]} sync timeouts; ')
+        else:
+            text += (f'lateness p50 {s["lateness_p50_us"]:.0f} us, p99 '
+                     f'{s["lateness_p99_us"]:.0f} us, max {s["lateness_max_us"]:.0f} us, '
+                     f'{s["overruns"]} overruns; ')
+        text += (f'commands {s["commands"]} accepted, {s["ignored"]} ignored, '
+                 f'{s["clamped"]} clamped, watchdog {s["watchdog"]}x')
+        self.get_logger().info('statistics: ' + text)
+        if self.stats_file:
+            with open(self.stats_file, 'w') as f:
+                json.dump(s, f, indent=2)
+
+
+def main(args=None):
+    """Run the plant until SIGINT/SIGTERM; exit status 0, or 2 for bad parameters."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
+    sys.setswitchinterval(1e-4)
+    status = 0
+    node = None
+    executor = None
+    try:
+        node = PlantNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.start()
+        while not stop.is_set() and rclpy.ok() and node._thread.is_alive():
+            executor.spin_once(timeout_sec=0.1)
+        if not node._thread.is_alive() and not stop.is_set():
+            status = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except UserError as exc:
+        rclpy.logging.get_logger('plant').error(str(exc))
+        status = 2
+    finally:
+        if node is not None:
+            node.stop()
+            node.log_statistics()
+            if executor is not None:
+                executor.shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

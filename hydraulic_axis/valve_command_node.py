@@ -1,0 +1,283 @@
+"""``valve_command_node``: the rig's PLC program on ``valve_command`` (node ``valve_command``).
+
+The program itself is :class:`hydraulic_axis.signals.ValveProgram`; this node only samples it
+with the node clock, so it follows ``/clock`` under ``use_sim_time``.
+
+Real (system) time: the program starts once ``wait_for_subscribers`` subscribers are matched
+on ``valve_command`` (the plant); from then on the node publishes ``program(now - start)`` at
+``rate`` (also the zeros, so the plant's watchdog stays fed) and, in addition, exactly at every
+switching edge of the program (a one-shot timer per edge), so an edge lands on its scheduled
+time to within the timer latency, independent of ``rate``.
+
+Simulated time (``use_sim_time: true``): the node answers every ``/clock`` message with exactly
+one command, the program's value at that clock time. The program starts at the first ``/clock``
+received once ``wait_for_subscribers`` subscribers are matched (until then the first ``/clock``
+stays unanswered, which holds the plant's simulated time, so a recorder started beside the
+plant misses nothing: count it in ``wait_for_subscribers``). This is the lockstep the plant's simulated-clock mode relies on for
+deterministic runs; see :mod:`hydraulic_axis.plant_node`.
+
+After the program's end the valve stays closed; with ``shutdown_when_done`` the node exits
+(status 0) ``hold_time`` seconds of node time after the end.
+"""
+
+import signal
+import sys
+import threading
+
+import rclpy
+import rclpy.exceptions
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
+
+from hydraulic_axis.errors import UserError
+from hydraulic_axis.signals import DIRECTIONS, ValveProgram
+
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _float(description, lo, hi):
+    return ParameterDescriptor(description=description, read_only=True, floating_point_range=[
+        FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
+
+
+PARAMETERS = (
+    ('start_delay', 1.0, _float('closed time before the first pulse [s]', 0.0, 3600.0)),
+    ('on_time', 1.0, _float('length of one pulse [s]', 1e-3, 3600.0)),
+    ('pause', 1.0, _float('closed time between two pulses [s]', 0.0, 3600.0)),
+    ('repetitions', 1, ParameterDescriptor(
+        description='number of pulses [-]', read_only=True,
+        integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)])),
+    ('amplitude', 1.0, _float('valve opening during a pulse, 0 < a <= 1 [-]', 0.0, 1.0)),
+    ('direction', 'extend', ParameterDescriptor(
+        description='pulse sign: extend (+), retract (-), alternate (+, -, ...)',
+        additional_constraints='one of: ' + ', '.join(DIRECTIONS), read_only=True)),
+    ('ramp_time', 0.0, _float('linear ramp at each pulse edge (proportional valve), '
+                              '0 = step [s]', 0.0, 1800.0)),
+    ('rate', 100.0, _float('publish rate in real time (also the zeros) [Hz]', 1.0, 1000.0)),
+    ('wait_for_subscribers', 1, ParameterDescriptor(
+        description='start the program once this many subscribers are matched on '
+                    'valve_command (plant, recorder, ...) [-]', read_only=True,
+        integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
+    ('shutdown_when_done', False, ParameterDescriptor(
+        description='exit (status 0) hold_time after the program has ended', read_only=True)),
+    ('hold_time', 1.0, _float('valve kept closed after the end before the exit [s]',
+                              0.0, 3600.0)),
+)
+PROGRAM_FIELDS = ('start_delay', 'on_time', 'pause', 'repetitions', 'amplitude', 'direction',
+                  'ramp_time')
+
+
+class _NeverExecutorGroup(CallbackGroup):
+    """Callback group the executor never waits on: the clock thread takes its messages."""
+
+    def can_execute(self, entity):
+        return False
+
+    def beginning_execution(self, entity):
+        return False
+
+    def ending_execution(self, entity):
+        pass
+
+
+class SubscriptionWaiter:
+    """Block (GIL released) until a subscription has a message, without an executor."""
+
+    def __init__(self, subscription, context):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        self._sub = subscription
+        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
+
+    def wait(self, timeout):
+        """True when a message is ready within ``timeout`` [s]."""
+        ws = self._wait_set
+        with self._sub.handle:
+            ws.clear_entities()
+            ws.add_subscription(self._sub.handle)
+            ws.wait(int(timeout * 1e9))
+            return bool(ws.get_ready_entities('subscription'))
+
+
+class ValveCommandNode(Node):
+    """Publishes the PLC program; see the module docstring for the two time bases."""
+
+    def __init__(self, **kwargs):
+        super().__init__('valve_command', **kwargs)
+        for name, default, descriptor in PARAMETERS:
+            try:
+                self.declare_parameter(name, default, descriptor)
+            except (rclpy.exceptions.InvalidParameterTypeException,
+                    rclpy.exceptions.InvalidParameterValueException) as exc:
+                raise UserError(f'parameter {name}: {exc}') from None
+        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        self.program = ValveProgram(**{k: p[k] for k in PROGRAM_FIELDS})
+        self.rate = p['rate']
+        self.wait_for_subscribers = p['wait_for_subscribers']
+        self.shutdown_when_done = p['shutdown_when_done']
+        self.hold_time = p['hold_time']
+        self.sim_time = self.get_parameter('use_sim_time').value
+        self.done = threading.Event()
+        self._stop = threading.Event()
+        self.start_ns = None
+        self.published = 0
+        self._msg = Float64()
+        self._edge_timers = []
+        self._last_clock_ns = None
+        self._announced_end = False
+        self.pub = self.create_publisher(Float64, 'valve_command', COMMAND_QOS)
+        self._clock_thread = None
+        if self.sim_time:
+            self._clock_sub = self.create_subscription(
+                Clock, '/clock', lambda msg: None, CLOCK_QOS, callback_group=_NeverExecutorGroup())
+            self._clock_thread = threading.Thread(target=self._clock_loop, name='clock',
+                                                  daemon=True)
+        else:
+            self.create_timer(1.0 / self.rate, self._on_rate)
+        edges = ', '.join(f'{t:g} s -> {v:+g}' for t, v in self.program.edges())
+        self.get_logger().info(
+            f'{self.program!r}; edges {edges}; end at {self.program.end_time:g} s; '
+            f'{"simulated time: one command per /clock" if self.sim_time else f"{self.rate:g} Hz"}')
+
+    def _now_ns(self):
+        return self.get_clock().now().nanoseconds
+
+    def _start(self, now_ns):
+        self.start_ns = now_ns
+        self.get_logger().info(f'program started at t = {now_ns * 1e-9:.6f} s (node clock)')
+        if not self.sim_time:
+            for t, _ in self.program.edges():
+                self._arm_edge(now_ns + int(round(t * 1e9)))
+
+    def _arm_edge(self, when_ns):
+        delay = (when_ns - self._now_ns()) * 1e-9
+
+        def fire():
+            timer.cancel()
+            self._publish(self._now_ns())
+
+        timer = self.create_timer(max(delay, 1e-6), fire)
+        self._edge_timers.append(timer)
+
+    def _publish(self, now_ns):
+        t = (now_ns - self.start_ns) * 1e-9
+        self._msg.data = float(self.program(t))
+        self.pub.publish(self._msg)
+        self.published += 1
+        if t >= self.program.end_time:
+            if not self._announced_end:
+                self._announced_end = True
+                self.get_logger().info(f'program ended at t = {t:.3f} s: valve closed')
+            if self.shutdown_when_done and t >= self.program.end_time + self.hold_time:
+                self.done.set()
+
+    def _on_rate(self):
+        now = self._now_ns()
+        if self.start_ns is None:
+            if self.pub.get_subscription_count() < self.wait_for_subscribers:
+                return
+            self._start(now)
+        self._publish(now)
+
+    def start(self):
+        if self._clock_thread is not None:
+            self._clock_thread.start()
+
+    def stop(self):
+        self._stop.set()
+        if self._clock_thread is not None and self._clock_thread.is_alive():
+            self._clock_thread.join(timeout=5.0)
+
+    def _clock_loop(self):
+        """Answer every /clock message with one command (simulated time, lockstep)."""
+        waiter = SubscriptionWaiter(self._clock_sub, self.context)
+        handle = self._clock_sub.handle
+        pending = None
+        try:
+            while not self._stop.is_set() and not self.done.is_set():
+                if pending is not None and self.start_ns is None and \
+                        self.pub.get_subscription_count() < self.wait_for_subscribers:
+                    if waiter.wait(0.005):
+                        with handle:
+                            taken = handle.take_message(Clock, False)
+                        if taken is not None:
+                            pending = taken[0]
+                    continue
+                if pending is not None:
+                    self._on_clock(pending)
+                    pending = None
+                if not waiter.wait(0.05):
+                    continue
+                with handle:
+                    taken = handle.take_message(Clock, False)
+                if taken is not None:
+                    pending = taken[0]
+        except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
+            if not self._stop.is_set() and rclpy.ok(context=self.context):
+                self.get_logger().error(f'clock loop failed: {exc!r}')
+                raise
+
+    def _on_clock(self, msg):
+        now = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if self.start_ns is None:
+            self._start(now)
+        self._check_grid(now)
+        self._publish(now)
+
+    def _check_grid(self, now_ns):
+        """Warn when a program edge falls between two /clock ticks (it lands on the later)."""
+        last, self._last_clock_ns = self._last_clock_ns, now_ns
+        if last is None:
+            return
+        a = (last - self.start_ns) * 1e-9
+        b = (now_ns - self.start_ns) * 1e-9
+        for t, _ in self.program.edges():
+            if a + 1e-9 < t < b - 1e-9:
+                self.get_logger().warning(
+                    f'program edge at {t:g} s lies between /clock ticks {a:.6f} s and {b:.6f} s'
+                    f': applied at {b:.6f} s (set the plant\'s sync_period to a divisor)')
+
+
+def main(args=None):
+    """Run until the program is done (``shutdown_when_done``) or SIGINT/SIGTERM; status 0."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
+    sys.setswitchinterval(1e-4)
+    status = 0
+    node = None
+    try:
+        node = ValveCommandNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.start()
+        while not stop.is_set() and not node.done.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        if node.done.is_set():
+            node.get_logger().info(f'done: {node.published} commands published; exiting')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except UserError as exc:
+        rclpy.logging.get_logger('valve_command').error(str(exc))
+        status = 2
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

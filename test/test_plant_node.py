@@ -1,0 +1,244 @@
+"""plant_node as a real process over DDS, observed by an rclpy node in the test."""
+
+import math
+import signal
+import textwrap
+import time
+
+import pytest
+from rcl_interfaces.msg import ParameterType
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from hydraulic_axis.model import PARAM_SPECS
+from hydraulic_axis.plant_node import parameter_descriptors, parameter_table_markdown
+from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
+                                    stamp_ns, wait_for)
+
+NS = '/hydraulic_axis'
+START = 60.0  # [s] a cold start compiles the model kernel
+STAMPED = ('joint_states', 'pressure_a', 'pressure_b')
+
+
+def plant(env, *ros_args, log_dir=None):
+    return NodeProcess('plant_node', ros_args=['-r', f'__ns:={NS}', *ros_args], env=env,
+                       log_dir=log_dir)
+
+
+def test_descriptors_cover_every_model_parameter():
+    names = [name for name, _, _ in parameter_descriptors()]
+    assert len(names) == len(set(names))
+    for spec in PARAM_SPECS:
+        d = dict((n, d) for n, _, d in parameter_descriptors())[spec.name]
+        assert d.description and d.read_only == spec.read_only
+        if spec.unit:
+            assert f'[{spec.unit}]' in d.description
+        if spec.type is float:
+            assert d.type == ParameterType.PARAMETER_DOUBLE
+            assert d.floating_point_range[0].from_value == spec.min
+            assert d.floating_point_range[0].to_value == spec.max
+    table = parameter_table_markdown()
+    assert all(f'`{name}`' in table for name in names)
+
+
+def test_realtime_rate_and_stamps_then_sigint():
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        topics = plant_topics()
+        for topic, msg_type in topics.items():
+            obs.subscribe(topic, msg_type)
+        with plant(env) as node:
+            for topic in topics:
+                obs.wait_for_publishers(topic, timeout=START)
+            obs.wait_for_count('joint_states', 500, timeout=START)
+            obs.clear()
+            wait_for(lambda: obs.count('flow_b') >= 3000, 20.0, what='3 s of outputs')
+            status = node.stop(signal.SIGINT)
+            log = node.output()
+        assert status == 0, log
+        assert 'statistics:' in log
+        obs.drain()
+        for topic in topics:
+            got = obs.messages(topic)
+            assert len(got) >= 3000, topic
+            span = (got[-1].source_ns - got[0].source_ns) * 1e-9
+            rate = (len(got) - 1) / span
+            assert rate >= 990.0, f'{topic}: {rate:.1f} Hz'
+        stamps = {}
+        for topic in STAMPED:
+            s = [stamp_ns(r.msg) for r in obs.messages(topic)]
+            assert all(b - a == 1_000_000 for a, b in zip(s, s[1:])), topic
+            stamps[topic] = set(s)
+        common = stamps['joint_states'] & stamps['pressure_a'] & stamps['pressure_b']
+        assert len(common) >= 2900
+        for r in obs.messages('joint_states'):
+            js = r.msg
+            assert list(js.name) == ['piston']
+            assert all(math.isfinite(v) for v in (*js.position, *js.velocity, *js.effort))
+            assert js.position[0] == 0.0 and js.velocity[0] == 0.0
+
+
+def test_bad_commands_and_watchdog():
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        for topic, msg_type in plant_topics().items():
+            obs.subscribe(topic, msg_type)
+        pub = obs.publisher('valve_command', Float64)
+        with plant(env, '-p', 'command_timeout:=0.3') as node:
+            obs.wait_for_matched(pub, timeout=START)
+            obs.wait_for_count('flow_a', 10, timeout=START)
+
+            def send(value, n=10, period=0.01):
+                for _ in range(n):
+                    pub.publish(Float64(data=value))
+                    time.sleep(period)
+
+            send(0.5, 20)
+            obs.wait_for('flow_a', lambda m: m.data > 1e-5, what='flow with the valve open')
+            obs.clear()
+            send(float('nan'), 10)
+            send(float('inf'), 5)
+            send(float('-inf'), 5)
+            obs.drain()
+            flows = [m.data for m in obs.values('flow_a')]
+            assert flows and all(q > 1e-5 for q in flows), 'NaN/Inf must leave the valve as is'
+            send(5.0, 20)
+            q_full = obs.wait_for('flow_a', lambda m: m.data > 2e-4, what='clamped to 1')
+            send(0.0, 5)
+            obs.wait_for('flow_a', lambda m: m.data == 0.0, what='valve closed')
+            send(-7.0, 20)
+            obs.wait_for('flow_a', lambda m: m.data < -1e-4, what='clamped to -1 (retract)')
+            send(0.0, 5)
+            obs.wait_for('flow_a', lambda m: m.data == 0.0, what='valve closed')
+            send(1.0, 5)
+            obs.clear()
+            # silent command topic: the watchdog centres the valve after command_timeout
+            obs.wait_for('flow_a', lambda m: m.data == 0.0, timeout=5.0,
+                         what='the watchdog closing the valve')
+            assert obs.values('flow_a')[0].data > 1e-5
+            status = node.stop()
+            log = node.output()
+        assert status == 0, log
+        assert 'ignored non-finite valve command' in log
+        assert log.count('out of range -1..1, clamped') == 2, log
+        assert 'valve centred' in log
+        assert q_full.data < 3e-4
+        for topic in plant_topics():
+            for m in obs.values(topic):
+                values = ([*m.position, *m.velocity, *m.effort] if topic == 'joint_states'
+                          else [m.fluid_pressure] if topic.startswith('pressure') else [m.data])
+                assert all(math.isfinite(v) for v in values), topic
+
+
+def test_parameters_preset_file_reset_and_sigterm(tmp_path):
+    params_file = tmp_path / 'rig.yaml'
+    params_file.write_text(textwrap.dedent('''\
+        /**/plant:
+          ros__parameters:
+            load:
+              mass: 7.5
+            friction:
+              coulomb: 150.0
+        '''))
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        for topic, msg_type in plant_topics().items():
+            obs.subscribe(topic, msg_type)
+        pub = obs.publisher('valve_command', Float64)
+        with plant(env, '--params-file', str(params_file), '-p', 'command_timeout:=0.0') \
+                as node:
+            obs.wait_for_node('plant', timeout=START)
+            values = obs.get_parameters('plant', ['load.mass', 'friction.coulomb',
+                                                  'cylinder.stroke', 'clock_mode'])
+            assert values == {'load.mass': 7.5, 'friction.coulomb': 150.0,
+                              'cylinder.stroke': 0.2, 'clock_mode': 'realtime'}
+            refused = obs.set_parameters('plant', {'valve.transition_pressure': 5e6})[0]
+            assert not refused.successful
+            assert 'valve.transition_pressure' in refused.reason and 'Pa' in refused.reason
+            assert not obs.set_parameters('plant', {'load.mass': -1.0})[0].successful
+            assert not obs.set_parameters('plant', {'cylinder.stroke': 0.1})[0].successful
+            assert not obs.set_parameters('plant', {'load.mass': 3})[0].successful
+            assert obs.get_parameters('plant', ['valve.transition_pressure']) == {
+                'valve.transition_pressure': 5e4}
+
+            obs.wait_for_matched(pub, timeout=START)
+            pub.publish(Float64(data=1.0))
+            obs.wait_for('joint_states', lambda m: m.position[0] >= 0.2 - 1e-9, timeout=10.0,
+                         what='the extended end stop')
+            obs.wait_for('pressure_a', lambda m: m.fluid_pressure > 200e5, timeout=5.0,
+                         what='p_A at the supply pressure')
+            accepted = obs.set_parameters('plant', {'supply.pressure': 100e5})[0]
+            assert accepted.successful, accepted.reason
+            assert obs.get_parameters('plant', ['supply.pressure']) == {
+                'supply.pressure': 100e5}
+            obs.wait_for('pressure_a', lambda m: abs(m.fluid_pressure - 100e5) < 1e5,
+                         timeout=5.0, what='p_A following the new supply pressure')
+            pub.publish(Float64(data=0.0))
+            response = obs.call(Trigger, 'plant/reset')
+            assert response.success
+            obs.clear()
+            obs.wait_for('joint_states', lambda m: m.position[0] == 0.0, timeout=5.0,
+                         what='the piston back at 0 after ~/reset')
+            status = node.stop(signal.SIGTERM)
+            log = node.output()
+        assert status == 0, log
+
+
+def test_bad_parameter_file_exits_2(tmp_path):
+    params_file = tmp_path / 'bad.yaml'
+    params_file.write_text('/**/plant:\n  ros__parameters:\n    initial:\n'
+                           '      position: 0.5\n')
+    with isolated_domain() as env:
+        node = plant(env, '--params-file', str(params_file))
+        status = node.wait(timeout=START)
+        log = node.output()
+        node.stop()
+    assert status == 2, log
+    assert 'initial.position' in log and 'cylinder.stroke' in log
+
+
+@pytest.mark.parametrize('sync_period', [0.01])
+def test_simulated_clock_is_deterministic_and_fast(sync_period):
+    runs = [_simulated_run(sync_period) for _ in range(2)]
+    (first, speed_a), (second, speed_b) = runs
+    for topic in first:
+        assert len(first[topic]) == len(second[topic]) > 0, topic
+        assert first[topic] == second[topic], f'{topic} differs between two runs'
+    assert speed_a > 1.0 and speed_b > 1.0, (speed_a, speed_b)
+
+
+def _simulated_run(sync_period):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    topics = dict(plant_topics())
+    topics['valve_command'] = Float64
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        subs = [obs.subscribe(topic, msg_type, raw=True) for topic, msg_type in topics.items()]
+        with plant(env, '-p', 'clock_mode:=simulated', '-p', f'sync_period:={sync_period}') \
+                as node:
+            for sub in subs[:-1]:
+                obs.wait_for_matched(sub, timeout=START)
+            valve = NodeProcess('valve_command_node', ros_args=[
+                '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true', '-p', 'shutdown_when_done:=true',
+                '-p', 'hold_time:=1.5',
+                '-p', 'wait_for_subscribers:=2'], env=env)
+            assert valve.wait(timeout=START) == 0, valve.output()
+            valve.stop()
+            n = 3500
+            wait_for(lambda: obs.count('flow_b') >= n, 10.0, what='3.5 s of simulated outputs')
+            assert node.stop() == 0, node.output()
+        obs.drain()
+        got = {topic: [r.msg for r in obs.messages(topic)] for topic in topics}
+        states = obs.messages('joint_states')
+    first = deserialize_message(states[0].msg, JointState)
+    last = deserialize_message(states[n - 1].msg, JointState)
+    assert stamp_ns(first) == 0 and stamp_ns(last) == (n - 1) * 1_000_000
+    speed = (n - 1) * 1e-3 / ((states[n - 1].source_ns - states[0].source_ns) * 1e-9)
+    for topic in got:
+        got[topic] = got[topic][:n] if topic != 'valve_command' else got[topic][:n // 10]
+    commands = [deserialize_message(b, Float64).data for b in got['valve_command']]
+    ticks = int(round(sync_period / 1e-3))
+    assert commands[:1000 // ticks] == [0.0] * (1000 // ticks)
+    assert commands[1000 // ticks:2000 // ticks] == [1.0] * (1000 // ticks)
+    assert set(commands[2000 // ticks:]) == {0.0}
+    flows = [deserialize_message(b, Float64).data for b in got['flow_a']]
+    assert flows[1001] > 1e-4 and flows[1000] == 0.0, [(i, flows[i]) for i in range(990, 1030) if flows[i]][:5]
+    return got, speed
