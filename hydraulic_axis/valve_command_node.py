@@ -6,8 +6,9 @@ with the node clock, so it follows ``/clock`` under ``use_sim_time``.
 Real (system) time: the program starts once ``wait_for_subscribers`` subscribers are matched
 on ``valve_command`` (the plant); from then on the node publishes ``program(now - start)`` at
 ``rate`` (also the zeros, so the plant's watchdog stays fed) and, in addition, exactly at every
-switching edge of the program (a one-shot timer per edge), so an edge lands on its scheduled
-time to within the timer latency, independent of ``rate``.
+switching edge of the program (a one-shot timer 2 ms ahead of the edge, then a busy wait to the
+edge), so an edge lands on its scheduled time independent of ``rate`` and of executor latency
+below 2 ms.
 
 Simulated time (``use_sim_time: true``): the node answers every ``/clock`` message with exactly
 one command, the program's value at that clock time. The program starts at the first ``/clock``
@@ -44,6 +45,7 @@ COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+EDGE_LEAD_NS = 2_000_000  # edge timers fire this early, then busy-wait to the edge [ns]
 
 
 def _float(description, lo, hi):
@@ -160,11 +162,15 @@ class ValveCommandNode(Node):
                 self._arm_edge(now_ns + int(round(t * 1e9)))
 
     def _arm_edge(self, when_ns):
-        delay = (when_ns - self._now_ns()) * 1e-9
+        """Publish at ``when_ns``: a timer EDGE_LEAD early, then a short busy wait."""
+        delay = (when_ns - self._now_ns() - EDGE_LEAD_NS) * 1e-9
 
         def fire():
             timer.cancel()
-            self._publish(self._now_ns())
+            now = self._now_ns()
+            while now < when_ns:
+                now = self._now_ns()
+            self._publish(now)
 
         timer = self.create_timer(max(delay, 1e-6), fire)
         self._edge_timers.append(timer)
