@@ -1,8 +1,14 @@
 """``recorder_node``: record topics into a rosbag2-compatible MCAP bag (node ``recorder``).
 
 Messages are taken as the serialized CDR bytes that arrived (raw subscriptions) and written
-unchanged; log time is the middleware's reception time (shifted onto the node clock under
-``use_sim_time``), publish time the publisher's source time.
+unchanged; log time is the middleware's reception time, publish time the publisher's source time.
+
+Under ``use_sim_time`` the log time is the simulated time at reception: the recorder keeps the
+reception times of the ``/clock`` messages and maps each message's reception time onto sim time
+by interpolating between the two ``/clock`` messages around it (:class:`ReceptionClock`), so
+that neither the drain latency nor a simulation running faster than real time bunches the log
+times. A message waits for the next ``/clock`` (at most ``clock_hold``); after that it gets
+the last ``/clock`` value, which is what the node clock read at its reception.
 
 Why the subscriptions are drained by a timer and not by per-message callbacks: with rclpy's
 executor every callback costs a full wait-set rebuild (tens of µs in Jazzy), about half a core at
@@ -13,11 +19,13 @@ takes every queued message of every subscription in one wake through
 (``queue_depth``) absorbs what arrives between two drains.
 """
 
+import bisect
 import datetime
 import importlib
 import os
 import re
 import signal
+import time
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -83,6 +91,49 @@ def subscription_qos(offered, depth):
         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
 
 
+class ReceptionClock:
+    """Sim time as a function of system reception time, from the ``/clock`` receptions.
+
+    Between two ``/clock`` messages received at r0, r1 with values c0 <= c1 the sim time is
+    interpolated linearly; before the first it is 0 (an unset node clock), after the last it
+    is the last value, and where the clock went backwards it holds c0 until r1.
+    """
+
+    KEEP = 4096
+
+    def __init__(self):
+        self._recv = []
+        self._sim = []
+
+    @property
+    def last_reception(self):
+        """System time [ns] of the last ``/clock`` reception (-1 before the first)."""
+        return self._recv[-1] if self._recv else -1
+
+    def add(self, recv_ns, sim_ns):
+        """One ``/clock`` message: its reception time and value [ns]."""
+        if self._recv and recv_ns < self._recv[-1]:
+            recv_ns = self._recv[-1]
+        self._recv.append(recv_ns)
+        self._sim.append(sim_ns)
+        if len(self._recv) > 2 * self.KEEP:
+            del self._recv[:-self.KEEP], self._sim[:-self.KEEP]
+
+    def sim_time(self, recv_ns):
+        """Sim time [ns] at system time ``recv_ns`` [ns]."""
+        recv, sim = self._recv, self._sim
+        k = bisect.bisect_right(recv, recv_ns) - 1
+        if k < 0:
+            return 0
+        if k + 1 >= len(recv):
+            return sim[k]
+        c0, c1 = sim[k], sim[k + 1]
+        span = recv[k + 1] - recv[k]
+        if c1 <= c0 or span <= 0:
+            return c0
+        return c0 + (c1 - c0) * (recv_ns - recv[k]) // span
+
+
 def _hidden(topic):
     return any(part.startswith('_') for part in topic.split('/'))
 
@@ -117,6 +168,9 @@ class RecorderNode(Node):
                       'clock)', float_range=(0.0005, 1.0))
         self._declare('discovery_period', 0.25, 'period of looking for new topics and '
                       'publishers [s] (steady clock)', float_range=(0.01, 60.0))
+        self._declare('clock_hold', 0.2, 'use_sim_time: how long a message may wait for the '
+                      'next /clock to place it in sim time [s] (wall clock)',
+                      float_range=(0.0, 10.0))
         self._declare('start_paused', False, 'start paused (call ~/resume to record)')
 
         try:
@@ -126,7 +180,7 @@ class RecorderNode(Node):
         p = {name: self.get_parameter(name).value for name in (
             'output', 'overwrite', 'exclude', 'compression', 'chunk_size',
             'chunk_interval', 'max_bag_size', 'max_bag_duration', 'queue_depth',
-            'drain_period', 'discovery_period', 'start_paused')}
+            'drain_period', 'discovery_period', 'clock_hold', 'start_paused')}
         if p['compression'] not in COMPRESSIONS:
             raise UserError(f'compression: expected one of {", ".join(COMPRESSIONS)}, '
                             f'got {p["compression"]!r}')
@@ -158,7 +212,16 @@ class RecorderNode(Node):
         self._skipped = set()
         self._group = _NeverExecutorGroup()
         self._use_sim_time = self.get_parameter('use_sim_time').value
-        self._system_clock = Clock(clock_type=ClockType.SYSTEM_TIME)
+        self._pending = {}
+        self._clock_hold_ns = int(p['clock_hold'] * 1e9)
+        self._reception_clock = ReceptionClock()
+        self._clock_sub = None
+        if self._use_sim_time:
+            from rosgraph_msgs.msg import Clock as ClockMsg
+            self._clock_sub = self.create_subscription(
+                ClockMsg, '/clock', _unused, QoSProfile(
+                    depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT),
+                callback_group=self._group)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['drain_period'], self.drain, clock=steady)
         self.create_timer(p['discovery_period'], self.discover, clock=steady)
@@ -255,7 +318,7 @@ class RecorderNode(Node):
                   and qos.durability == DurabilityPolicy.VOLATILE)
         if not weaker:
             return
-        self._drain_one(topic, self._subs[topic], self._time_offset())
+        self._drain_one(topic, self._subs[topic])
         msg_class = self._subs[topic].msg_type
         self.destroy_subscription(self._subs[topic])
         self._subs[topic] = self.create_subscription(
@@ -264,35 +327,52 @@ class RecorderNode(Node):
         self.get_logger().info(f'{topic}: a new publisher offers less; now '
                                f'{qos.reliability.name.lower()}, {qos.durability.name.lower()}')
 
-    def _time_offset(self):
-        """Node clock minus system clock [ns]: moves reception times onto sim time.
+    def drain(self, final=False):
+        """Take every queued message of every subscription and write it.
 
-        Under ``use_sim_time`` the log time is the reception time shifted by this offset
-        (measured at each drain), kept non-decreasing per topic, so that messages are not all
-        stamped with the time of the drain that took them.
+        Under ``use_sim_time`` messages are placed in sim time first (see the module docstring);
+        ``final`` writes the ones still waiting for a ``/clock``.
         """
-        if not self._use_sim_time:
-            return 0
-        return self.get_clock().now().nanoseconds - self._system_clock.now().nanoseconds
-
-    def drain(self):
-        """Take every queued message of every subscription and write it."""
         if self._closed:
             return
-        offset = self._time_offset()
+        if self._clock_sub is not None:
+            self._take_clock()
         for topic, sub in self._subs.items():
-            self._drain_one(topic, sub, offset)
+            self._drain_one(topic, sub)
+        if self._clock_sub is not None:
+            self._write_pending(final)
         try:
             self._writer.flush_if_due()
         except (BagError, OSError) as exc:
             self._fail(exc)
 
-    def _drain_one(self, topic, sub, offset=0):
+    def _take_clock(self):
+        handle = self._clock_sub.handle
+        add = self._reception_clock.add
+        with handle:
+            while True:
+                taken = handle.take_message(self._clock_sub.msg_type, False)
+                if taken is None:
+                    break
+                msg, info = taken
+                add(info['received_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+    def _drain_one(self, topic, sub):
         handle = sub.handle
         msg_type = sub.msg_type
+        if self._use_sim_time:
+            pending = self._pending.setdefault(topic, [])
+            with handle:
+                while True:
+                    taken = handle.take_message(msg_type, True)
+                    if taken is None:
+                        break
+                    if not self._paused:
+                        data, info = taken
+                        pending.append((info['received_timestamp'], data,
+                                        info['source_timestamp']))
+            return
         write = self._writer.write
-        sim = self._use_sim_time
-        last = self._last_log.get(topic, 0)
         n = 0
         try:
             with handle:
@@ -303,18 +383,38 @@ class RecorderNode(Node):
                     if self._paused:
                         continue
                     data, info = taken
-                    log_time = info['received_timestamp'] + offset
-                    if sim:
-                        if log_time < last:
-                            log_time = last
-                        last = log_time
-                    write(topic, data, log_time, info['source_timestamp'])
+                    write(topic, data, info['received_timestamp'], info['source_timestamp'])
                     n += 1
         except (BagError, OSError) as exc:
             self.counts[topic] += n
             self._fail(exc)
         self.counts[topic] += n
-        self._last_log[topic] = last
+
+    def _write_pending(self, final=False):
+        clock = self._reception_clock
+        horizon = max(clock.last_reception, time.time_ns() - self._clock_hold_ns)
+        write = self._writer.write
+        for topic, pending in self._pending.items():
+            if not pending:
+                continue
+            last = self._last_log.get(topic, 0)
+            n = 0
+            try:
+                for recv, data, pub in pending:
+                    if recv > horizon and not final:
+                        break
+                    log_time = clock.sim_time(recv)
+                    if log_time < last:
+                        log_time = last
+                    last = log_time
+                    write(topic, data, log_time, pub)
+                    n += 1
+            except (BagError, OSError) as exc:
+                self.counts[topic] += n
+                self._fail(exc)
+            del pending[:n]
+            self.counts[topic] += n
+            self._last_log[topic] = last
 
     def _fail(self, exc):
         self._closed = True
@@ -332,7 +432,7 @@ class RecorderNode(Node):
         if self._closed:
             return
         try:
-            self.drain()
+            self.drain(final=True)
         except Exception:  # noqa: B902 - the context may be gone at shutdown; still close
             pass
         self._closed = True
@@ -365,7 +465,7 @@ class RecorderNode(Node):
         if self._closed:
             response.success, response.message = False, 'bag is closed'
             return response
-        self.drain()
+        self.drain(final=True)
         try:
             self._writer.split()
         except (BagError, OSError) as exc:

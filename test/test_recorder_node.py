@@ -183,6 +183,26 @@ def test_subscription_qos_is_compatible_with_every_publisher():
     assert (q.reliability, q.durability) == (R.RELIABLE, D.VOLATILE)
 
 
+def test_reception_clock_maps_reception_times_onto_sim_time():
+    from hydraulic_axis.recorder_node import ReceptionClock
+
+    clock = ReceptionClock()
+    assert clock.sim_time(123) == 0 and clock.last_reception == -1
+    clock.add(1000, 50_000)
+    clock.add(2000, 60_000)
+    clock.add(2500, 40_000)
+    assert clock.sim_time(999) == 0
+    assert clock.sim_time(1000) == 50_000
+    assert clock.sim_time(1250) == 52_500
+    assert clock.sim_time(2000) == 60_000
+    assert clock.sim_time(2400) == 60_000
+    assert clock.sim_time(9999) == 40_000
+    assert clock.last_reception == 2500
+    for k in range(3 * ReceptionClock.KEEP):
+        clock.add(3000 + k, k)
+    assert clock.sim_time(2 ** 62) == 3 * ReceptionClock.KEEP - 1
+
+
 def test_records_every_message_and_field_at_1khz(tmp_path):
     bag = tmp_path / 'plant_bag'
     with isolated_domain() as env:

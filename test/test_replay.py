@@ -188,7 +188,9 @@ def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
     assert 'Traceback' not in err
 
 
-def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path):
+@pytest.mark.parametrize('rate', [1, 3])
+def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path, rate):
+    """Log times in sim time equal the source's, also when sim time runs 3x faster."""
     out_bag = tmp_path / 'again'
     with isolated_domain() as env:
         with NodeProcess('recorder_node', env=env, log_dir=tmp_path, ros_args=[
@@ -197,7 +199,7 @@ def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path):
             wait_for(lambda: 'recording into' in rec.log_path.read_text(), 20,
                      what='the recorder')
             proc = replay(env, bag, '--clock', 500, '--topics', TOPICS[0][0],
-                          '--wait-subscribers', 15)
+                          '--wait-subscribers', 15, '--rate', rate)
             out, err = proc.communicate(timeout=60)
             assert proc.returncode == 0, err
             time.sleep(0.5)
@@ -206,8 +208,10 @@ def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path):
     again = list(open_bag(out_bag).messages())
     assert [m.data for m in again] == [m.data for m in source]
     shift = np.array([a.log_time - s.log_time for a, s in zip(again, source)]) * 1e-9
-    assert np.median(np.abs(shift)) < 0.02
-    assert np.percentile(np.abs(shift), 95) < 0.05
+    print(f'rate {rate}: |log time - source log time| median {np.median(np.abs(shift)):.2e} s, '
+          f'95th percentile {np.percentile(np.abs(shift), 95):.2e} s')
+    assert np.median(np.abs(shift)) < 0.002 * rate
+    assert np.percentile(np.abs(shift), 95) < 0.01 * rate
 
 
 def test_publisher_qos_and_remap_parsing():
