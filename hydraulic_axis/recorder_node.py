@@ -207,6 +207,7 @@ class RecorderNode(Node):
         self._subs = {}
         self._types = {}
         self._offered = {}
+        self._registered = set()
         self._last_log = {}
         self.counts = {}
         self._skipped = set()
@@ -262,7 +263,13 @@ class RecorderNode(Node):
             self.get_logger().warning(text)
 
     def discover(self):
-        """Subscribe to wanted topics that have publishers and are not yet recorded."""
+        """Subscribe to wanted topics not yet recorded; register those with publishers.
+
+        A topic is subscribed as soon as it shows in the graph, also with subscribers only (as
+        rosbag2 does), then reliable and volatile: being there before the first publisher, the
+        subscription misses nothing a transient-local one would get. The topic goes into the
+        bag, with its publishers' offered QoS, once it has a publisher.
+        """
         if self._closed:
             return
         for topic, types in self.get_topic_names_and_types():
@@ -273,37 +280,61 @@ class RecorderNode(Node):
                                 f'{", ".join(types)}')
                 continue
             type_name = types[0]
-            infos = [i for i in self.get_publishers_info_by_topic(topic)
-                     if i.topic_type == type_name]
+            if topic not in self._subs:
+                if (topic, type_name) not in self._skipped:
+                    self._subscribe(topic, type_name)
+                continue
+            if self._types[topic] != type_name:
+                continue
+            infos = self._publisher_infos(topic)
             if not infos:
                 continue
-            offered = [i.qos_profile for i in infos]
-            if topic in self._subs:
-                self._adapt_qos(topic, offered)
-                continue
-            self._subscribe(topic, type_name, infos)
+            if topic not in self._registered:
+                self._register(topic, infos)
+            else:
+                self._adapt_qos(topic, [i.qos_profile for i in infos])
 
-    def _subscribe(self, topic, type_name, infos):
+    def _publisher_infos(self, topic):
+        type_name = self._types[topic]
+        return [i for i in self.get_publishers_info_by_topic(topic) if i.topic_type == type_name]
+
+    def _subscribe(self, topic, type_name):
         msg_class = import_message_class(type_name)
         if msg_class is None:
             self._warn_once((topic, type_name), f'not recording {topic}: message type '
                             f'{type_name} is not installed (no Python module)')
             return
-        offered = [i.qos_profile for i in infos]
         try:
-            self._writer.add_topic(topic, type_name, qos_profiles_to_yaml(offered),
-                                   str(infos[0].topic_type_hash or ''))
+            message_definition(type_name)
+        except (BagError, UserError) as exc:
+            self._warn_once((topic, type_name), f'not recording {topic}: {exc}')
+            return
+        self._types[topic] = type_name
+        infos = self._publisher_infos(topic)
+        qos = subscription_qos([i.qos_profile for i in infos], self._depth) if infos else (
+            QoSProfile(depth=self._depth))
+        self._subs[topic] = self.create_subscription(
+            msg_class, topic, _unused, qos, callback_group=self._group, raw=True)
+        self._offered[topic] = qos
+        self.counts.setdefault(topic, 0)
+        if infos:
+            self._register(topic, infos)
+
+    def _register(self, topic, infos):
+        """Put the topic into the bag with its publishers' offered QoS."""
+        type_name = self._types[topic]
+        try:
+            self._writer.add_topic(topic, type_name,
+                                   qos_profiles_to_yaml([i.qos_profile for i in infos]),
+                                   str(infos[0].topic_type_hash) if infos else '')
         except BagError as exc:
             if getattr(exc, 'errno', None) is not None or self._writer.closed:
                 self._fail(exc)
             self._warn_once((topic, type_name), f'not recording {topic}: {exc}')
+            self.destroy_subscription(self._subs.pop(topic))
             return
-        qos = subscription_qos(offered, self._depth)
-        self._subs[topic] = self.create_subscription(
-            msg_class, topic, _unused, qos, callback_group=self._group, raw=True)
-        self._types[topic] = type_name
-        self._offered[topic] = qos
-        self.counts.setdefault(topic, 0)
+        self._registered.add(topic)
+        qos = self._offered[topic]
         self.get_logger().info(
             f'recording {topic} [{type_name}] ({qos.reliability.name.lower()}, '
             f'{qos.durability.name.lower()})')
@@ -337,7 +368,7 @@ class RecorderNode(Node):
             return
         if self._clock_sub is not None:
             self._take_clock()
-        for topic, sub in self._subs.items():
+        for topic, sub in list(self._subs.items()):
             self._drain_one(topic, sub)
         if self._clock_sub is not None:
             self._write_pending(final)
@@ -358,6 +389,12 @@ class RecorderNode(Node):
                 add(info['received_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     def _drain_one(self, topic, sub):
+        if topic not in self._registered:
+            if not sub.get_publisher_count():
+                return
+            self._register(topic, self._publisher_infos(topic))
+            if topic not in self._registered:
+                return
         handle = sub.handle
         msg_type = sub.msg_type
         if self._use_sim_time:
@@ -443,8 +480,9 @@ class RecorderNode(Node):
             self._writer.close()
         except (BagError, OSError) as exc:
             raise RecorderFailure(f'cannot finish bag {self.output}: {exc}') from None
-        total = sum(self.counts.values())
-        per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(self.counts.items()))
+        counts = {t: n for t, n in self.counts.items() if t in self._registered}
+        total = sum(counts.values())
+        per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(counts.items()))
         files = len(self._writer.files)
         self.get_logger().info(f'bag closed: {self.output}, {files} file(s), {total} messages'
                                + (f' ({per_topic})' if per_topic else ''))

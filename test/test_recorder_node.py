@@ -23,7 +23,8 @@ from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 LOAD_PUBLISHER = ROOT / 'bench' / 'load_publisher.py'
-NS = '/hydraulic_axis'
+# Not the package's namespace: a stray node of another test in a reused domain cannot mix in.
+NS = '/recorder_test'
 
 _spec = importlib.util.spec_from_file_location('load_publisher', LOAD_PUBLISHER)
 load_publisher = importlib.util.module_from_spec(_spec)
@@ -49,7 +50,8 @@ class start_publisher(subprocess.Popen):
     """The load publisher in its own process (stdout: one JSON line with the counts)."""
 
     def __init__(self, env, *args):
-        super().__init__([sys.executable, str(LOAD_PUBLISHER), *map(str, args)], env=env,
+        super().__init__([sys.executable, str(LOAD_PUBLISHER), '--namespace', NS,
+                          *map(str, args)], env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         _started.append(self)
 
@@ -294,7 +296,7 @@ def test_topic_list_exclude_regex_and_sigterm(tmp_path):
     excluding, listing = tmp_path / 'excluding', tmp_path / 'listing'
     with isolated_domain() as env:
         rec_a = recorder(env, excluding, 'exclude:=pressure_[ab]$')
-        rec_b = recorder(env, listing, 'topics:=[pressure_a, /hydraulic_axis/pressure_b]',
+        rec_b = recorder(env, listing, f'topics:=[pressure_a, {NS}/pressure_b]',
                          name='recorder_b')
         wait_started(rec_a)
         wait_started(rec_b)
@@ -309,6 +311,60 @@ def test_topic_list_exclude_regex_and_sigterm(tmp_path):
         'joint_states', 'supply_pressure', 'flow_a', 'flow_b')}
     assert set(got['listing']) == {f'{NS}/pressure_a', f'{NS}/pressure_b'}
     assert {**got['excluding'], **got['listing']} == published
+
+
+def test_topic_seen_before_its_publisher_and_a_best_effort_publisher(tmp_path):
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64
+
+    bag = tmp_path / 'early'
+    with isolated_domain() as env:
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        node = rclpy.create_node('other', namespace=NS, context=ctx)
+        try:
+            node.create_subscription(Float64, 'early_topic', lambda m: None, 10)
+            rec = recorder(env, bag)
+            wait_started(rec)
+
+            def recorder_qos(topic):
+                infos = [i for i in node.get_subscriptions_info_by_topic(f'{NS}/{topic}')
+                         if i.node_name == 'recorder']
+                return infos[0].qos_profile if infos else None
+
+            wait_for(lambda: recorder_qos('early_topic') is not None, 20,
+                     what='the recorder to subscribe to a topic without publishers')
+            latched = node.create_publisher(Float64, 'early_topic', QoSProfile(
+                depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            lossy = node.create_publisher(Float64, 'flow_be', QoSProfile(
+                depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+            wait_for(lambda: recorder_qos('flow_be') is not None
+                     and latched.get_subscription_count() == 2, 20,
+                     what='the recorder to subscribe to the new publishers')
+            assert recorder_qos('flow_be').reliability == ReliabilityPolicy.BEST_EFFORT
+            assert recorder_qos('early_topic').reliability == ReliabilityPolicy.RELIABLE
+            for i in range(200):
+                latched.publish(Float64(data=float(i)))
+                lossy.publish(Float64(data=-float(i)))
+                time.sleep(0.001)
+            time.sleep(0.5)
+            assert rec.stop() == 0, log_text(rec)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+    (f,) = check_metadata(bag)
+    messages = read_messages(f)
+    assert [m[3].data for m in messages if m[0] == f'{NS}/early_topic'] == [
+        float(i) for i in range(200)]
+    lossy_data = [m[3].data for m in messages if m[0] == f'{NS}/flow_be']
+    assert len(lossy_data) > 150 and lossy_data == sorted(lossy_data, reverse=True)
+    with open(f, 'rb') as stream:
+        channels = make_reader(stream).get_summary().channels.values()
+    offered = {c.topic: qos_profiles_from_yaml(c.metadata['offered_qos_profiles'])
+               for c in channels}
+    assert offered[f'{NS}/early_topic'][0].durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert offered[f'{NS}/flow_be'][0].reliability == ReliabilityPolicy.BEST_EFFORT
 
 
 def test_services_split_pause_and_stop(tmp_path):
@@ -404,7 +460,7 @@ def test_records_the_plant(tmp_path):
         with NodeProcess('plant_node', ros_args=['-r', f'__ns:={NS}'], env=env,
                          log_dir=tmp_path) as plant:
             _started.append(plant)
-            wait_for(lambda: 'recording /hydraulic_axis/joint_states' in log_text(rec), 30,
+            wait_for(lambda: f'recording {NS}/joint_states' in log_text(rec), 30,
                      what='the recorder to subscribe to the plant')
             time.sleep(3.0)
             assert plant.alive(), log_text(plant)

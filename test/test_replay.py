@@ -14,7 +14,7 @@ from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
 from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
-NS = '/hydraulic_axis'
+NS = '/replay_test'  # not the package's: stray nodes in a reused domain cannot mix in
 _spec = importlib.util.spec_from_file_location('load_publisher',
                                                ROOT / 'bench' / 'load_publisher.py')
 load_publisher = importlib.util.module_from_spec(_spec)
