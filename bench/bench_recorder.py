@@ -43,12 +43,13 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def run_level(env, workdir, name, publisher_args, publishers=1):
+def run_level(env, workdir, name, publisher_args, publishers=1, sim_time=False):
     """One recorder and ``publishers`` publisher processes; returns the figures of the run."""
     bag = Path(workdir) / name
     log = open(Path(workdir) / f'{name}.log', 'wb')
     rec = subprocess.Popen([executable('recorder_node'), '--ros-args', '-r',
-                            '__ns:=/hydraulic_axis', '-p', f'output:={bag}'],
+                            '__ns:=/hydraulic_axis', '-p', f'output:={bag}', '-p',
+                            f'use_sim_time:={str(sim_time).lower()}'],
                            env=env, stdout=log, stderr=subprocess.STDOUT)
     try:
         wait_for(lambda: b'recording into' in Path(log.name).read_bytes(), 30,
@@ -72,7 +73,7 @@ def run_level(env, workdir, name, publisher_args, publishers=1):
         log.close()
     published = sum(sum(r['published'].values()) for r in results)
     elapsed = max(r['elapsed'] for r in results) + (max(started) - min(started))
-    recorded = open_bag(bag).message_count
+    recorded = sum(t.count for topic, t in open_bag(bag).topics.items() if topic != '/clock')
     size = sum(os.path.getsize(f) for f in bag.glob('*.mcap'))
     payload = sum(r['sent_bytes'] for r in results)
     return {
@@ -98,6 +99,12 @@ def main():
             print(f'nominal 6 topics x 1 kHz, {NOMINAL_SECONDS:g} s: recorder CPU '
                   f'{nominal["recorder_cpu_percent"]:.1f} % of one core, '
                   f'{nominal["recorded"]}/{nominal["published"]} messages recorded', flush=True)
+            sim = run_level(env, workdir, 'nominal_sim_time',
+                            ['--profile', 'plant', '--rate', 1000, '--count', count,
+                             '--linger', 0.5, '--clock', 10], sim_time=True)
+            print(f'same with use_sim_time and /clock at 100 Hz: recorder CPU '
+                  f'{sim["recorder_cpu_percent"]:.1f} % of one core, '
+                  f'{sim["recorded"]}/{sim["published"]} messages recorded', flush=True)
             ramp = []
             for total in RAMP_RATES:
                 per_topic = total / RAMP_TOPICS
@@ -123,6 +130,8 @@ def main():
         'nominal_recorder_cpu_percent': nominal['recorder_cpu_percent'],
         'nominal_lost': nominal['lost'],
         'nominal_published': nominal['published'],
+        'nominal_sim_time_recorder_cpu_percent': sim['recorder_cpu_percent'],
+        'nominal_sim_time_lost': sim['lost'],
         'max_lossless_rate_msgs_per_s': best['achieved_rate_msgs_per_s'] if best else 0.0,
         'max_lossless_payload_mb_per_s': best['payload_mb_per_s'] if best else 0.0,
         'max_lossless_bag_mb_per_s': best['bag_mb_per_s'] if best else 0.0,
@@ -133,6 +142,7 @@ def main():
         'meets_rate_target': bool(best) and best['achieved_rate_msgs_per_s'] >= TARGET_RATE,
         'ramp': ramp,
         'nominal': nominal,
+        'nominal_sim_time': sim,
         'machine': {'processor': platform.processor(), 'cpu_count': os.cpu_count(),
                     'load_average_at_end': os.getloadavg()},
         'date': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),

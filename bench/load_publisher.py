@@ -85,6 +85,9 @@ def main(argv=None):
                         help='wait this long [s] for the subscribers on every topic (0: no wait)')
     parser.add_argument('--subscribers', type=int, default=1,
                         help='subscriber count to wait for on every topic')
+    parser.add_argument('--clock', type=int, default=0, metavar='N',
+                        help='also publish /clock = message index [ms] every N messages '
+                        '(0: no clock), as the plant does in simulated-clock mode')
     parser.add_argument('--linger', type=float, default=1.0,
                         help='stay alive this long [s] after the last message')
     args = parser.parse_args(argv)
@@ -108,6 +111,11 @@ def main(argv=None):
     if args.best_effort:
         qos.reliability = ReliabilityPolicy.BEST_EFFORT
     pubs = [node.create_publisher(classes[t], name, qos) for name, t in topics]
+    clock_pub = None
+    if args.clock:
+        from rosgraph_msgs.msg import Clock
+        clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=1))
+        clock_msg = Clock()
     try:
         deadline = time.monotonic() + args.wait_subscribers
         while args.wait_subscribers > 0 and time.monotonic() < deadline:
@@ -126,6 +134,10 @@ def main(argv=None):
         while sent < args.count:
             due = min(args.count, int((time.monotonic() - t0) / period) + 1)
             for i in range(sent, due):
+                if clock_pub is not None and i % args.clock == 0:
+                    clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(i * 1_000_000,
+                                                                          1_000_000_000)
+                    clock_pub.publish(clock_msg)
                 for pub, data in pairs:
                     pub.publish(data[i])
             sent = due
