@@ -26,15 +26,21 @@ starts after it arrived.
 Simulated-clock mode (``clock_mode: simulated``) and its determinism
 -------------------------------------------------------------------
 The plant owns time (starting at 0) and publishes ``/clock`` (reliable, transient local) at
-every sync point, i.e. every ``sync_period`` (10 ms by default). Lockstep with the command
+every sync point, i.e. every ``sync_period`` (20 ms by default). Lockstep with the command
 publishers makes two runs identical regardless of scheduling:
 
-1. At a sync point t_k the plant publishes ``/clock`` = t_k, then the outputs of t_k.
-2. It waits until every publisher matched on ``valve_command`` has delivered one message
-   since that ``/clock`` (``valve_command_node`` with ``use_sim_time`` answers every
-   ``/clock`` message with exactly one command, the program's value at t_k).
-3. The last command received is applied over [t_k, t_k + sync_period); nothing received
-   between sync points changes the steps in between.
+1. ``/clock`` = t_k of sync point t_k is published one sync period ahead, when the plant
+   starts stepping the interval before it (at t = 0: published, then waited for).
+2. At t_k the plant waits until every publisher matched on ``valve_command`` has delivered one
+   message since that ``/clock`` was published (``valve_command_node`` with ``use_sim_time``
+   answers every ``/clock`` message with exactly one command, the program's value at t_k).
+3. The last command received is applied over [t_k, t_k + sync_period); then ``/clock`` =
+   t_k + sync_period goes out and the interval's steps are computed and published while the
+   command publishers compute their next answer (the round trip overlaps the stepping).
+
+Subscribers thus see ``/clock`` up to one sync period ahead of the stamps of the messages
+being published, as if the data arrived with that latency (a recorder's sim-time log time is
+never earlier than a message's stamp).
 
 Simulated time does not advance while fewer than ``sync_min_publishers`` publishers are
 matched (default 1: the simulation waits at t = 0 for its command source), and the first sync
@@ -134,13 +140,13 @@ NODE_PARAMETERS = (
      'header.frame_id of joint_states and the pressure messages'),
     ('joint_name', str, 'piston', '', None, None, None, True,
      'JointState joint name of the piston'),
-    ('sync_period', float, 0.01, 's', STEP, 1.0, None, True,
+    ('sync_period', float, 0.02, 's', STEP, 1.0, None, True,
      'simulated mode: /clock and command lockstep period, a multiple of step_size [s]'),
     ('sync_timeout', float, 1.0, 's', 0.001, 60.0, None, False,
      'simulated mode: wall time to wait for a command publisher at a sync point [s]'),
     ('sync_min_publishers', int, 1, '', 0, 1000, None, False,
      'simulated mode: time does not advance with fewer valve_command publishers [-]'),
-    ('spin_margin', float, 1.5e-4, 's', 0.0, 1e-3, None, False,
+    ('spin_margin', float, 1e-4, 's', 0.0, 1e-3, None, False,
      'realtime mode: busy-wait this long before each deadline instead of sleeping [s]'),
     ('thread_priority', int, 0, '', 0, 99, None, True,
      'realtime mode: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling '
@@ -349,6 +355,7 @@ class PlantNode(Node):
                            resets=0, bad_outputs=0)
         self._command = 0.0
         self._last_command_ns = None
+        self._start_ns = 0
         self._clamping = False
         self._watchdog_active = False
         self._last_warn = {}
@@ -495,8 +502,8 @@ class PlantNode(Node):
             if since > self._timeout_ns:
                 if not self._watchdog_active:
                     self._watchdog_active = True
-                    self.counts['watchdog'] += 1
                     if last is not None or self._command != 0.0:
+                        self.counts['watchdog'] += 1
                         self.get_logger().warning(
                             f'no valid valve command for {since * 1e-9:.3g} s (command_timeout):'
                             f' valve centred')
@@ -579,6 +586,10 @@ class PlantNode(Node):
                                 'plant reset')
         self.plant.reset()
 
+    def _publish_clock(self, t_ns):
+        self.msg_clock.clock = Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+        self.pub_clock.publish(self.msg_clock)
+
     def _run_simulated(self):
         clock = time.monotonic_ns
         stop = self._stop.is_set
@@ -587,19 +598,19 @@ class PlantNode(Node):
         n_sync = self.sync_steps
         sample = plant.sample()
         self._start_ns = 0
+        self._publish_clock(0)
+        if not self._sync(0, first=True):
+            return
         k = 0
         wall0, k0 = clock(), 0
         while not stop():
             t_ns = k * STEP_NS
             if k % n_sync == 0:
-                self._take_commands(t_ns)
-                self.msg_clock.clock = Time(sec=t_ns // 1_000_000_000,
-                                            nanosec=t_ns % 1_000_000_000)
-                self.pub_clock.publish(self.msg_clock)
-                if not self._sync(t_ns, first=(k == 0)):
+                if k > 0 and not self._sync(t_ns, first=False):
                     break
-                if k == 0:
-                    wall0 = clock()
+                # the next sync point's /clock goes out now: its answers are computed while
+                # this interval is stepped and published
+                self._publish_clock(t_ns + n_sync * STEP_NS)
             if self._rebase:
                 self._rebase = False
                 wall0, k0 = clock(), k
@@ -608,8 +619,7 @@ class PlantNode(Node):
                 now = clock()
                 if now < target:
                     time.sleep((target - now) * 1e-9)
-            now = clock()
-            stats.add(0, now)
+            stats.add(0, clock())
             if not self._publish(sample, t_ns):
                 self._bad_output()
             u = self._command_now(t_ns)
@@ -625,7 +635,8 @@ class PlantNode(Node):
         deadline = time.monotonic() + self._sync_timeout
         held = False
         while not stop():
-            answered += self._take_commands(t_ns)
+            taken = self._take_commands(t_ns)
+            answered += taken
             matched = sub.get_publisher_count()
             if matched >= self._sync_min and answered >= matched:
                 if held:
@@ -648,7 +659,9 @@ class PlantNode(Node):
                            f'{self._sync_timeout:g} s (determinism lost; '
                            f'{self.counts["sync_timeouts"]} timeouts so far)')
                 return True
-            self._waiter.wait(min(0.05, max(deadline - time.monotonic(), 1e-4)))
+            if self._waiter.wait(min(0.05, max(deadline - time.monotonic(), 1e-4))) and \
+                    self.sub_command.get_publisher_count() == matched and not taken:
+                time.sleep(1e-4)  # never spin on a wait set that reports ready with nothing
         return False
 
     def statistics(self) -> dict:

@@ -1,6 +1,7 @@
 """Helpers for topic-level tests against the simulated axis (real processes, real DDS).
 
-Users import this to test their own controllers against the plant::
+Users import this to test their own controllers against the plant (see also
+:class:`Observer` and :func:`start_plant`)::
 
     from hydraulic_axis.testing import isolated_domain, NodeProcess
 
@@ -352,3 +353,21 @@ def plant_topics(pump=False) -> dict:
     if pump:
         topics['supply_pressure'] = FluidPressure
     return topics
+
+
+def start_plant(env, namespace='/hydraulic_axis', clock_mode='realtime', params_file=None,
+                parameters=None, log_dir=None) -> NodeProcess:
+    """Start ``plant_node`` in ``namespace`` (``env`` from :func:`isolated_domain`).
+
+    ``parameters`` maps parameter names to values (``{'load.mass': 5.0}``); ``params_file`` is
+    a ROS params file such as ``config/paper_rig.yaml``. In ``clock_mode='simulated'`` the
+    plant holds its time at 0 until a ``valve_command`` publisher answers ``/clock`` (see
+    :mod:`hydraulic_axis.plant_node`). Stop it with ``.stop()`` (SIGINT; returns the status).
+    """
+    ros_args = ['-r', f'__ns:={namespace}', '-p', f'clock_mode:={clock_mode}']
+    if params_file is not None:
+        ros_args += ['--params-file', str(params_file)]
+    for name, value in (parameters or {}).items():
+        text = ('true' if value else 'false') if isinstance(value, bool) else str(value)
+        ros_args += ['-p', f'{name}:={text}']
+    return NodeProcess('plant_node', ros_args=ros_args, env=env, log_dir=log_dir)

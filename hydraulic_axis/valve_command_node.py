@@ -24,6 +24,7 @@ After the program's end the valve stays closed; with ``shutdown_when_done`` the 
 import signal
 import sys
 import threading
+import time
 
 import rclpy
 import rclpy.exceptions
@@ -218,6 +219,7 @@ class ValveCommandNode(Node):
                             taken = handle.take_message(Clock, False)
                         if taken is not None:
                             pending = taken[0]
+                    time.sleep(0.001)
                     continue
                 if pending is not None:
                     self._on_clock(pending)
@@ -228,6 +230,8 @@ class ValveCommandNode(Node):
                     taken = handle.take_message(Clock, False)
                 if taken is not None:
                     pending = taken[0]
+                else:
+                    time.sleep(1e-4)  # never spin on a wait set that reports ready with nothing
         except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
             if not self._stop.is_set() and rclpy.ok(context=self.context):
                 self.get_logger().error(f'clock loop failed: {exc!r}')

@@ -194,7 +194,7 @@ def test_bad_parameter_file_exits_2(tmp_path):
     assert 'initial.position' in log and 'cylinder.stroke' in log
 
 
-@pytest.mark.parametrize('sync_period', [0.01])
+@pytest.mark.parametrize('sync_period', [0.02])
 def test_simulated_clock_is_deterministic_and_fast(sync_period):
     runs = [_simulated_run(sync_period) for _ in range(2)]
     (first, speed_a), (second, speed_b) = runs
