@@ -229,15 +229,16 @@ def test_records_every_message_and_field_at_1khz(tmp_path):
 def test_sigkill_loses_at_most_the_last_chunk_and_reindex_recovers(tmp_path):
     bag = tmp_path / 'killed'
     with isolated_domain() as env:
-        rec = recorder(env, bag, 'chunk_interval:=0.2')
+        rec = recorder(env, bag, 'chunk_interval:=0.2', 'compression:=lz4')
         wait_started(rec)
-        pub = start_publisher(env, '--count', 4000, '--rate', 1000, '--linger', 0)
+        pub = start_publisher(env, '--count', 3000, '--rate', 1000, '--linger', 0)
         mcap_path = bag / 'killed_0.mcap'
-        wait_for(lambda: mcap_path.stat().st_size > 150_000, 30, what='the bag to grow')
+        wait_for(lambda: mcap_path.stat().st_size > 100_000, 30, what='the bag to grow')
         killed_at = time.time_ns()
         rec.stop(signal.SIGKILL)
         assert rec.returncode == -signal.SIGKILL
-        finish_publisher(pub)
+        with pub:  # its acknowledgement waits would outlast the killed reader's lease
+            pub.kill()
     assert not (bag / 'metadata.yaml').exists()
     recovered = []
     with open(mcap_path, 'rb') as f:

@@ -88,12 +88,17 @@ class Listener:
                 Clock, '/clock', lambda m: self.clock.append(
                     m.clock.sec * 10**9 + m.clock.nanosec), qos)
 
+    def spin_for(self, seconds):
+        """Handle every callback that comes within ``seconds`` [s]."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.005)
+
     def spin_while(self, proc, timeout=60):
         deadline = time.monotonic() + timeout
         while proc.poll() is None and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-        for _ in range(20):
-            self.executor.spin_once(timeout_sec=0.02)
+            self.spin_for(0.05)
+        self.spin_for(0.3)
         out, err = proc.communicate(timeout=10)
         return proc.returncode, out, err
 
@@ -147,7 +152,7 @@ def test_rate_topics_remap_clock_and_qos(bag):
         try:
             proc = replay(env, bag, '--rate', 2, '--topics', pressure, flow, '--remap',
                           f'{pressure}:={renamed}', '--clock', 200, '--wait-subscribers', 15)
-            wait_for(lambda: (listener.executor.spin_once(timeout_sec=0.02) or
+            wait_for(lambda: (listener.spin_for(0.02) or
                               listener.node.count_publishers(flow) > 0), 30,
                      what='the replay publishers')
             offered = {t: listener.node.get_publishers_info_by_topic(t)[0].qos_profile
@@ -175,8 +180,9 @@ def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
     with isolated_domain() as env:
         listener = Listener(TOPICS[:1])
         try:
-            proc = replay(env, bag, '--loop', '--rate', 4, '--wait-subscribers', 15)
-            wait_for(lambda: (listener.executor.spin_once(timeout_sec=0.02) or
+            proc = replay(env, bag, '--loop', '--rate', 4, '--topics', TOPICS[0][0],
+                          '--wait-subscribers', 15)
+            wait_for(lambda: (listener.spin_for(0.05) or
                               len(listener.received) > STEPS * 1.5), 60,
                      what='the second pass of the loop')
             proc.send_signal(signal.SIGINT)
