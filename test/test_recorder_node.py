@@ -67,13 +67,13 @@ def finish_publisher(proc, timeout=60):
     return json.loads(out.strip().splitlines()[-1])['published']
 
 
-def recorder(env, bag, *params, name='recorder'):
+def recorder(env, bag, *params, name='recorder', log_dir=None):
     ros_args = ['-r', f'__ns:={NS}', '-p', f'output:={bag}']
     if name != 'recorder':
         ros_args += ['-r', f'__node:={name}']
     for p in params:
         ros_args += ['-p', p]
-    log_dir = bag.parent / f'{bag.name}_log'
+    log_dir = log_dir or bag.parent / f'{bag.name}_log'
     log_dir.mkdir(exist_ok=True)
     proc = NodeProcess('recorder_node', ros_args=ros_args, env=env, log_dir=log_dir)
     _started.append(proc)
@@ -423,6 +423,10 @@ def test_existing_output_is_refused_and_left_alone(tmp_path):
             rec = recorder(env, target)
             assert rec.wait(timeout=30) == 2, log_text(rec)
             assert 'refusing to overwrite' in log_text(rec)
+        rec = recorder(env, not_a_dir / 'bag', log_dir=tmp_path / 'log')
+        assert rec.wait(timeout=30) == 2, log_text(rec)
+        errors = [line for line in log_text(rec).splitlines() if 'ERROR' in line]
+        assert len(errors) == 1 and 'cannot create bag directory' in errors[0]
     assert (bag / 'metadata.yaml').read_text() == 'precious\n'
     assert (bag / 'existing_0.mcap').read_bytes() == b'not touched'
     assert not_a_dir.read_text() == 'keep me\n'

@@ -176,6 +176,21 @@ def test_rate_topics_remap_clock_and_qos(bag):
     assert clock[0] >= T0 and clock[-1] <= log_time(STEPS - 1) + 50_000_000
 
 
+def test_start_offset_skips_the_beginning(bag):
+    with isolated_domain() as env:
+        listener = Listener(TOPICS[:1])
+        try:
+            proc = replay(env, bag, '--start-offset', 0.7, '--rate', 2, '--topics',
+                          TOPICS[0][0], '--wait-subscribers', 15)
+            code, out, err = listener.spin_while(proc)
+        finally:
+            listener.close()
+    assert code == 0, err
+    first = min(i for i in range(STEPS) if log_time(i) - T0 >= 700_000_000)
+    source = [m.data for m in open_bag(bag).messages([TOPICS[0][0]])]
+    assert [d for _, d, _ in listener.received] == source[first:]
+
+
 def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
     with isolated_domain() as env:
         listener = Listener(TOPICS[:1])
