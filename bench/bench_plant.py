@@ -41,7 +41,7 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def realtime(duration, priority):
+def realtime(duration, priority, spin_margin=None):
     stats_file = Path(tempfile.mkdtemp(prefix='bench_plant_')) / 'stats.json'
     reps = max(1, int(duration // 2))
     with isolated_domain() as env, Observer(namespace=NS) as obs:
@@ -49,7 +49,8 @@ def realtime(duration, priority):
             obs.subscribe(topic, msg_type, raw=True)
         plant = NodeProcess('plant_node', env=env, ros_args=[
             '-r', f'__ns:={NS}', '-p', f'stats_file:={stats_file}',
-            '-p', f'thread_priority:={priority}'])
+            '-p', f'thread_priority:={priority}'] + (
+                [] if spin_margin is None else ['-p', f'spin_margin:={spin_margin}']))
         valve = None
         try:
             obs.wait_for_count('joint_states', 100, timeout=START)
@@ -78,13 +79,14 @@ def realtime(duration, priority):
     return stats
 
 
-def simulated(sim_duration, sync_period):
+def simulated(sim_duration, sync_period, subscriber=True):
     stats_file = Path(tempfile.mkdtemp(prefix='bench_plant_sim_')) / 'stats.json'
     reps = max(1, int((sim_duration - 1.0) // 2))
     with isolated_domain() as env, Observer(namespace=NS) as obs:
         subs = [obs.subscribe(topic, msg_type, raw=True)
-                for topic, msg_type in plant_topics().items()]
-        obs.subscribe('valve_command', Float64, raw=True)
+                for topic, msg_type in plant_topics().items()] if subscriber else []
+        if subscriber:
+            obs.subscribe('valve_command', Float64, raw=True)
         valve = None
         plant = NodeProcess('plant_node', env=env, ros_args=[
             '-r', f'__ns:={NS}', '-p', 'clock_mode:=simulated', '-p', f'stats_file:={stats_file}',
@@ -95,7 +97,7 @@ def simulated(sim_duration, sync_period):
             valve = NodeProcess('valve_command_node', env=env, ros_args=[
                 '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true', '-p', f'repetitions:={reps}',
                 '-p', 'shutdown_when_done:=true', '-p', 'hold_time:=1.0',
-                '-p', 'wait_for_subscribers:=2'])
+                '-p', f'wait_for_subscribers:={2 if subscriber else 1}'])
             if valve.wait(timeout=START + 10 * sim_duration) != 0:
                 raise RuntimeError(valve.output())
             time.sleep(0.5)
@@ -109,7 +111,7 @@ def simulated(sim_duration, sync_period):
         raise RuntimeError(f'plant exited with {status}:\n{log}')
     stats = json.loads(stats_file.read_text())
     stats['sync_period_s'] = sync_period
-    stats['received_by_subscriber'] = received
+    stats['received_by_subscriber'] = received if subscriber else None
     return stats
 
 
@@ -119,6 +121,9 @@ def main(argv=None):
                         help='real-time run length [s] (default 60)')
     parser.add_argument('--sim-duration', type=float, default=40.0,
                         help='simulated run length [s] (default 40)')
+    parser.add_argument('--only', choices=('realtime', 'simulated'), default=None)
+    parser.add_argument('--spin-margin', type=float, default=None,
+                        help='plant spin_margin [s] (default: the node\'s)')
     args = parser.parse_args(argv)
     result = {
         'machine': {'processor': platform.processor() or platform.machine(),
@@ -129,8 +134,8 @@ def main(argv=None):
         'realtime': {},
         'simulated': {},
     }
-    for priority in (0, 50):
-        r = realtime(args.duration, priority)
+    for priority in (0, 50) if args.only != 'simulated' else ():
+        r = realtime(args.duration, priority, args.spin_margin)
         key = 'normal' if priority == 0 else 'sched_fifo_50'
         result['realtime'][key] = r
         print(f'real time ({key}): {r["steps"]} steps in {r["wall_time_s"]:.1f} s = '
@@ -140,14 +145,16 @@ def main(argv=None):
               f'plant CPU {r["cpu_percent"]:.1f} % of one core'
               + ('' if priority == 0 or r['priority_applied'] else ' (SCHED_FIFO refused)'),
               flush=True)
-    for sync_period in (0.001, 0.01, 0.02, 0.05):
-        r = simulated(args.sim_duration, sync_period)
-        result['simulated'][f'sync_{sync_period * 1e3:g}ms'] = r
+    cases = [(0.001, True), (0.01, True), (0.02, True), (0.05, True), (0.02, False)]
+    for sync_period, subscriber in cases if args.only != 'realtime' else ():
+        r = simulated(args.sim_duration, sync_period, subscriber)
+        key = f'sync_{sync_period * 1e3:g}ms' + ('' if subscriber else '_no_subscriber')
+        result['simulated'][key] = r
+        got = (f'subscriber got {min(r["received_by_subscriber"].values())} of {r["steps"]} '
+               f'per topic' if subscriber else 'no subscriber')
         print(f'simulated (sync every {sync_period * 1e3:g} ms): {r["steps"]} steps in '
               f'{r["wall_time_s"]:.2f} s wall = {r.get("real_time_factor", 0.0):.1f}x real time; '
-              f'{r["sync_timeouts"]} sync timeouts; subscriber got '
-              f'{min(r["received_by_subscriber"].values())} of {r["steps"]} per topic',
-              flush=True)
+              f'{r["sync_timeouts"]} sync timeouts; {got}', flush=True)
     (HERE / 'results').mkdir(exist_ok=True)
     out = HERE / 'results' / 'plant.json'
     out.write_text(json.dumps(result, indent=2) + '\n')

@@ -530,14 +530,18 @@ class PlantNode(Node):
             self.counts['resets'] += 1
             self.get_logger().info('reset: plant back to its initial state')
 
-    def _run(self):
-        _set_timer_slack()
+    def _set_priority(self):
+        """SCHED_FIFO for the calling thread when ``thread_priority`` > 0 (real-time mode)."""
         if self._priority > 0 and not self.simulated:
             try:
                 os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
             except (OSError, AttributeError) as exc:
                 self.get_logger().warning(f'thread_priority {self._priority}: SCHED_FIFO not '
                                           f'permitted ({exc}); normal scheduling')
+
+    def _run(self):
+        _set_timer_slack()
+        self._set_priority()
         try:
             if self.simulated:
                 self._run_simulated()

@@ -57,7 +57,9 @@ def test_paper_experiment_in_real_time():
     rise_ns, fall_ns = commands[rise].source_ns, commands[fall].source_ns
     assert abs(rise_ns - (t0 + 1_000_000_000)) <= 1_000_000, (rise_ns - t0) * 1e-9
     assert abs(fall_ns - (t0 + 2_000_000_000)) <= 1_000_000, (fall_ns - t0) * 1e-9
-    assert len(values) >= 250  # 100 Hz for 3.5 s, zeros included
+    gaps = [(b.source_ns - a.source_ns) * 1e-9 for a, b in zip(commands, commands[1:])]
+    assert rise > 10 and len(values) - fall > 10, 'zeros are published too'
+    assert 0.008 < statistics.median(gaps) < 0.012, statistics.median(gaps)  # rate 100 Hz
 
     x = [m.position[0] for m in states]
     t = [stamp_ns(m) for m in states]
