@@ -136,6 +136,8 @@ def test_same_messages_same_order_recorded_timing(bag):
     arrival = np.array([r for _, _, r in got], dtype=np.int64)
     lag = (arrival - arrival[0]) - (bag_times - bag_times[0])
     error = np.abs(lag - np.median(lag)) * 1e-9
+    print(f'replay timing error: median {np.median(error):.2e} s, '
+          f'95th percentile {np.percentile(error, 95):.2e} s, max {error.max():.2e} s')
     assert np.median(error) < 0.002
     assert np.percentile(error, 95) < 0.005
     # arrival order is bag order wherever the bag times are more than 5 ms apart
