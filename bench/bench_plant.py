@@ -157,6 +157,9 @@ def main(argv=None):
               f'{r["sync_timeouts"]} sync timeouts; {got}', flush=True)
     (HERE / 'results').mkdir(exist_ok=True)
     out = HERE / 'results' / 'plant.json'
+    if args.only and out.is_file():  # keep the other part's figures from an earlier run
+        other = 'simulated' if args.only == 'realtime' else 'realtime'
+        result[other] = json.loads(out.read_text()).get(other, {})
     out.write_text(json.dumps(result, indent=2) + '\n')
     print(f'wrote {out}')
     return 0

@@ -330,6 +330,8 @@ class PlantNode(Node):
         self._reset_requested = False
         self._rebase = False
         self._stop = threading.Event()
+        self.failed = False
+        self.on_exit = lambda: None
 
         self.pub_joint = self.create_publisher(JointState, 'joint_states', OUTPUT_QOS)
         self.pub_pa = self.create_publisher(FluidPressure, 'pressure_a', OUTPUT_QOS)
@@ -549,8 +551,11 @@ class PlantNode(Node):
                 self._run_realtime()
         except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
             if not self._stop.is_set() and rclpy.ok(context=self.context):
+                self.failed = True
                 self.get_logger().error(f'step loop failed: {exc!r}')
                 raise
+        finally:
+            self.on_exit()
 
     def _run_realtime(self):
         clock = time.monotonic_ns
@@ -697,7 +702,13 @@ class PlantNode(Node):
 
 
 def main(args=None):
-    """Run the plant until SIGINT/SIGTERM; exit status 0, or 2 for bad parameters."""
+    """Run the plant until SIGINT/SIGTERM; exit status 0, or 2 for bad parameters.
+
+    The executor spins in its own thread and wakes only for service and parameter requests;
+    the main thread sleeps on an event set by the signal handlers (or by a failing step loop),
+    so no thread but the stepping thread runs Python periodically (a thread preempted while
+    holding the GIL would stall the step loop).
+    """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -706,14 +717,18 @@ def main(args=None):
     status = 0
     node = None
     executor = None
+    spinner = None
     try:
         node = PlantNode()
+        node.on_exit = stop.set
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        spinner = threading.Thread(target=_spin, args=(executor, stop), name='executor',
+                                   daemon=True)
+        spinner.start()
         node.start()
-        while not stop.is_set() and rclpy.ok() and node._thread.is_alive():
-            executor.spin_once(timeout_sec=0.1)
-        if not node._thread.is_alive() and not stop.is_set():
+        stop.wait()
+        if not node._thread.is_alive() and node.failed:
             status = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -726,9 +741,20 @@ def main(args=None):
             node.log_statistics()
             if executor is not None:
                 executor.shutdown()
+            if spinner is not None:
+                spinner.join(timeout=5.0)
             node.destroy_node()
         rclpy.try_shutdown()
     return status
+
+
+def _spin(executor, stop):
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        stop.set()
 
 
 if __name__ == '__main__':
