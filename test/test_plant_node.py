@@ -1,6 +1,7 @@
 """plant_node as a real process over DDS, observed by an rclpy node in the test."""
 
 import math
+from pathlib import Path
 import signal
 import textwrap
 import time
@@ -242,3 +243,23 @@ def _simulated_run(sync_period):
     flows = [deserialize_message(b, Float64).data for b in got['flow_a']]
     assert flows[1001] > 1e-4 and flows[1000] == 0.0, [(i, flows[i]) for i in range(990, 1030) if flows[i]][:5]
     return got, speed
+
+
+def test_pump_preset_file_publishes_supply_pressure():
+    preset = Path(__file__).resolve().parents[1] / 'config' / 'paper_rig_pump.yaml'
+    topics = plant_topics(pump=True)
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        for topic, msg_type in topics.items():
+            obs.subscribe(topic, msg_type)
+        with plant(env, '--params-file', str(preset)) as node:
+            obs.wait_for_count('supply_pressure', 300, timeout=START)
+            assert obs.get_parameters('plant', ['supply.mode']) == {'supply.mode': 'pump'}
+            status = node.stop()
+        assert status == 0, node.output()
+        obs.drain()
+        supply = obs.values('supply_pressure')
+        states = {stamp_ns(m) for m in obs.values('joint_states')}
+    assert {stamp_ns(m) for m in supply} <= states | {stamp_ns(supply[-1])}
+    p = [m.fluid_pressure for m in supply]
+    assert all(math.isfinite(v) for v in p)
+    assert p[0] < 1e5 and max(p) > 150e5  # the pump fills the supply volume up to the relief
