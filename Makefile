@@ -20,10 +20,10 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/hydraulic-axis simulate
+	$(VENV)/bin/hydraulic-axis run $(RUN_ARGS)
 
 simulate: $(STAMP)
-	$(VENV)/bin/hydraulic-axis simulate
+	$(VENV)/bin/hydraulic-axis simulate $(SIM_ARGS)
 
 test: $(STAMP)
 	$(PY) -m pytest

@@ -72,7 +72,7 @@ def run(args) -> int:
             print(f'hydraulic-axis run: what was recorded is kept in {bag_dir}', file=sys.stderr)
         return 1
     wall = time.monotonic() - started
-    print(f'\nnodes stopped after {wall:.1f} s wall time: ' +
+    print(f'nodes stopped after {wall:.1f} s wall time: ' +
           ', '.join(f'{name} exit {code}' for name, code in codes.items()), flush=True)
 
     from hydraulic_axis.compare import compare_paths
@@ -201,18 +201,22 @@ def _follow_program(observer, executor, processes, simulated):
     sub = observer.create_subscription(JointState, 'joint_states', on_state,
                                        qos_profile_sensor_data)
     valve = processes['valve_command']
+    tty = sys.stdout.isatty()
     shown = 0.0
     try:
         while valve.alive():
             _check_alive(processes, expected_exit={'valve_command'})
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
-            if latest and now - shown > 0.1:
+            if latest and now - shown > (0.1 if tty else 1.0):
                 shown = now
-                print(f'\r  t = {latest["t"]:7.3f} s   x = {latest["x"] * 1e3:6.1f} mm   '
-                      f'v = {latest["v"]:+.3f} m/s', end='', flush=True)
+                line = (f'  t = {latest["t"]:7.3f} s   x = {latest["x"] * 1e3:6.1f} mm   '
+                        f'v = {latest["v"]:+.3f} m/s')
+                print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
     finally:
         observer.destroy_subscription(sub)
+        if tty:
+            print()
     if valve.wait() != 0:
         raise NodeFailure(f'valve_command exited with status {valve.returncode}'
                           + _tails(processes, {'valve_command': valve.returncode}))
