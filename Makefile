@@ -19,8 +19,13 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
+# `hydraulic-axis run` exits 1 when the comparison finds features outside tolerance: that is a
+# finding of the experiment (explained in report.md and the README), not a failed run.
 run: $(STAMP)
-	$(VENV)/bin/hydraulic-axis run $(RUN_ARGS)
+	@$(VENV)/bin/hydraulic-axis run $(RUN_ARGS); status=$$?; \
+	if [ $$status -eq 1 ]; then \
+	  echo "make run: done; some features lie outside the measurement's tolerance (see report.md)"; \
+	  exit 0; fi; exit $$status
 
 simulate: $(STAMP)
 	$(VENV)/bin/hydraulic-axis simulate $(SIM_ARGS)

@@ -4,6 +4,9 @@ Starts ``recorder_node``, ``plant_node`` and ``valve_command_node`` as separate 
 namespace ``/hydraulic_axis`` of a private ROS domain, waits until the recorder has subscribed to
 every topic of the axis, lets the valve program run, stops every node with SIGINT (checking that
 each exits with status 0), and compares the recorded bag with the measurement data.
+
+Exit status: 0 every measured feature within tolerance, 1 some outside (the comparison's verdict),
+2 bad input, 3 a node failed to start or died (the others are stopped, the bag is kept).
 """
 
 import datetime
@@ -19,6 +22,8 @@ AXIS_TOPICS = ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', '
 NODES = ('recorder', 'plant', 'valve_command')
 START_TIMEOUT = 60.0  # [s] wall time for a node to come up (includes the model's JIT compile)
 LOG_TAIL = 15  # lines of a failed node's log shown to the user
+EXIT_NODE_FAILURE = 3  # 0/1 are the comparison's verdict, 2 a usage error
+PLANT_PRIORITY = 50  # SCHED_FIFO for the 1 kHz step loop where permitted (else a warning only)
 
 
 class NodeFailure(Exception):
@@ -50,7 +55,8 @@ def run(args) -> int:
     from hydraulic_axis.signals import ValveProgram
 
     params_file = _params_file(args, paths.config_dir())
-    model.load_params(params_file)  # refuse a bad file before any process starts
+    # Refuse a bad model file before any process starts; node parameters are the node's to check.
+    model.load_params(params_file, ignore_unknown=True)
     program = ValveProgram()
     duration = program.end_time + program.pause if args.duration is None else args.duration
     if not duration > program.end_time:
@@ -60,7 +66,7 @@ def run(args) -> int:
     bag_dir = out / 'bag'
     log_dir = out / 'logs'
     log_dir.mkdir()
-    print(f'hydraulic-axis run: {args.clock} clock, preset {params_file.name}, '
+    print(f'hydraulic-axis run: {args.clock} clock, parameters {params_file.name}, '
           f'{duration:g} s, output {out}', flush=True)
 
     started = time.monotonic()
@@ -70,7 +76,7 @@ def run(args) -> int:
         print(f'hydraulic-axis run: error: {exc}', file=sys.stderr)
         if bag_dir.exists():
             print(f'hydraulic-axis run: what was recorded is kept in {bag_dir}', file=sys.stderr)
-        return 1
+        return EXIT_NODE_FAILURE
     wall = time.monotonic() - started
     print(f'nodes stopped after {wall:.1f} s wall time: ' +
           ', '.join(f'{name} exit {code}' for name, code in codes.items()), flush=True)
@@ -78,6 +84,7 @@ def run(args) -> int:
     from hydraulic_axis.compare import compare_paths
     report = compare_paths(bag_dir, args.measurement, out)
     print(report.table())
+    print(report.summary_line())
     for name in ('bag', 'report.md', 'report.json', 'comparison.png'):
         print(f'wrote {out / name}')
     return 0 if report.passed else 1
@@ -152,12 +159,13 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
                 '-p', f'output:={bag_dir}', '-p', 'overwrite:=false'])
             wait('the recorder to start', lambda: _has_node(observer, 'recorder'))
             start('plant', 'plant_node', [
-                '--params-file', str(params_file),
-                '-p', f'clock_mode:={clock}', '-p', 'real_time_factor:=0.0'])
+                '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
+                '-p', 'real_time_factor:=0.0', '-p', f'thread_priority:={PLANT_PRIORITY}'])
             wait('the recorder to subscribe to the plant\'s topics',
                  lambda: all(_recorded(observer, t) for t in AXIS_TOPICS))
             start('valve_command', 'valve_command_node', sim_time + [
-                '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}'])
+                '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',
+                '-p', 'wait_for_subscribers:=2'])  # the plant and the recorder
             _follow_program(observer, executor, processes, simulated)
             codes = {'valve_command': processes['valve_command'].returncode}
             for name in ('recorder', 'plant'):
@@ -193,7 +201,8 @@ def _follow_program(observer, executor, processes, simulated):
     latest = {}
 
     def on_state(msg):
-        latest['t'] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        latest['t'] = stamp - latest.setdefault('t0', stamp)
         latest['x'] = msg.position[0] if msg.position else float('nan')
         latest['v'] = msg.velocity[0] if msg.velocity else float('nan')
 
