@@ -127,10 +127,30 @@ def test_bag_round_trip_dir_and_mcap(tmp_path, model_trace):
         assert set(trace.signals) == set(model_trace.signals)
         for name in ('p_a', 'p_b', 'x', 'v'):
             np.testing.assert_array_equal(trace[name], model_trace[name])
-        # Float64 topics are placed by log time (150 us late): same values, interpolated
-        np.testing.assert_allclose(trace['q_a'][1:], np.interp(
-            model_trace.t[1:] - 150e-6, model_trace.t, model_trace['q_a']), atol=1e-12)
+        # the flows (Float64, no stamp) take the stamps of the joint states of the same step,
+        # not their log times (150 us late here)
+        for name in ('q_a', 'q_b'):
+            np.testing.assert_array_equal(trace[name], model_trace[name])
         assert any('supply_pressure' in note for note in trace.notes)
+
+
+def test_flows_keep_their_step_when_the_first_messages_are_missing(tmp_path, model_trace):
+    """A recorder that subscribed to flow_a late lost its first messages: the ends align."""
+    from hydraulic_axis.bag import BagWriter, open_bag
+    write_bag(model_trace, tmp_path / 'full', latency_ns=3_000_000)
+    full = open_bag(tmp_path / 'full')
+    with BagWriter(tmp_path / 'late') as writer:
+        for name, info in full.topics.items():
+            writer.add_topic(name, info.type, info.offered_qos_yaml, info.type_hash)
+        skipped = 0
+        for m in full.messages():
+            if m.topic.endswith('/flow_a') and skipped < 7:
+                skipped += 1
+                continue
+            writer.write(m.topic, m.data, m.log_time, m.publish_time)
+    trace = load_trace(tmp_path / 'late')
+    late = trace.t >= model_trace.t[7]
+    np.testing.assert_array_equal(trace['q_a'][late], model_trace['q_a'][late])
 
 
 def test_log_times_on_another_clock_are_shifted(tmp_path, model_trace):

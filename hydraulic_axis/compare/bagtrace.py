@@ -6,9 +6,11 @@ package's plant topics in the namespace ``/hydraulic_axis``. A signal is given a
 ``joint_states:position[piston]``); a relative topic is put in the namespace.
 
 Time comes from the header stamps where the message has a header (and the stamp is set), from
-the bag's log_time otherwise (``std_msgs/Float64``); when the log times run on another clock
-than the stamps (median difference over 0.5 s: a recorder on wall time, a plant on simulated
-time), log-timed topics are shifted by that difference. The trace's time base is that of ``p_a``;
+the bag's log_time otherwise (``std_msgs/Float64``). The flows take the stamps of the joint
+states published in the same plant step (see :func:`_same_step_stamps`). For the other
+unstamped topics, when the log times run on another clock than the stamps (median difference
+over 0.5 s: a recorder on wall time, a plant on simulated time), they are shifted by that
+difference. The trace's time base is that of ``p_a``;
 the other channels are interpolated onto it (the valve command with zero-order hold, closed
 before its first message).
 """
@@ -33,6 +35,8 @@ DEFAULT_SIGNALS = {
     'p_s': 'supply_pressure:fluid_pressure',
 }
 REQUIRED = ('p_a', 'p_b')
+# unstamped channels published by the plant in the same step as a stamped one
+SAME_STEP = {'q_a': 'x', 'q_b': 'x'}
 CLOCK_MISMATCH_NS = 500_000_000
 _DEFAULT_FIELDS = {
     'sensor_msgs/msg/FluidPressure': 'fluid_pressure',
@@ -148,8 +152,13 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
             values = values * UNITS[CHANNELS[channel][0]][spec.unit]
         series[channel] = (stamps, values, stamped)
     offset = int(np.median(clock_offsets)) if clock_offsets else 0
-    for channel, (stamps, values, stamped) in list(series.items()):
-        if not stamped and abs(offset) > CLOCK_MISMATCH_NS:
+    decoded = dict(series)
+    for channel, (stamps, values, stamped) in decoded.items():
+        partner = SAME_STEP.get(channel)
+        if (not stamped and partner in decoded and decoded[partner][2]
+                and not specs[channel].explicit and not specs[partner].explicit):
+            series[channel] = (_same_step_stamps(stamps, decoded[partner][0]), values)
+        elif not stamped and abs(offset) > CLOCK_MISMATCH_NS:
             series[channel] = (stamps - offset, values)
             notes.append(f'{channel}: topic {specs[channel].topic} has no header stamps and '
                          f'the log times run {offset * 1e-9:.3f} s from the header stamps of '
@@ -175,6 +184,24 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE) -> Trace:
             raise UserError(f'{path}: topic {specs[channel].topic} ({channel}) holds values that '
                             f'are not finite')
     return Trace(t=t, signals=signals, source=str(path), notes=notes).check()
+
+
+def _same_step_stamps(log_times, partner_stamps):
+    """Stamps for an unstamped topic published in the same plant step as a stamped one.
+
+    The plant publishes one message of each output per step, so the i-th flow belongs to the
+    i-th joint state; the recorder loses nothing once subscribed, so when the counts differ it
+    is the first messages (before discovery) that are missing and the ends are aligned.
+    Log times would be off by the recorder's reception delay (up to a sync period under
+    simulated time).
+    """
+    n = min(log_times.size, partner_stamps.size)
+    stamps = np.empty(log_times.size, dtype=np.int64)
+    stamps[log_times.size - n:] = partner_stamps[partner_stamps.size - n:]
+    head = log_times.size - n
+    if head:
+        stamps[:head] = log_times[:head] - log_times[head] + stamps[head]
+    return stamps
 
 
 def _sorted_unique(stamps, values):
