@@ -29,7 +29,6 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -41,6 +40,7 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.rosutil import ManualCallbackGroup
 
 COMPRESSIONS = ('zstd', 'lz4', 'none')
 EXIT_FAILURE = 1
@@ -48,19 +48,6 @@ EXIT_FAILURE = 1
 
 class RecorderFailure(RuntimeError):
     """The bag cannot be written any more (full disk, unwritable directory, ...)."""
-
-
-class _NeverExecutorGroup(CallbackGroup):
-    """Callback group the executor never waits on: its subscriptions are drained by hand."""
-
-    def can_execute(self, entity):
-        return False
-
-    def beginning_execution(self, entity):
-        return False
-
-    def ending_execution(self, entity):
-        pass
 
 
 def import_message_class(type_name):
@@ -211,7 +198,7 @@ class RecorderNode(Node):
         self._last_log = {}
         self.counts = {}
         self._skipped = set()
-        self._group = _NeverExecutorGroup()
+        self._group = ManualCallbackGroup()
         self._use_sim_time = self.get_parameter('use_sim_time').value
         self._pending = {}
         self._clock_hold_ns = int(p['clock_hold'] * 1e9)

@@ -228,25 +228,16 @@ class Observer:
 
     def subscribe(self, topic, msg_type, qos=None, raw=False):
         """Collect ``topic`` from now on (reliable, volatile, deep queue unless ``qos``)."""
-        from rclpy.callback_groups import CallbackGroup
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-        class _Never(CallbackGroup):
-            def can_execute(self, entity):
-                return False
-
-            def beginning_execution(self, entity):
-                return False
-
-            def ending_execution(self, entity):
-                pass
+        from hydraulic_axis.rosutil import ManualCallbackGroup
 
         if qos is None:
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000,
                              reliability=ReliabilityPolicy.RELIABLE)
         with self._lock:
             sub = self.node.create_subscription(msg_type, topic, lambda *a: None, qos,
-                                                callback_group=_Never(), raw=raw)
+                                                callback_group=ManualCallbackGroup(), raw=raw)
             self._subs[topic] = (sub, raw)
             self._data.setdefault(topic, [])
         return sub

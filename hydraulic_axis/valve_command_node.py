@@ -29,7 +29,6 @@ import time
 import rclpy
 import rclpy.exceptions
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -38,6 +37,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -81,37 +81,6 @@ PROGRAM_FIELDS = ('start_delay', 'on_time', 'pause', 'repetitions', 'amplitude',
                   'ramp_time')
 
 
-class _NeverExecutorGroup(CallbackGroup):
-    """Callback group the executor never waits on: the clock thread takes its messages."""
-
-    def can_execute(self, entity):
-        return False
-
-    def beginning_execution(self, entity):
-        return False
-
-    def ending_execution(self, entity):
-        pass
-
-
-class SubscriptionWaiter:
-    """Block (GIL released) until a subscription has a message, without an executor."""
-
-    def __init__(self, subscription, context):
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-        self._sub = subscription
-        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
-
-    def wait(self, timeout):
-        """True when a message is ready within ``timeout`` [s]."""
-        ws = self._wait_set
-        with self._sub.handle:
-            ws.clear_entities()
-            ws.add_subscription(self._sub.handle)
-            ws.wait(int(timeout * 1e9))
-            return bool(ws.get_ready_entities('subscription'))
-
-
 class ValveCommandNode(Node):
     """Publishes the PLC program; see the module docstring for the two time bases."""
 
@@ -142,7 +111,7 @@ class ValveCommandNode(Node):
         self._clock_thread = None
         if self.sim_time:
             self._clock_sub = self.create_subscription(
-                Clock, '/clock', lambda msg: None, CLOCK_QOS, callback_group=_NeverExecutorGroup())
+                Clock, '/clock', lambda msg: None, CLOCK_QOS, callback_group=ManualCallbackGroup())
             self._clock_thread = threading.Thread(target=self._clock_loop, name='clock',
                                                   daemon=True)
         else:
