@@ -5,14 +5,13 @@ types with real CDR bytes (rclpy.serialization). Prints the figures and writes
 bench/results/bag.json.
 """
 
-import json
-import os
-import platform
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchutil import write_results
 
 import hydraulic_axis  # noqa: F401
 from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
@@ -115,14 +114,7 @@ def main():
         })
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    result = {'figures': figures,
-              'machine': {'processor': platform.processor(), 'cpus': os.cpu_count(),
-                          'platform': platform.platform()},
-              'date': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
-    out = HERE / 'results' / 'bag.json'
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + '\n')
-    print(f'wrote {out}')
+    write_results('bag', {'figures': figures})
     return 0
 
 

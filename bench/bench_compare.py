@@ -10,12 +10,13 @@ extraction and the report; best of 3. Writes bench/results/compare.json.
 
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchutil import write_results
 
 import numpy as np
 
@@ -146,12 +147,7 @@ def main():
     }
     for key, value in figures.items():
         print(f'{key:28s} {value}')
-    out = {'figures': figures,
-           'machine': {'processor': platform.processor(), 'platform': platform.platform(),
-                       'cpus': os.cpu_count(), 'python': platform.python_version()},
-           'date': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
-    (HERE / 'results').mkdir(exist_ok=True)
-    (HERE / 'results' / 'compare.json').write_text(json.dumps(out, indent=2) + '\n')
+    write_results('compare', {'figures': figures})
     return 0
 
 

@@ -4,14 +4,14 @@ and a solve_ivp solution of the same model at the same accuracy, side by side.
 Prints the figures and writes bench/results/model.json.
 """
 
-import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchutil import write_results
 
 import numpy as np
 
@@ -111,9 +111,6 @@ def main() -> int:
     ivp = max(matching, key=lambda r: r['rtol']) if matching else ok[0]
     ivp_spec = max(spec, key=lambda r: r['rtol']) if spec else ok[0]
     result = {
-        'machine': {'processor': platform.processor() or platform.machine(),
-                    'platform': platform.platform(), 'cpus': os.cpu_count()},
-        'date': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
         'plant_step_us': {'best': step_best, 'median': step_median, 'substeps': n_sub,
                           'target': 20.0,
                           'note': 'mean over the paper experiment (valve-closed rest steps '
@@ -136,8 +133,7 @@ def main() -> int:
         'ratio_solve_ivp_tolerances_over_plant_offline': ivp_spec['time_s'] / best,
         'solve_ivp_scan': scan,
     }
-    (HERE / 'results').mkdir(exist_ok=True)
-    (HERE / 'results' / 'model.json').write_text(json.dumps(result, indent=2) + '\n')
+    write_results('model', result)
     print(f'Plant.step (1 ms, {n_sub} RK4 substeps, from Python): {step_best:.2f} us best, '
           f'{step_median:.2f} us median (target <= 20 us), mean over the paper experiment')
     print(f'Plant.step while always moving (valve +-1 every 0.25 s): {busy_best:.2f} us best, '

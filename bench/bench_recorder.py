@@ -11,16 +11,16 @@
 Prints the figures and writes ``bench/results/recorder.json``.
 """
 
-import datetime
 import json
 import os
-import platform
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchutil import write_results
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
@@ -143,18 +143,12 @@ def main():
         'ramp': ramp,
         'nominal': nominal,
         'nominal_sim_time': sim,
-        'machine': {'processor': platform.processor(), 'cpu_count': os.cpu_count(),
-                    'load_average_at_end': os.getloadavg()},
-        'date': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
     }
     print(f'highest lossless rate: {figures["max_lossless_rate_msgs_per_s"]:.0f} msg/s '
           f'({figures["max_lossless_payload_mb_per_s"]:.2f} MB/s payload); nominal CPU '
           f'{figures["nominal_recorder_cpu_percent"]:.1f} % (targets: <= {TARGET_CPU:g} %, '
           f'>= {TARGET_RATE} msg/s)')
-    out = HERE / 'results' / 'recorder.json'
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps(figures, indent=2) + '\n')
-    print(f'wrote {out}')
+    write_results('recorder', figures)
     return 0
 
 

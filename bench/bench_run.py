@@ -4,14 +4,13 @@ domain reservation, three node processes (numba cache warm after the first), dis
 program, clean shutdown, the comparison with report and figure. Writes bench/results/run.json.
 """
 
-import json
-import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchutil import write_results
 
 HERE = Path(__file__).resolve().parent
 CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
@@ -51,14 +50,8 @@ def main():
     result = {
         'benchmark': 'hydraulic-axis run, 3 s paper experiment, whole command',
         'target_simulated_wall_s': TARGET_S, 'met': best <= TARGET_S, **figures,
-        'load_average': os.getloadavg(),
-        'machine': {'processor': platform.processor() or platform.machine(),
-                    'platform': platform.platform(), 'cpus': os.cpu_count()},
-        'date': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
     }
-    (HERE / 'results').mkdir(exist_ok=True)
-    (HERE / 'results' / 'run.json').write_text(json.dumps(result, indent=2) + '\n')
-    print(f'wrote {HERE / "results" / "run.json"}')
+    write_results('run', result)
 
 
 if __name__ == '__main__':

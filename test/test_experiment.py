@@ -1,7 +1,6 @@
 """`hydraulic-axis run` end to end: three node processes over DDS, a bag, the comparison."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path

@@ -137,7 +137,7 @@ def solve_reference(params: Params, edges: Sequence[Tuple[float, float]], durati
     switch = sorted((float(t), float(u)) for t, u in edges if 0.0 <= t < duration)
     bounds = [0.0] + [t for t, _ in switch] + [duration]
     commands = [0.0] + [u for _, u in switch]
-    ts, ys = [], []
+    ts = []
     end_stops, sticks, slips = [], [], []
     tau = prm.valve.time_constant
     for seg in range(len(bounds) - 1):
