@@ -54,16 +54,17 @@ its own step at a lower speed. ``real_time_factor`` paces simulated against wall
 (0 = as fast as possible). The watchdog counts simulated time in this mode.
 """
 
+import contextlib
 import ctypes
+import gc
 import json
 import math
 import os
 import signal
+import struct
 import sys
 import threading
 import time
-
-import numpy as np
 import rclpy
 import rclpy.exceptions
 from builtin_interfaces.msg import Time
@@ -76,7 +77,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
@@ -84,10 +85,11 @@ from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
 STEP_NS = 1_000_000
-OUTPUT_DEPTH = 1000     # publisher history: 1 s of bursts at 1 kHz
+OUTPUT_DEPTH = 250      # publisher history (repairs); 1000 made Fast DDS stall publish() for ms
 COMMAND_DEPTH = 100
 WARN_PERIOD = 5.0       # [s] throttle of repeated warnings
 HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
+HIST_NS = HIST_US * 1000
 CLOCK_MODES = ('realtime', 'simulated')
 SPECS = {spec.name: spec for spec in PARAM_SPECS}
 
@@ -225,6 +227,13 @@ class SubscriptionWaiter:
             return bool(ws.get_ready_entities('subscription'))
 
 
+def _command_value(data):
+    """The value of a serialized std_msgs/Float64 (NaN when it is not one)."""
+    if len(data) < 12:
+        return math.nan
+    return (_F64 if data[1] & 1 else _F64_BE).unpack_from(data, 4)[0]
+
+
 def _set_timer_slack(ns=1):
     """Let the calling thread's sleeps end on time (Linux timer slack, default 50 us)."""
     try:
@@ -234,11 +243,15 @@ def _set_timer_slack(ns=1):
 
 
 class StepStats:
-    """Step-loop statistics: lateness of each step start against its deadline [us]."""
+    """Step-loop statistics: lateness of each step start against its deadline [us].
+
+    The step loops keep their counters in local variables and store them here when they end
+    (``hist`` and ``period_hist`` are plain lists of 1 us bins, incremented in place).
+    """
 
     def __init__(self):
-        self.hist = np.zeros(HIST_US + 1, dtype=np.int64)
-        self.period_hist = np.zeros(HIST_US + 1, dtype=np.int64)
+        self.hist = [0] * (HIST_US + 1)
+        self.period_hist = [0] * (HIST_US + 1)
         self.steps = 0
         self.overruns = 0
         self.max_late_ns = 0
@@ -247,6 +260,7 @@ class StepStats:
         self.last_ns = None
 
     def add(self, late_ns, start_ns):
+        """Count one step that started ``late_ns`` after its deadline, at ``start_ns``."""
         self.steps += 1
         self.hist[min(late_ns // 1000, HIST_US)] += 1
         if late_ns > self.max_late_ns:
@@ -264,11 +278,16 @@ class StepStats:
 
     @staticmethod
     def _percentile(hist, q):
-        total = int(hist.sum())
+        total = sum(hist)
         if total == 0:
             return 0.0
-        index = int(np.searchsorted(np.cumsum(hist), math.ceil(q * total)))
-        return float(min(index, HIST_US))
+        rank = math.ceil(q * total)
+        seen = 0
+        for index, n in enumerate(hist):
+            seen += n
+            if seen >= rank:
+                return float(index)
+        return float(HIST_US)
 
     def summary(self) -> dict:
         wall = (self.last_ns - self.first_ns) * 1e-9 if self.steps > 1 else 0.0
@@ -284,6 +303,146 @@ class StepStats:
             'period_jitter_max_us': self.max_period_dev_ns / 1000.0,
             'overruns': self.overruns,
         }
+
+
+_STAMP = struct.Struct('<iI')            # builtin_interfaces/Time
+_F64 = struct.Struct('<d')
+_F64_BE = struct.Struct('>d')
+_JOINT = struct.Struct('<dI4xdI4xd')     # position[0], len(velocity), velocity[0], ...
+
+
+class _Cdr:
+    """Little-endian CDR (XCDR1) writer; alignment counts from the end of the 4-byte header."""
+
+    def __init__(self):
+        self.buf = bytearray(b'\x00\x01\x00\x00')
+
+    def _put(self, fmt, value):
+        size = struct.calcsize(fmt)
+        self.buf += bytes(-(len(self.buf) - 4) % size)
+        offset = len(self.buf)
+        self.buf += struct.pack(fmt, value)
+        return offset
+
+    def u32(self, value):
+        return self._put('<I', value)
+
+    def i32(self, value):
+        return self._put('<i', value)
+
+    def f64(self, value):
+        return self._put('<d', value)
+
+    def string(self, text):
+        data = text.encode() + b'\x00'
+        self.u32(len(data))
+        self.buf += data
+
+    def header(self, frame_id):
+        """std_msgs/Header with a zero stamp; returns the offset of the stamp."""
+        offset = self.i32(0)
+        self.u32(0)
+        self.string(frame_id)
+        return offset
+
+
+class OutputFrames:
+    """The serialized (CDR) output messages of one step, patched in place and published raw.
+
+    rclpy's conversion of a Python message costs 3-9 us per publish; building the CDR bytes
+    once (``JointState``, ``FluidPressure``, ``Float64``, ``Clock``) and overwriting only the
+    stamp and the values each step costs about 1 us. The layout is checked once against
+    ``rclpy.serialization.deserialize_message`` with distinct values in every patched field, so
+    a middleware with another serialization is refused at start-up instead of publishing bad
+    data. Padding bytes are zero, so two runs publish identical bytes.
+    """
+
+    def __init__(self, frame_id, joint_name, pump):
+        joint = _Cdr()
+        self.joint_stamp = joint.header(frame_id)
+        joint.u32(1)
+        joint.string(joint_name)
+        joint.u32(1)
+        self.joint_values = joint.f64(0.0)
+        for _ in range(2):
+            joint.u32(1)
+            joint.f64(0.0)
+        self.joint = joint.buf
+        pressure = _Cdr()
+        self.pressure_stamp = pressure.header(frame_id)
+        self.pressure_value = pressure.f64(0.0)
+        pressure.f64(0.0)
+        self.p_a, self.p_b = pressure.buf, bytearray(pressure.buf)
+        self.p_s = bytearray(pressure.buf) if pump else None
+        flow = _Cdr()
+        self.flow_value = flow.f64(0.0)
+        self.q_a, self.q_b = flow.buf, bytearray(flow.buf)
+        clock = _Cdr()
+        self.clock_stamp = clock.i32(0)
+        clock.u32(0)
+        self.clock = clock.buf
+        self._check(frame_id, joint_name)
+
+    def set_joint(self, sec, nanosec, x, v, force):
+        _STAMP.pack_into(self.joint, self.joint_stamp, sec, nanosec)
+        _JOINT.pack_into(self.joint, self.joint_values, x, 1, v, 1, force)
+
+    def set_pressure(self, buf, sec, nanosec, p):
+        _STAMP.pack_into(buf, self.pressure_stamp, sec, nanosec)
+        _F64.pack_into(buf, self.pressure_value, p)
+
+    def set_flow(self, buf, q):
+        _F64.pack_into(buf, self.flow_value, q)
+
+    def set_clock(self, sec, nanosec):
+        _STAMP.pack_into(self.clock, self.clock_stamp, sec, nanosec)
+
+    def messages(self) -> dict:
+        """The current frames deserialized (name -> message); for checks and tests."""
+        from rclpy.serialization import deserialize_message
+
+        out = {'joint_states': deserialize_message(bytes(self.joint), JointState),
+               'pressure_a': deserialize_message(bytes(self.p_a), FluidPressure),
+               'pressure_b': deserialize_message(bytes(self.p_b), FluidPressure),
+               'flow_a': deserialize_message(bytes(self.q_a), Float64),
+               'flow_b': deserialize_message(bytes(self.q_b), Float64),
+               '/clock': deserialize_message(bytes(self.clock), Clock)}
+        if self.p_s is not None:
+            out['supply_pressure'] = deserialize_message(bytes(self.p_s), FluidPressure)
+        return out
+
+    def _check(self, frame_id, joint_name):
+        sec, nanosec = 1_234_567_890, 987_654_321
+        self.set_joint(sec, nanosec, 0.125, -2.5, 1e4)
+        for buf, p in ((self.p_a, 2.1e7), (self.p_b, 3.5e6), (self.p_s, 2.0e7)):
+            if buf is not None:
+                self.set_pressure(buf, sec, nanosec, p)
+        self.set_flow(self.q_a, -3.5e-4)
+        self.set_flow(self.q_b, 7.5e-5)
+        self.set_clock(sec, nanosec)
+        stamp = Time(sec=sec, nanosec=nanosec)
+        header = Header(stamp=stamp, frame_id=frame_id)
+        expected = {
+            'joint_states': JointState(header=header, name=[joint_name], position=[0.125],
+                                       velocity=[-2.5], effort=[1e4]),
+            'pressure_a': FluidPressure(header=header, fluid_pressure=2.1e7),
+            'pressure_b': FluidPressure(header=header, fluid_pressure=3.5e6),
+            'flow_a': Float64(data=-3.5e-4), 'flow_b': Float64(data=7.5e-5),
+            '/clock': Clock(clock=stamp)}
+        if self.p_s is not None:
+            expected['supply_pressure'] = FluidPressure(header=header, fluid_pressure=2.0e7)
+        got = self.messages()
+        for name, msg in expected.items():
+            if got[name] != msg:
+                raise RuntimeError(f'serialized {name} does not match the middleware\'s '
+                                   f'layout: {got[name]!r} != {msg!r}')
+        self.set_joint(0, 0, 0.0, 0.0, 0.0)
+        for buf in (self.p_a, self.p_b, self.p_s):
+            if buf is not None:
+                self.set_pressure(buf, 0, 0, 0.0)
+        self.set_flow(self.q_a, 0.0)
+        self.set_flow(self.q_b, 0.0)
+        self.set_clock(0, 0)
 
 
 class PlantNode(Node):
@@ -328,6 +487,8 @@ class PlantNode(Node):
         self.plant = Plant(params, STEP)
         self._pending_params = None
         self._reset_requested = False
+        self._frames_changed = False
+        self._dirty = False  # set after any of the three above: the step loop looks at them
         self._rebase = False
         self._stop = threading.Event()
         self.failed = False
@@ -348,10 +509,12 @@ class PlantNode(Node):
         self.sub_command = self.create_subscription(
             Float64, 'valve_command', lambda msg: None, COMMAND_QOS,
             callback_group=self._command_group)
+        self._take = self.sub_command.handle.take_message
         self._waiter = SubscriptionWaiter(self.sub_command, self.context)
         self.create_service(Trigger, '~/reset', self._on_reset)
 
-        self._make_messages(p['joint_name'])
+        self._joint_name = p['joint_name']
+        self.frames = OutputFrames(self._frame_id, self._joint_name, self.pub_ps is not None)
         self.stats = StepStats()
         self.counts = dict(commands=0, ignored=0, clamped=0, watchdog=0, sync_timeouts=0,
                            resets=0, bad_outputs=0)
@@ -387,6 +550,7 @@ class PlantNode(Node):
         if model:
             self._flat.update(model)
             self._pending_params = Params.from_flat(self._flat)
+            self._dirty = True
             self.get_logger().info('parameters changed (effective at the next step): ' +
                                    ', '.join(f'{k}={v!r}' for k, v in model.items()))
         for p in parameters:
@@ -397,6 +561,8 @@ class PlantNode(Node):
                 self._timeout_ns = int(p.value * 1e9)
             elif p.name == 'frame_id':
                 self._frame_id = p.value
+                self._frames_changed = True
+                self._dirty = True
             elif p.name == 'sync_timeout':
                 self._sync_timeout = p.value
             elif p.name == 'sync_min_publishers':
@@ -406,52 +572,70 @@ class PlantNode(Node):
 
     def _on_reset(self, request, response):
         self._reset_requested = True
+        self._dirty = True
         response.success = True
         response.message = 'plant back to its initial state from the next step'
         return response
 
     # --- messages ---------------------------------------------------------------------
 
-    def _make_messages(self, joint_name):
-        self.msg_joint = JointState()
-        self.msg_joint.name = [joint_name]
-        self.msg_joint.position = [0.0]
-        self.msg_joint.velocity = [0.0]
-        self.msg_joint.effort = [0.0]
-        self.msg_pa = FluidPressure()
-        self.msg_pb = FluidPressure()
-        self.msg_ps = FluidPressure()
-        self.msg_qa = Float64()
-        self.msg_qb = Float64()
-        self.msg_clock = Clock()
+    def _publisher(self):
+        """``publish(sample, sec, nanosec) -> bool``: all outputs of one step, raw CDR.
 
-    def _publish(self, s, stamp_ns):
-        """Publish the outputs of Sample ``s`` stamped ``stamp_ns``; False if not finite."""
-        if not math.isfinite(s.x + s.v + s.p_a + s.p_b + s.q_a + s.q_b + s.force + s.p_s):
-            self.counts['bad_outputs'] += 1
-            return False
-        stamp = Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
-        frame = self._frame_id
-        js = self.msg_joint
-        js.header.stamp = stamp
-        js.header.frame_id = frame
-        js.position[0] = s.x
-        js.velocity[0] = s.v
-        js.effort[0] = s.force
-        self.pub_joint.publish(js)
-        for pub, msg, value in ((self.pub_pa, self.msg_pa, s.p_a),
-                                (self.pub_pb, self.msg_pb, s.p_b),
-                                (self.pub_ps, self.msg_ps, s.p_s)):
-            if pub is not None:
-                msg.header.stamp = stamp
-                msg.header.frame_id = frame
-                msg.fluid_pressure = value
-                pub.publish(msg)
-        self.msg_qa.data = s.q_a
-        self.pub_qa.publish(self.msg_qa)
-        self.msg_qb.data = s.q_b
-        self.pub_qb.publish(self.msg_qb)
-        return True
+        Returns False (nothing published) for a non-finite output. Call it only while the
+        publisher handles are held (see :meth:`_hold_handles`).
+        """
+        f = self.frames
+        joint, p_a, p_b, p_s, q_a, q_b = f.joint, f.p_a, f.p_b, f.p_s, f.q_a, f.q_b
+        o_stamp, o_joint = f.joint_stamp, f.joint_values
+        o_pstamp, o_p, o_q = f.pressure_stamp, f.pressure_value, f.flow_value
+        stamp_into, joint_into, f64_into = _STAMP.pack_into, _JOINT.pack_into, _F64.pack_into
+        pub_joint = self.pub_joint.handle.publish_raw
+        pub_pa = self.pub_pa.handle.publish_raw
+        pub_pb = self.pub_pb.handle.publish_raw
+        pub_ps = self.pub_ps.handle.publish_raw if p_s is not None else None
+        pub_qa = self.pub_qa.handle.publish_raw
+        pub_qb = self.pub_qb.handle.publish_raw
+        isfinite = math.isfinite
+        counts = self.counts
+
+        def publish(s, sec, nanosec):
+            if not isfinite(s.x + s.v + s.p_a + s.p_b + s.q_a + s.q_b + s.force + s.p_s):
+                counts['bad_outputs'] += 1
+                return False
+            stamp_into(joint, o_stamp, sec, nanosec)
+            joint_into(joint, o_joint, s.x, 1, s.v, 1, s.force)
+            pub_joint(joint)
+            stamp_into(p_a, o_pstamp, sec, nanosec)
+            f64_into(p_a, o_p, s.p_a)
+            pub_pa(p_a)
+            stamp_into(p_b, o_pstamp, sec, nanosec)
+            f64_into(p_b, o_p, s.p_b)
+            pub_pb(p_b)
+            if pub_ps is not None:
+                stamp_into(p_s, o_pstamp, sec, nanosec)
+                f64_into(p_s, o_p, s.p_s)
+                pub_ps(p_s)
+            f64_into(q_a, o_q, s.q_a)
+            pub_qa(q_a)
+            f64_into(q_b, o_q, s.q_b)
+            pub_qb(q_b)
+            return True
+
+        return publish
+
+    def _hold_handles(self):
+        """Context holding the publisher and subscription handles for the whole step loop.
+
+        The loop calls the raw rclpy handles directly (no per-call ``with handle``); holding
+        them here keeps ``destroy_node`` from freeing them while the loop runs.
+        """
+        stack = contextlib.ExitStack()
+        for entity in (self.pub_joint, self.pub_pa, self.pub_pb, self.pub_ps, self.pub_qa,
+                       self.pub_qb, self.pub_clock, self.sub_command):
+            if entity is not None:
+                stack.enter_context(entity.handle)
+        return stack
 
     def _warn(self, key, text):
         now = time.monotonic()
@@ -463,15 +647,14 @@ class PlantNode(Node):
 
     def _take_commands(self, now_ns):
         """Take every queued command; return how many messages arrived (valid or not)."""
-        handle = self.sub_command.handle
+        take = self._take
         n = 0
-        with handle:
-            while True:
-                taken = handle.take_message(Float64, False)
-                if taken is None:
-                    return n
-                n += 1
-                self._accept(taken[0].data, now_ns)
+        while True:
+            taken = take(Float64, True)
+            if taken is None:
+                return n
+            n += 1
+            self._accept(_command_value(taken[0]), now_ns)
 
     def _accept(self, value, now_ns):
         if not math.isfinite(value):
@@ -523,6 +706,8 @@ class PlantNode(Node):
             self._thread.join(timeout=5.0)
 
     def _between_steps(self):
+        """Apply what the executor thread asked for (``_dirty``): parameters, reset, frames."""
+        self._dirty = False
         if self._pending_params is not None:
             params, self._pending_params = self._pending_params, None
             self.plant.set_params(params)
@@ -531,6 +716,9 @@ class PlantNode(Node):
             self.plant.reset()
             self.counts['resets'] += 1
             self.get_logger().info('reset: plant back to its initial state')
+        if self._frames_changed:
+            self._frames_changed = False
+            self.frames = OutputFrames(self._frame_id, self._joint_name, self.pub_ps is not None)
 
     def _set_priority(self):
         """SCHED_FIFO for the calling thread when ``thread_priority`` > 0 (real-time mode)."""
@@ -544,11 +732,16 @@ class PlantNode(Node):
     def _run(self):
         _set_timer_slack()
         self._set_priority()
+        # Everything allocated so far (rclpy, numpy, numba, ...) is moved out of the collector's
+        # reach: a full collection would otherwise stall a step for ~20 ms.
+        gc.collect()
+        gc.freeze()
         try:
-            if self.simulated:
-                self._run_simulated()
-            else:
-                self._run_realtime()
+            with self._hold_handles():
+                if self.simulated:
+                    self._run_simulated()
+                else:
+                    self._run_realtime()
         except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
             if not self._stop.is_set() and rclpy.ok(context=self.context):
                 self.failed = True
@@ -559,36 +752,72 @@ class PlantNode(Node):
 
     def _run_realtime(self):
         clock = time.monotonic_ns
+        sleep = time.sleep
         stop = self._stop.is_set
+        take = self._take
+        accept = self._accept
+        command_now = self._command_now
+        step = self.plant.step
+        publish = self._publisher()
         stats = self.stats
-        plant = self.plant
+        hist, period_hist = stats.hist, stats.period_hist
+        steps = overruns = max_late = max_dev = 0
         epoch = self.get_clock().now().nanoseconds
+        sec, nanosec = divmod(epoch, 1_000_000_000)
         t0 = clock() + STEP_NS
         self._start_ns = t0
-        sample = plant.sample()
-        k = 0
-        while not stop():
-            deadline = t0 + k * STEP_NS
-            now = clock()
-            if now < deadline:
-                remaining = deadline - now - self._spin_margin_ns
-                if remaining > 0:
-                    time.sleep(remaining * 1e-9)
+        last = 0
+        deadline = t0
+        sample = self.plant.sample()
+        try:
+            while not stop():
                 now = clock()
-                while now < deadline:
-                    now = clock()
-            late = now - deadline
-            stats.add(late, now)
-            if late > STEP_NS:
-                self._warn('overrun', f'step loop {late * 1e-6:.1f} ms behind schedule, '
-                           f'catching up ({stats.overruns} overruns so far)')
-            if not self._publish(sample, epoch + k * STEP_NS):
-                self._bad_output()
-            self._take_commands(now)
-            u = self._command_now(now)
-            self._between_steps()
-            sample = plant.step(u)
-            k += 1
+                if now < deadline:
+                    remaining = deadline - now - self._spin_margin_ns
+                    if remaining > 0:
+                        sleep(remaining * 1e-9)
+                        now = clock()
+                    while now < deadline:
+                        now = clock()
+                late = now - deadline
+                hist[late // 1000 if late < HIST_NS else HIST_US] += 1
+                if late > max_late:
+                    max_late = late
+                if last:
+                    dev = now - last - STEP_NS
+                    if dev < 0:
+                        dev = -dev
+                    period_hist[dev // 1000 if dev < HIST_NS else HIST_US] += 1
+                    if dev > max_dev:
+                        max_dev = dev
+                else:
+                    stats.first_ns = now
+                last = now
+                steps += 1
+                if late > STEP_NS:
+                    overruns += 1
+                    self._warn('overrun', f'step loop {late * 1e-6:.1f} ms behind schedule, '
+                               f'catching up ({overruns} overruns so far)')
+                if not publish(sample, sec, nanosec):
+                    self._bad_output()
+                taken = take(Float64, True)
+                while taken is not None:
+                    accept(_command_value(taken[0]), now)
+                    taken = take(Float64, True)
+                u = command_now(now)
+                if self._dirty:
+                    self._between_steps()
+                    publish = self._publisher()
+                sample = step(u)
+                deadline += STEP_NS
+                nanosec += STEP_NS
+                if nanosec >= 1_000_000_000:
+                    nanosec -= 1_000_000_000
+                    sec += 1
+        finally:
+            stats.steps, stats.overruns = steps, overruns
+            stats.max_late_ns, stats.max_period_dev_ns = max_late, max_dev
+            stats.last_ns = last or None
 
     def _bad_output(self):
         self.get_logger().error('model produced a non-finite output: not published, '
@@ -596,45 +825,73 @@ class PlantNode(Node):
         self.plant.reset()
 
     def _publish_clock(self, t_ns):
-        self.msg_clock.clock = Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
-        self.pub_clock.publish(self.msg_clock)
+        self.frames.set_clock(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+        self.pub_clock.handle.publish_raw(self.frames.clock)
 
     def _run_simulated(self):
         clock = time.monotonic_ns
+        sleep = time.sleep
         stop = self._stop.is_set
+        command_now = self._command_now
+        step = self.plant.step
+        publish = self._publisher()
         stats = self.stats
-        plant = self.plant
+        period_hist = stats.period_hist
         n_sync = self.sync_steps
-        sample = plant.sample()
+        steps = max_dev = 0
+        sample = self.plant.sample()
         self._start_ns = 0
         self._publish_clock(0)
         if not self._sync(0, first=True):
             return
         k = 0
+        sec = nanosec = 0
         wall0, k0 = clock(), 0
-        while not stop():
-            t_ns = k * STEP_NS
-            if k % n_sync == 0:
-                if k > 0 and not self._sync(t_ns, first=False):
-                    break
-                # the next sync point's /clock goes out now: its answers are computed while
-                # this interval is stepped and published
-                self._publish_clock(t_ns + n_sync * STEP_NS)
-            if self._rebase:
-                self._rebase = False
-                wall0, k0 = clock(), k
-            if self._rtf > 0.0:
-                target = wall0 + int((k - k0) * STEP_NS / self._rtf)
+        last = 0
+        try:
+            while not stop():
+                t_ns = k * STEP_NS
+                if k % n_sync == 0:
+                    if k > 0 and not self._sync(t_ns, first=False):
+                        break
+                    # the next sync point's /clock goes out now: its answers are computed while
+                    # this interval is stepped and published
+                    self._publish_clock(t_ns + n_sync * STEP_NS)
+                if self._rebase:
+                    self._rebase = False
+                    wall0, k0 = clock(), k
+                if self._rtf > 0.0:
+                    target = wall0 + int((k - k0) * STEP_NS / self._rtf)
+                    now = clock()
+                    if now < target:
+                        sleep((target - now) * 1e-9)
                 now = clock()
-                if now < target:
-                    time.sleep((target - now) * 1e-9)
-            stats.add(0, clock())
-            if not self._publish(sample, t_ns):
-                self._bad_output()
-            u = self._command_now(t_ns)
-            self._between_steps()
-            sample = plant.step(u)
-            k += 1
+                if last:
+                    dev = now - last - STEP_NS
+                    if dev < 0:
+                        dev = -dev
+                    period_hist[dev // 1000 if dev < HIST_NS else HIST_US] += 1
+                    if dev > max_dev:
+                        max_dev = dev
+                else:
+                    stats.first_ns = now
+                last = now
+                steps += 1
+                if not publish(sample, sec, nanosec):
+                    self._bad_output()
+                u = command_now(t_ns)
+                if self._dirty:
+                    self._between_steps()
+                    publish = self._publisher()
+                sample = step(u)
+                k += 1
+                nanosec += STEP_NS
+                if nanosec >= 1_000_000_000:
+                    nanosec -= 1_000_000_000
+                    sec += 1
+        finally:
+            stats.steps, stats.max_period_dev_ns, stats.last_ns = steps, max_dev, last or None
+            stats.hist[0] += steps
 
     def _sync(self, t_ns, first):
         """Lockstep at sync time ``t_ns``; False when the node is stopping."""

@@ -263,3 +263,85 @@ def test_pump_preset_file_publishes_supply_pressure():
     p = [m.fluid_pressure for m in supply]
     assert all(math.isfinite(v) for v in p)
     assert p[0] < 1e5 and max(p) > 150e5  # the pump fills the supply volume up to the relief
+
+
+@pytest.mark.parametrize('frame_id, joint_name, pump', [
+    ('cylinder', 'piston', False), ('', 'p', True), ('bâti_1', 'piston_rod_2', True)])
+def test_output_frames_match_the_middleware_serialization(frame_id, joint_name, pump):
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import FluidPressure, JointState
+
+    from hydraulic_axis.plant_node import OutputFrames
+
+    frames = OutputFrames(frame_id, joint_name, pump)
+    frames.set_joint(12, 345_000_000, 0.1, -0.2, 3000.5)
+    frames.set_pressure(frames.p_b, 12, 345_000_000, 6.5e5)
+    frames.set_flow(frames.q_b, 1.25e-4)
+    frames.set_clock(7, 8)
+    got = frames.messages()
+    assert ('supply_pressure' in got) == pump
+    js = got['joint_states']
+    assert (js.header.stamp.sec, js.header.stamp.nanosec) == (12, 345_000_000)
+    assert js.header.frame_id == frame_id and list(js.name) == [joint_name]
+    assert (list(js.position), list(js.velocity), list(js.effort)) == ([0.1], [-0.2], [3000.5])
+    assert got['pressure_b'].fluid_pressure == 6.5e5 and got['pressure_b'].variance == 0.0
+    assert got['pressure_b'].header.frame_id == frame_id
+    assert got['pressure_a'].fluid_pressure == 0.0 and got['flow_a'].data == 0.0
+    assert got['flow_b'].data == 1.25e-4
+    assert (got['/clock'].clock.sec, got['/clock'].clock.nanosec) == (7, 8)
+    # same length as rmw's own serialization, so the layout (alignment) is the same
+    assert len(frames.joint) == len(serialize_message(js))
+    assert len(frames.p_b) == len(serialize_message(got['pressure_b']))
+    # zero padding: two builds give identical bytes (simulated-mode determinism)
+    again = OutputFrames(frame_id, joint_name, pump)
+    again.set_joint(12, 345_000_000, 0.1, -0.2, 3000.5)
+    assert bytes(again.joint) == bytes(frames.joint)
+    assert bytes(again.p_a) == bytes(frames.p_a)
+
+
+def test_step_stats_percentiles_and_period_jitter():
+    from hydraulic_axis.plant_node import HIST_US, StepStats
+
+    stats = StepStats()
+    start = 5_000_000_000
+    for k in range(1000):
+        late = 250_000 if k % 100 == 0 else 3_000 if k % 10 == 0 else 0
+        stats.add(late, start + k * 1_000_000 + late)
+    stats.add(2_000_000, start + 1000 * 1_000_000 + 2_000_000)
+    stats.add(10 ** 12, start + 10 ** 13)
+    s = stats.summary()
+    assert s['steps'] == 1002 and s['overruns'] == 2
+    assert s['lateness_p50_us'] == 0.0 and s['lateness_p99_us'] == 250.0
+    assert s['lateness_max_us'] == 1e9
+    assert s['period_jitter_p50_us'] == 0.0
+    assert s['period_jitter_max_us'] > HIST_US
+    assert stats.hist[HIST_US] == 1 and stats.period_hist[HIST_US] == 1
+    assert StepStats().summary()['lateness_p99_us'] == 0.0
+
+
+def test_frame_id_change_applies_to_every_stamped_output():
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        topics = plant_topics()
+        for topic, msg_type in topics.items():
+            obs.subscribe(topic, msg_type)
+        with plant(env, '-p', 'frame_id:=rig_a') as node:
+            obs.wait_for_count('pressure_b', 200, timeout=START)
+            assert obs.values('joint_states')[-1].header.frame_id == 'rig_a'
+            result = obs.set_parameters('plant', {'frame_id': 'a_much_longer_frame_name'})[0]
+            assert result.successful, result.reason
+            obs.wait_for('pressure_b',
+                          lambda m: m.header.frame_id == 'a_much_longer_frame_name',
+                          what='the new frame_id')
+            obs.wait_for_count('pressure_b', 1500, timeout=10.0)
+            status = node.stop()
+        assert status == 0, node.output()
+        obs.drain()
+        for topic in STAMPED:
+            msgs = obs.values(topic)
+            frames = [m.header.frame_id for m in msgs]
+            change = frames.index('a_much_longer_frame_name')
+            assert set(frames[:change]) == {'rig_a'}, topic
+            assert set(frames[change:]) == {'a_much_longer_frame_name'}, topic
+            s = [stamp_ns(m) for m in msgs]
+            assert all(b - a == 1_000_000 for a, b in zip(s, s[1:])), topic
+        assert [m.name for m in obs.values('joint_states')][-1] == ['piston']
