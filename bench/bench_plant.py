@@ -2,14 +2,23 @@
 
 Real-time mode, ``--duration`` s (60 by default) with valve_command_node and a subscriber to
 every output running: steps/s, lateness of the step starts against their absolute deadlines
-(p50/p99/max, from the step loop's own histogram written at shutdown), overruns (steps started
-more than one period late), CPU of the plant process (% of one core, /proc/<pid>/stat). Run with
-normal scheduling and, when permitted, with ``thread_priority:=50`` (SCHED_FIFO).
+and period jitter (p50/p99/max, from the step loop's own histograms written at shutdown),
+overruns (steps started more than one period late), CPU of the plant process (% of one core,
+/proc/<pid>/stat). Run with normal scheduling and with ``thread_priority:=50`` (SCHED_FIFO,
+what ``hydraulic-axis run`` uses; refused without CAP_SYS_NICE, which the result records).
 
-Simulated-clock mode: plant + valve_command_node (use_sim_time) + the subscriber, real-time
-factor for several sync periods.
+Simulated-clock mode (``--sim-duration`` s of simulated time, sync period 20 ms): plant +
+valve_command_node (use_sim_time) + a consumer of every output, real-time factor and CPU:
 
-Prints the figures and writes bench/results/plant.json.
+* ``recorder``: the package's recorder_node recording every topic under use_sim_time, what
+  ``hydraulic-axis run --clock simulated`` runs (messages in the bag are counted);
+* ``observer``: a Python subscriber in this process (hydraulic_axis.testing.Observer);
+* ``none``: no consumer, the plant's own ceiling.
+
+Load averages are recorded before and after every case: figures from a loaded machine (other
+test runs on the 2 cores) are not comparable; rerun when ``uptime`` is quiet.
+
+Prints the figures and a markdown table, writes bench/results/plant.json.
 """
 
 import argparse
@@ -33,6 +42,7 @@ from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer,  # n
 NS = '/hydraulic_axis'
 START = 60.0
 TARGETS = {'lateness_p99_us': 200.0, 'cpu_percent': 25.0, 'real_time_factor': 10.0}
+CONSUMERS = ('recorder', 'observer', 'none')
 
 
 def cpu_seconds(pid):
@@ -41,9 +51,14 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def load():
+    return [round(x, 2) for x in os.getloadavg()]
+
+
 def realtime(duration, priority, spin_margin=None):
     stats_file = Path(tempfile.mkdtemp(prefix='bench_plant_')) / 'stats.json'
     reps = max(1, int(duration // 2))
+    load_before = load()
     with isolated_domain() as env, Observer(namespace=NS) as obs:
         for topic, msg_type in plant_topics().items():
             obs.subscribe(topic, msg_type, raw=True)
@@ -76,43 +91,130 @@ def realtime(duration, priority, spin_margin=None):
     stats['received_by_subscriber'] = received
     stats['thread_priority'] = priority
     stats['priority_applied'] = priority > 0 and 'SCHED_FIFO not permitted' not in log
+    stats['spin_margin_s'] = spin_margin
+    stats['load_average_before'], stats['load_average_after'] = load_before, load()
     return stats
 
 
-def simulated(sim_duration, sync_period, subscriber=True):
-    stats_file = Path(tempfile.mkdtemp(prefix='bench_plant_sim_')) / 'stats.json'
+def _recorder_subscribed(obs, topics):
+    return all(any(i.node_name == 'recorder'
+                   for i in obs.node.get_subscriptions_info_by_topic(f'{NS}/{t}'))
+               for t in topics)
+
+
+def simulated(sim_duration, sync_period, consumer):
+    """One simulated-clock run with ``consumer`` in CONSUMERS; the plant's stats + CPU."""
+    from hydraulic_axis.bag import Bag
+
+    work = Path(tempfile.mkdtemp(prefix='bench_plant_sim_'))
+    stats_file = work / 'stats.json'
     reps = max(1, int((sim_duration - 1.0) // 2))
+    load_before = load()
+    recorder = valve = None
+    received = None
     with isolated_domain() as env, Observer(namespace=NS) as obs:
-        subs = [obs.subscribe(topic, msg_type, raw=True)
-                for topic, msg_type in plant_topics().items()] if subscriber else []
-        if subscriber:
+        subs = []
+        if consumer == 'observer':
+            subs = [obs.subscribe(topic, msg_type, raw=True)
+                    for topic, msg_type in plant_topics().items()]
             obs.subscribe('valve_command', Float64, raw=True)
-        valve = None
+        elif consumer == 'recorder':
+            recorder = NodeProcess('recorder_node', env=env, ros_args=[
+                '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true',
+                '-p', f'output:={work / "bag"}'])
+            wait_for(lambda: ('recorder', NS) in obs.node.get_node_names_and_namespaces(),
+                     START, what='the recorder')
         plant = NodeProcess('plant_node', env=env, ros_args=[
             '-r', f'__ns:={NS}', '-p', 'clock_mode:=simulated', '-p', f'stats_file:={stats_file}',
             '-p', f'sync_period:={sync_period}'])
         try:
             for sub in subs:
                 obs.wait_for_matched(sub, timeout=START)
+            if recorder is not None:
+                wait_for(lambda: _recorder_subscribed(obs, plant_topics()), START,
+                         what='the recorder to subscribe to the plant')
+            cpu0 = cpu_seconds(plant.pid)
+            own0 = time.process_time()
+            rec0 = cpu_seconds(recorder.pid) if recorder is not None else 0.0
+            wall0 = time.monotonic()
             valve = NodeProcess('valve_command_node', env=env, ros_args=[
                 '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true', '-p', f'repetitions:={reps}',
                 '-p', 'shutdown_when_done:=true', '-p', 'hold_time:=1.0',
-                '-p', f'wait_for_subscribers:={2 if subscriber else 1}'])
+                '-p', f'wait_for_subscribers:={1 if consumer == "none" else 2}'])
             if valve.wait(timeout=START + 10 * sim_duration) != 0:
                 raise RuntimeError(valve.output())
+            wall1 = time.monotonic()
+            cpu1 = cpu_seconds(plant.pid)
+            own1 = time.process_time()
+            rec1 = cpu_seconds(recorder.pid) if recorder is not None else 0.0
             time.sleep(0.5)
-            received = {topic: obs.count(topic) for topic in plant_topics()}
+            if consumer == 'observer':
+                received = {topic: obs.count(topic) for topic in plant_topics()}
+                states = [r.msg for r in obs.messages('joint_states')]
         finally:
             if valve is not None:
                 valve.stop()
             status = plant.stop()
+            rec_status = recorder.stop() if recorder is not None else 0
         log = plant.output()
     if status != 0:
         raise RuntimeError(f'plant exited with {status}:\n{log}')
+    if rec_status != 0:
+        raise RuntimeError(f'recorder exited with {rec_status}:\n{recorder.output()}')
+    if consumer == 'recorder':
+        bag = Bag(work / 'bag')
+        received = {topic: bag.topics[f'{NS}/{topic}'].count
+                    if f'{NS}/{topic}' in bag.topics else 0 for topic in plant_topics()}
+        states = bag.read_topic(f'{NS}/joint_states').data if received['joint_states'] else []
     stats = json.loads(stats_file.read_text())
+    if consumer != 'none':
+        stats['missing_joint_states_ms'] = _missing(states, stats['steps'])
     stats['sync_period_s'] = sync_period
-    stats['received_by_subscriber'] = received if subscriber else None
+    stats['consumer'] = consumer
+    stats['received_by_consumer'] = received
+    span = stats['wall_time_s']  # the stepping (the valve node's start-up is idle time)
+    stats['plant_cpu_percent'] = 100.0 * (cpu1 - cpu0) / span
+    if consumer == 'recorder':
+        stats['recorder_cpu_percent'] = 100.0 * (rec1 - rec0) / span
+    elif consumer == 'observer':
+        stats['observer_process_cpu_percent'] = 100.0 * (own1 - own0) / span
+    stats['load_average_before'], stats['load_average_after'] = load_before, load()
     return stats
+
+
+def _missing(serialized_states, steps):
+    """Stamps [ms] in 0 .. steps-1 that no joint_states message carries (at most 20)."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from hydraulic_axis.testing import stamp_ns
+
+    seen = {stamp_ns(deserialize_message(data, JointState)) // 1_000_000
+            for data in serialized_states}
+    return sorted(set(range(steps)) - seen)[:20]
+
+
+def table(result) -> str:
+    """The README's benchmark table (markdown) from a result dict."""
+    lines = ['| case | steps/s | lateness p50 / p99 / max [µs] | period jitter p99 [µs] | '
+             'overruns | plant CPU [% of a core] | real-time factor |',
+             '| --- | --- | --- | --- | --- | --- | --- |']
+    for key, r in result['realtime'].items():
+        name = 'real time, normal scheduling' if key == 'normal' else \
+            f'real time, SCHED_FIFO {r["thread_priority"]}'
+        lines.append(f'| {name} | {r["steps_per_s"]:.2f} | {r["lateness_p50_us"]:.0f} / '
+                     f'{r["lateness_p99_us"]:.0f} / {r["lateness_max_us"]:.0f} | '
+                     f'{r["period_jitter_p99_us"]:.0f} | {r["overruns"]} | '
+                     f'{r["cpu_percent"]:.1f} | – |')
+    for key, r in result['simulated'].items():
+        got = r['received_by_consumer']
+        lost = '' if got is None else \
+            f', {r["steps"] - min(got.values())} lost' if min(got.values()) < r['steps'] else \
+            ', none lost'
+        lines.append(f'| simulated clock, sync {r["sync_period_s"] * 1e3:g} ms, consumer '
+                     f'{r["consumer"]}{lost} | {r["steps_per_s"]:.0f} | – | – | – | '
+                     f'{r["plant_cpu_percent"]:.0f} | {r.get("real_time_factor", 0.0):.1f}× |')
+    return '\n'.join(lines)
 
 
 def main(argv=None):
@@ -124,12 +226,17 @@ def main(argv=None):
     parser.add_argument('--only', choices=('realtime', 'simulated'), default=None)
     parser.add_argument('--spin-margin', type=float, default=None,
                         help='plant spin_margin [s] (default: the node\'s)')
+    parser.add_argument('--sync-periods', type=float, nargs='+', default=[0.02],
+                        help='simulated mode sync periods [s] (default 0.02, the node\'s)')
+    parser.add_argument('--consumers', nargs='+', choices=CONSUMERS, default=list(CONSUMERS),
+                        help='simulated mode consumers (default: all)')
+    parser.add_argument('--output', type=Path, default=HERE / 'results' / 'plant.json')
     args = parser.parse_args(argv)
     result = {
         'machine': {'processor': platform.processor() or platform.machine(),
                     'platform': platform.platform(), 'cpus': os.cpu_count()},
         'date': datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ'),
-        'load_average_at_start': os.getloadavg(),
+        'load_average_at_start': load(),
         'targets': TARGETS,
         'realtime': {},
         'simulated': {},
@@ -141,26 +248,36 @@ def main(argv=None):
         print(f'real time ({key}): {r["steps"]} steps in {r["wall_time_s"]:.1f} s = '
               f'{r["steps_per_s"]:.2f} steps/s; lateness p50 {r["lateness_p50_us"]:.0f} us, '
               f'p99 {r["lateness_p99_us"]:.0f} us, max {r["lateness_max_us"]:.0f} us; period '
-              f'jitter p99 {r["period_jitter_p99_us"]:.0f} us; overruns {r["overruns"]}; '
-              f'plant CPU {r["cpu_percent"]:.1f} % of one core'
+              f'jitter p50 {r["period_jitter_p50_us"]:.0f} us, p99 '
+              f'{r["period_jitter_p99_us"]:.0f} us; overruns {r["overruns"]}; plant CPU '
+              f'{r["cpu_percent"]:.1f} % of one core; load {r["load_average_before"]}'
               + ('' if priority == 0 or r['priority_applied'] else ' (SCHED_FIFO refused)'),
               flush=True)
-    cases = [(0.001, True), (0.01, True), (0.02, True), (0.05, True), (0.02, False)]
-    for sync_period, subscriber in cases if args.only != 'realtime' else ():
-        r = simulated(args.sim_duration, sync_period, subscriber)
-        key = f'sync_{sync_period * 1e3:g}ms' + ('' if subscriber else '_no_subscriber')
-        result['simulated'][key] = r
-        got = (f'subscriber got {min(r["received_by_subscriber"].values())} of {r["steps"]} '
-               f'per topic' if subscriber else 'no subscriber')
-        print(f'simulated (sync every {sync_period * 1e3:g} ms): {r["steps"]} steps in '
-              f'{r["wall_time_s"]:.2f} s wall = {r.get("real_time_factor", 0.0):.1f}x real time; '
-              f'{r["sync_timeouts"]} sync timeouts; {got}', flush=True)
-    (HERE / 'results').mkdir(exist_ok=True)
-    out = HERE / 'results' / 'plant.json'
+    for sync_period in args.sync_periods if args.only != 'realtime' else ():
+        for consumer in args.consumers:
+            r = simulated(args.sim_duration, sync_period, consumer)
+            key = f'sync_{sync_period * 1e3:g}ms_{consumer}'
+            result['simulated'][key] = r
+            got = r['received_by_consumer']
+            got = 'no consumer' if got is None else \
+                f'{consumer} got {min(got.values())} of {r["steps"]} per topic'
+            extra = (f', recorder CPU {r["recorder_cpu_percent"]:.0f} %'
+                     if 'recorder_cpu_percent' in r else
+                     f', observer process CPU {r["observer_process_cpu_percent"]:.0f} %'
+                     if 'observer_process_cpu_percent' in r else '')
+            print(f'simulated (sync {sync_period * 1e3:g} ms, consumer {consumer}): '
+                  f'{r["steps"]} steps in {r["wall_time_s"]:.2f} s wall = '
+                  f'{r.get("real_time_factor", 0.0):.1f}x real time; plant CPU '
+                  f'{r["plant_cpu_percent"]:.0f} %{extra}; {r["sync_timeouts"]} sync timeouts; '
+                  f'{got}; load {r["load_average_before"]}', flush=True)
+    result['load_average_at_end'] = load()
+    out = args.output
+    out.parent.mkdir(parents=True, exist_ok=True)
     if args.only and out.is_file():  # keep the other part's figures from an earlier run
         other = 'simulated' if args.only == 'realtime' else 'realtime'
         result[other] = json.loads(out.read_text()).get(other, {})
     out.write_text(json.dumps(result, indent=2) + '\n')
+    print(table(result))
     print(f'wrote {out}')
     return 0
 

@@ -14,6 +14,14 @@ group the executor never waits on: the stepping thread takes the queued commands
 start of every step (``Subscription.handle.take_message``), so commands never wait for the
 Python executor and the executor thread holds the GIL only for parameter and service calls.
 
+Per-step cost
+-------------
+The outputs are published as CDR bytes built once (:class:`OutputFrames`) with only the stamp
+and the values overwritten in place, through the publishers' raw handles (held for the whole
+loop); the loops keep their state and statistics in local variables, take commands raw, and
+allocate no container objects, and the garbage collector's view of everything allocated before
+the loop is frozen (``gc.freeze``), so no collection stalls a step.
+
 Real-time mode (``clock_mode: realtime``, default)
 --------------------------------------------------
 Step k starts at the absolute deadline ``t0 + k * 1 ms`` of the steady clock (no drift). The
@@ -85,7 +93,11 @@ from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
 STEP_NS = 1_000_000
-OUTPUT_DEPTH = 250      # publisher history (repairs); 1000 made Fast DDS stall publish() for ms
+# Publisher history [messages]: what a reliable subscriber can still have repaired after a loss
+# (a starved reader's shared-memory port overflows). Real time: 250 ms at 1 kHz; 1000 made Fast
+# DDS's acknowledgement processing block publish() for 1-4 ms about once a second. Simulated
+# mode runs 10-50x faster, so the same time window needs more messages.
+OUTPUT_DEPTH = {'realtime': 250, 'simulated': 1000}
 COMMAND_DEPTH = 100
 WARN_PERIOD = 5.0       # [s] throttle of repeated warnings
 HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
@@ -93,9 +105,15 @@ HIST_NS = HIST_US * 1000
 CLOCK_MODES = ('realtime', 'simulated')
 SPECS = {spec.name: spec for spec in PARAM_SPECS}
 
-OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=OUTPUT_DEPTH,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
+
+
+def output_qos(clock_mode='realtime'):
+    """QoS of the output publishers: reliable, volatile, keep last OUTPUT_DEPTH[clock_mode]."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=OUTPUT_DEPTH[clock_mode],
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=COMMAND_DEPTH,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
@@ -494,14 +512,15 @@ class PlantNode(Node):
         self.failed = False
         self.on_exit = lambda: None
 
-        self.pub_joint = self.create_publisher(JointState, 'joint_states', OUTPUT_QOS)
-        self.pub_pa = self.create_publisher(FluidPressure, 'pressure_a', OUTPUT_QOS)
-        self.pub_pb = self.create_publisher(FluidPressure, 'pressure_b', OUTPUT_QOS)
-        self.pub_qa = self.create_publisher(Float64, 'flow_a', OUTPUT_QOS)
-        self.pub_qb = self.create_publisher(Float64, 'flow_b', OUTPUT_QOS)
+        qos = output_qos(p['clock_mode'])
+        self.pub_joint = self.create_publisher(JointState, 'joint_states', qos)
+        self.pub_pa = self.create_publisher(FluidPressure, 'pressure_a', qos)
+        self.pub_pb = self.create_publisher(FluidPressure, 'pressure_b', qos)
+        self.pub_qa = self.create_publisher(Float64, 'flow_a', qos)
+        self.pub_qb = self.create_publisher(Float64, 'flow_b', qos)
         self.pub_ps = None
         if params.supply.mode == 'pump':
-            self.pub_ps = self.create_publisher(FluidPressure, 'supply_pressure', OUTPUT_QOS)
+            self.pub_ps = self.create_publisher(FluidPressure, 'supply_pressure', qos)
         self.pub_clock = None
         if self.simulated:
             self.pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
