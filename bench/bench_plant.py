@@ -128,6 +128,7 @@ def simulated(sim_duration, sync_period, consumer):
             '-r', f'__ns:={NS}', '-p', 'clock_mode:=simulated', '-p', f'stats_file:={stats_file}',
             '-p', f'sync_period:={sync_period}'])
         try:
+            wait_for(lambda: 'plant ready' in plant.output(), START, what='the plant')
             for sub in subs:
                 obs.wait_for_matched(sub, timeout=START)
             if recorder is not None:
