@@ -23,6 +23,9 @@ NODES = ('recorder', 'plant', 'valve_command')
 START_TIMEOUT = 60.0  # [s] wall time for a node to come up (includes the model's JIT compile)
 LOG_TAIL = 15  # lines of a failed node's log shown to the user
 EXIT_NODE_FAILURE = 3  # 0/1 are the comparison's verdict, 2 a usage error
+# Simulated clock: 5x real time leaves the recorder headroom on 2 cores (at the plant's 10x
+# maximum a starved recorder was seen to lose a burst of messages; see bench_plant).
+SIMULATED_SPEED = 5.0
 PLANT_PRIORITY = 50  # SCHED_FIFO for the 1 kHz step loop where permitted (else a warning only)
 
 
@@ -160,13 +163,14 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
             wait('the recorder to start', lambda: _has_node(observer, 'recorder'))
             start('plant', 'plant_node', [
                 '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
-                '-p', 'real_time_factor:=0.0', '-p', f'thread_priority:={PLANT_PRIORITY}'])
+                '-p', f'real_time_factor:={SIMULATED_SPEED}',
+                '-p', f'thread_priority:={PLANT_PRIORITY}'])
             wait('the recorder to subscribe to the plant\'s topics',
                  lambda: all(_recorded(observer, t) for t in AXIS_TOPICS))
             start('valve_command', 'valve_command_node', sim_time + [
                 '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',
                 '-p', 'wait_for_subscribers:=2'])  # the plant and the recorder
-            _follow_program(observer, executor, processes, simulated)
+            _follow_program(observer, executor, processes)
             codes = {'valve_command': processes['valve_command'].returncode}
             for name in ('recorder', 'plant'):
                 codes[name] = processes[name].stop()
@@ -194,34 +198,38 @@ def _recorded(observer, topic):
                for info in observer.get_subscriptions_info_by_topic(full))
 
 
-def _follow_program(observer, executor, processes, simulated):
-    """Spin until the valve node has ended its program; show a progress line meanwhile."""
+def _follow_program(observer, executor, processes):
+    """Wait until the valve node has ended its program; show a progress line meanwhile.
+
+    The progress subscription keeps only the newest joint state and is read by hand ten times a
+    second, so watching costs nothing at 1 kHz (no executor callback per message).
+    """
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
-    latest = {}
+    from hydraulic_axis.rosutil import ManualCallbackGroup
 
-    def on_state(msg):
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        latest['t'] = stamp - latest.setdefault('t0', stamp)
-        latest['x'] = msg.position[0] if msg.position else float('nan')
-        latest['v'] = msg.velocity[0] if msg.velocity else float('nan')
-
-    from rclpy.qos import qos_profile_sensor_data
-    sub = observer.create_subscription(JointState, 'joint_states', on_state,
-                                       qos_profile_sensor_data)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.BEST_EFFORT)
+    sub = observer.create_subscription(JointState, 'joint_states', lambda msg: None, qos,
+                                       callback_group=ManualCallbackGroup())
     valve = processes['valve_command']
     tty = sys.stdout.isatty()
-    shown = 0.0
+    t0 = None
     try:
         while valve.alive():
             _check_alive(processes, expected_exit={'valve_command'})
-            executor.spin_once(timeout_sec=0.05)
-            now = time.monotonic()
-            if latest and now - shown > (0.1 if tty else 1.0):
-                shown = now
-                line = (f'  t = {latest["t"]:7.3f} s   x = {latest["x"] * 1e3:6.1f} mm   '
-                        f'v = {latest["v"]:+.3f} m/s')
-                print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
+            executor.spin_once(timeout_sec=0.1 if tty else 1.0)
+            with sub.handle:
+                taken = sub.handle.take_message(JointState, False)
+            if taken is None:
+                continue
+            msg = taken[0]
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            t0 = stamp if t0 is None else t0
+            line = (f'  plant time {stamp - t0:7.3f} s   x = {msg.position[0] * 1e3:6.1f} mm   '
+                    f'v = {msg.velocity[0]:+.3f} m/s')
+            print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
     finally:
         observer.destroy_subscription(sub)
         if tty:

@@ -78,7 +78,6 @@ import rclpy.exceptions
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
-from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -90,6 +89,7 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
+from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
 STEP_NS = 1_000_000
@@ -212,37 +212,6 @@ def parameter_table_markdown() -> str:
         lines.append(f'| `{name}` | {_TYPE_NAMES[names[d.type]]} | {shown} | {_range_text(d)} '
                      f'| {"yes" if d.read_only else ""} | {d.description.replace("|", "/")} |')
     return '\n'.join(lines)
-
-
-class _NeverExecutorGroup(CallbackGroup):
-    """Callback group the executor never waits on: the stepping thread takes its messages."""
-
-    def can_execute(self, entity):
-        return False
-
-    def beginning_execution(self, entity):
-        return False
-
-    def ending_execution(self, entity):
-        pass
-
-
-class SubscriptionWaiter:
-    """Block (GIL released) until a subscription has a message, without an executor."""
-
-    def __init__(self, subscription, context):
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-        self._sub = subscription
-        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
-
-    def wait(self, timeout):
-        """True when a message is ready within ``timeout`` [s]."""
-        ws = self._wait_set
-        with self._sub.handle:
-            ws.clear_entities()
-            ws.add_subscription(self._sub.handle)
-            ws.wait(int(timeout * 1e9))
-            return bool(ws.get_ready_entities('subscription'))
 
 
 def _command_value(data):
@@ -524,7 +493,7 @@ class PlantNode(Node):
         self.pub_clock = None
         if self.simulated:
             self.pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
-        self._command_group = _NeverExecutorGroup()
+        self._command_group = ManualCallbackGroup()
         self.sub_command = self.create_subscription(
             Float64, 'valve_command', lambda msg: None, COMMAND_QOS,
             callback_group=self._command_group)
