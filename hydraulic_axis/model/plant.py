@@ -108,12 +108,15 @@ class Plant:
         self._u = u
         self._k += 1
         self.t = self._k * self.dt
-        return self.sample()
+        return self._sample()  # step_out has filled self._out
 
     def sample(self) -> Sample:
         """Outputs at the current time (no integration)."""
+        k.outputs(self._s, self._p, self._out)
+        return self._sample()
+
+    def _sample(self) -> Sample:
         s, o = self._s, self._out
-        k.outputs(s, self._p, o)
         return Sample(self.t, self._u, float(s[k.SPOOL]), float(s[k.X]), float(s[k.V]),
                       float(s[k.PA]), float(s[k.PB]), float(o[k.OUT_QA]), float(o[k.OUT_QB]),
                       float(o[k.OUT_PS]), float(o[k.OUT_FORCE]), int(o[k.OUT_END]))
