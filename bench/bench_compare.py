@@ -60,14 +60,10 @@ def _write_plant_topics(writer, trace, stamps, clock_data):
     from sensor_msgs.msg import FluidPressure, JointState
     from std_msgs.msg import Float64
 
+    from hydraulic_axis.compare.bagtrace import PLANT_TOPIC_TYPES
+
     ns = '/hydraulic_axis'
-    topics = {'joint_states': 'sensor_msgs/msg/JointState',
-              'pressure_a': 'sensor_msgs/msg/FluidPressure',
-              'pressure_b': 'sensor_msgs/msg/FluidPressure',
-              'supply_pressure': 'sensor_msgs/msg/FluidPressure',
-              'flow_a': 'std_msgs/msg/Float64', 'flow_b': 'std_msgs/msg/Float64',
-              'valve_command': 'std_msgs/msg/Float64'}
-    for name, type_name in topics.items():
+    for name, type_name in PLANT_TOPIC_TYPES.items():
         writer.add_topic(f'{ns}/{name}', type_name)
     cols = {k: v.tolist() for k, v in trace.signals.items()}
     js, fp, f64 = JointState(name=['piston']), FluidPressure(), Float64()

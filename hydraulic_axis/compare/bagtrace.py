@@ -34,6 +34,14 @@ DEFAULT_SIGNALS = {
     'valve': 'valve_command:data',
     'p_s': 'supply_pressure:fluid_pressure',
 }
+PLANT_TOPIC_TYPES = {
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'pressure_a': 'sensor_msgs/msg/FluidPressure',
+    'pressure_b': 'sensor_msgs/msg/FluidPressure',
+    'supply_pressure': 'sensor_msgs/msg/FluidPressure',
+    'flow_a': 'std_msgs/msg/Float64', 'flow_b': 'std_msgs/msg/Float64',
+    'valve_command': 'std_msgs/msg/Float64',
+}
 REQUIRED = ('p_a', 'p_b')
 # unstamped channels published by the plant in the same step as a stamped one
 SAME_STEP = {'q_a': 'x', 'q_b': 'x'}
@@ -261,12 +269,7 @@ def write_bag(trace, directory, namespace=DEFAULT_NAMESPACE, start_ns=1_000_000_
                  'supply_pressure': trace.has('p_s'), 'flow_a': trace.has('q_a'),
                  'flow_b': trace.has('q_b'), 'valve_command': trace.has('valve')}
     topics = [name for name, ok in available.items() if ok] if topics is None else list(topics)
-    types = {'joint_states': 'sensor_msgs/msg/JointState',
-             'pressure_a': 'sensor_msgs/msg/FluidPressure',
-             'pressure_b': 'sensor_msgs/msg/FluidPressure',
-             'supply_pressure': 'sensor_msgs/msg/FluidPressure',
-             'flow_a': 'std_msgs/msg/Float64', 'flow_b': 'std_msgs/msg/Float64',
-             'valve_command': 'std_msgs/msg/Float64'}
+    types = PLANT_TOPIC_TYPES
     fluid = {'pressure_a': 'p_a', 'pressure_b': 'p_b', 'supply_pressure': 'p_s'}
     floats = {'flow_a': 'q_a', 'flow_b': 'q_b', 'valve_command': 'valve'}
     stamps = start_ns + np.round((trace.t - trace.t[0]) * 1e9).astype(np.int64)
