@@ -68,7 +68,6 @@ import gc
 import json
 import math
 import os
-import signal
 import struct
 import sys
 import threading
@@ -81,7 +80,6 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64, Header
@@ -89,7 +87,8 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
-from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
+from hydraulic_axis.rosutil import (init_with_stop_event, ManualCallbackGroup,
+                                    SubscriptionWaiter)
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
 STEP_NS = 1_000_000
@@ -954,10 +953,7 @@ def main(args=None):
     so no thread but the stepping thread runs Python periodically (a thread preempted while
     holding the GIL would stall the step loop).
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
+    stop = init_with_stop_event(args)
     sys.setswitchinterval(1e-4)
     status = 0
     node = None

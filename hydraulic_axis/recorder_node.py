@@ -24,7 +24,6 @@ import datetime
 import importlib
 import os
 import re
-import signal
 import time
 
 import rclpy
@@ -35,12 +34,11 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import ManualCallbackGroup
+from hydraulic_axis.rosutil import init_with_stop_event, ManualCallbackGroup
 
 COMPRESSIONS = ('zstd', 'lz4', 'none')
 EXIT_FAILURE = 1
@@ -523,17 +521,14 @@ def main(args=None):
     drain and the closing log line still have a valid context. Exit status 0 after a normal
     stop, 2 for a bad parameter or an existing output, 1 when the bag could not be written.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.append(signum))
+    stop = init_with_stop_event(args)
     status = 0
     node = None
     try:
         node = RecorderNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while not node.done and not stop and rclpy.ok():
+        while not node.done and not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

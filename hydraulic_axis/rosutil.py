@@ -43,3 +43,22 @@ class SubscriptionWaiter:
             ws.add_subscription(self._sub.handle)
             ws.wait(int(timeout * 1e9))
             return bool(ws.get_ready_entities('subscription'))
+
+
+def init_with_stop_event(args=None):
+    """``rclpy.init`` without rclpy's signal handlers; SIGINT and SIGTERM set the returned Event.
+
+    rclpy's handlers shut the context down at once; the nodes instead end their loops, drain,
+    close files and log their statistics with a valid context, then exit with status 0.
+    """
+    import signal
+    import threading
+
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
+    return stop

@@ -21,7 +21,6 @@ After the program's end the valve stays closed; with ``shutdown_when_done`` the 
 (status 0) ``hold_time`` seconds of node time after the end.
 """
 
-import signal
 import sys
 import threading
 import time
@@ -32,12 +31,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
+from hydraulic_axis.rosutil import (init_with_stop_event, ManualCallbackGroup,
+                                    SubscriptionWaiter)
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -229,10 +228,7 @@ class ValveCommandNode(Node):
 
 def main(args=None):
     """Run until the program is done (``shutdown_when_done``) or SIGINT/SIGTERM; status 0."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
+    stop = init_with_stop_event(args)
     sys.setswitchinterval(1e-4)
     status = 0
     node = None
