@@ -55,7 +55,9 @@ matched (default 1: the simulation waits at t = 0 for its command source), and t
 point (t = 0) waits without a time limit until every matched publisher has answered. Later, a
 publisher that does not answer within ``sync_timeout`` seconds of wall time is not waited for
 at that sync point; such timeouts are counted and warned about, because they break the
-determinism (a late answer is taken for the next sync point's).
+determinism (a late answer is taken for the next sync point's). The default (5 s) is longer
+than the DDS heartbeat period (3 s in Fast DDS): an answer lost in transport is repaired by the
+reliable protocol only after the writer's next heartbeat, and must not count as missing.
 Command edges therefore land on the sync grid: the paper's program (edges at whole seconds)
 is exact with any sync period that divides 1 s; ``sync_period: 0.001`` places any edge on
 its own step at a lower speed. ``real_time_factor`` paces simulated against wall time
@@ -87,7 +89,7 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
-from hydraulic_axis.rosutil import (init_with_stop_event, ManualCallbackGroup,
+from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
                                     SubscriptionWaiter)
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
@@ -161,7 +163,7 @@ NODE_PARAMETERS = (
      'JointState joint name of the piston'),
     ('sync_period', float, 0.02, 's', STEP, 1.0, None, True,
      'simulated mode: /clock and command lockstep period, a multiple of step_size [s]'),
-    ('sync_timeout', float, 1.0, 's', 0.001, 60.0, None, False,
+    ('sync_timeout', float, 5.0, 's', 0.001, 60.0, None, False,
      'simulated mode: wall time to wait for a command publisher at a sync point [s]'),
     ('sync_min_publishers', int, 1, '', 0, 1000, None, False,
      'simulated mode: time does not advance with fewer valve_command publishers [-]'),
@@ -618,11 +620,14 @@ class PlantNode(Node):
         them here keeps ``destroy_node`` from freeing them while the loop runs.
         """
         stack = contextlib.ExitStack()
-        for entity in (self.pub_joint, self.pub_pa, self.pub_pb, self.pub_ps, self.pub_qa,
-                       self.pub_qb, self.pub_clock, self.sub_command):
-            if entity is not None:
-                stack.enter_context(entity.handle)
+        for entity in (*self.publishers(), self.sub_command):
+            stack.enter_context(entity.handle)
         return stack
+
+    def publishers(self):
+        """The node's output publishers (the optional ones only when they exist)."""
+        return [pub for pub in (self.pub_joint, self.pub_pa, self.pub_pb, self.pub_ps,
+                                self.pub_qa, self.pub_qb, self.pub_clock) if pub is not None]
 
     def _warn(self, key, text):
         now = time.monotonic()
@@ -980,6 +985,10 @@ def main(args=None):
         if node is not None:
             node.stop()
             node.log_statistics()
+            unacked = flush_publishers(node.publishers())
+            if unacked:
+                node.get_logger().warning('exiting with messages not acknowledged by every '
+                                          f'subscriber of {", ".join(unacked)}')
             if executor is not None:
                 executor.shutdown()
             if spinner is not None:

@@ -178,10 +178,10 @@ class Player:
                 if not self.loop:
                     break
         finally:
-            for pub in self.publishers.values():
-                if pub.qos_profile.reliability.name == 'RELIABLE':
-                    from rclpy.duration import Duration
-                    pub.wait_for_all_acked(Duration(seconds=1))
+            from hydraulic_axis.rosutil import flush_publishers
+            unacked = flush_publishers(self.publishers.values())
+            if unacked:
+                self.log(f'not acknowledged by every subscriber: {", ".join(unacked)}')
             total = sum(self.counts.values())
             self.log(f'replayed {total} messages in {time.monotonic() - started:.3f} s')
         return dict(self.counts)

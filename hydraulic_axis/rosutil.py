@@ -62,3 +62,33 @@ def init_with_stop_event(args=None):
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.set())
     return stop
+
+
+FLUSH_TIMEOUT = 5.0  # [s] > Fast DDS's 3 s heartbeat period, after which lost samples are resent
+
+
+def flush_publishers(publishers, timeout=FLUSH_TIMEOUT):
+    """Wait until every reliable reader acknowledged what ``publishers`` sent; unacked topics.
+
+    A process that exits right after its last publish (the valve node when its program is done,
+    the plant on SIGINT, a replay at its end) would otherwise drop samples still in flight: a
+    sample lost in transport (a reader's shared-memory or socket queue full on a loaded machine)
+    is resent only when the writer's next periodic heartbeat (every 3 s in Fast DDS) brings the
+    reader's negative acknowledgement, and only while the writer exists. ``timeout`` [s] bounds
+    the whole wait, so a reader that hangs cannot hold the exit up for long; it is 0 in the
+    normal case, where every sample arrived.
+    """
+    import time
+
+    from rclpy.duration import Duration
+    from rclpy.qos import ReliabilityPolicy
+
+    deadline = time.monotonic() + timeout
+    unacked = []
+    for pub in publishers:
+        if pub is None or pub.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+            continue
+        remaining = max(deadline - time.monotonic(), 0.0)
+        if not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
+            unacked.append(pub.topic_name)
+    return unacked

@@ -35,7 +35,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import (init_with_stop_event, ManualCallbackGroup,
+from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
                                     SubscriptionWaiter)
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
@@ -249,6 +249,10 @@ def main(args=None):
     finally:
         if node is not None:
             node.stop()
+            unacked = flush_publishers([node.pub])
+            if unacked:
+                node.get_logger().warning('exiting with commands not acknowledged by every '
+                                          f'subscriber of {unacked[0]}')
             node.destroy_node()
         rclpy.try_shutdown()
     return status

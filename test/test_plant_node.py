@@ -2,6 +2,7 @@
 
 import math
 from pathlib import Path
+import re
 import signal
 import textwrap
 import time
@@ -223,6 +224,12 @@ def _simulated_run(sync_period):
                 '-p', 'wait_for_subscribers:=2'], env=env)
             assert valve.wait(timeout=START) == 0, valve.output()
             valve.stop()
+            published = int(re.search(r'done: (\d+) commands published', valve.output())[1])
+            # the valve node exits right after its last command; it must have waited for
+            # every reliable subscriber's acknowledgement, or the last commands are lost
+            assert published == round(3.5 / sync_period) + 1, valve.output()
+            wait_for(lambda: obs.count('valve_command') >= published, 5.0,
+                     what=f'the {published} commands the valve node published')
             n = 3500
             wait_for(lambda: obs.count('flow_b') >= n, 10.0, what='3.5 s of simulated outputs')
             assert node.stop() == 0, node.output()
@@ -233,15 +240,16 @@ def _simulated_run(sync_period):
     last = deserialize_message(states[n - 1].msg, JointState)
     assert stamp_ns(first) == 0 and stamp_ns(last) == (n - 1) * 1_000_000
     speed = (n - 1) * 1e-3 / ((states[n - 1].source_ns - states[0].source_ns) * 1e-9)
-    for topic in got:
-        got[topic] = got[topic][:n] if topic != 'valve_command' else got[topic][:n // 10]
+    for topic in plant_topics():
+        got[topic] = got[topic][:n]
     commands = [deserialize_message(b, Float64).data for b in got['valve_command']]
     ticks = int(round(sync_period / 1e-3))
     assert commands[:1000 // ticks] == [0.0] * (1000 // ticks)
     assert commands[1000 // ticks:2000 // ticks] == [1.0] * (1000 // ticks)
     assert set(commands[2000 // ticks:]) == {0.0}
     flows = [deserialize_message(b, Float64).data for b in got['flow_a']]
-    assert flows[1001] > 1e-4 and flows[1000] == 0.0, [(i, flows[i]) for i in range(990, 1030) if flows[i]][:5]
+    assert flows[1001] > 1e-4 and flows[1000] == 0.0, [
+        (i, flows[i]) for i in range(990, 1030) if flows[i]][:5]
     return got, speed
 
 
