@@ -26,7 +26,9 @@ EXIT_NODE_FAILURE = 3  # 0/1 are the comparison's verdict, 2 a usage error
 # Simulated clock: 5x real time leaves the recorder headroom on 2 cores (at the plant's 10x
 # maximum a starved recorder was seen to lose a burst of messages; see bench_plant).
 SIMULATED_SPEED = 5.0
-PLANT_PRIORITY = 50  # SCHED_FIFO for the 1 kHz step loop where permitted (else a warning only)
+# SCHED_FIFO, where permitted (else a warning only), for the plant's 1 kHz step loop and the
+# valve node's edges in real time
+RT_PRIORITY = 50
 
 
 class NodeFailure(Exception):
@@ -164,11 +166,12 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
             start('plant', 'plant_node', [
                 '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
                 '-p', f'real_time_factor:={SIMULATED_SPEED}',
-                '-p', f'thread_priority:={PLANT_PRIORITY}'])
+                '-p', f'thread_priority:={RT_PRIORITY}'])
             wait('the recorder to subscribe to the plant\'s topics',
                  lambda: all(_recorded(observer, t) for t in AXIS_TOPICS))
             start('valve_command', 'valve_command_node', sim_time + [
                 '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',
+                '-p', f'thread_priority:={RT_PRIORITY}',
                 '-p', 'wait_for_subscribers:=2'])  # the plant and the recorder
             _follow_program(observer, executor, processes)
             codes = {'valve_command': processes['valve_command'].returncode}

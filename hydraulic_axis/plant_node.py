@@ -69,7 +69,6 @@ import ctypes
 import gc
 import json
 import math
-import os
 import struct
 import sys
 import threading
@@ -90,7 +89,7 @@ from std_srvs.srv import Trigger
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
-                                    SubscriptionWaiter)
+                                    set_fifo_priority, SubscriptionWaiter)
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
 STEP_NS = 1_000_000
@@ -105,7 +104,6 @@ HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
 HIST_NS = HIST_US * 1000
 CLOCK_MODES = ('realtime', 'simulated')
 SPECS = {spec.name: spec for spec in PARAM_SPECS}
-
 
 
 def output_qos(clock_mode='realtime'):
@@ -712,18 +710,10 @@ class PlantNode(Node):
             self._frames_changed = False
             self.frames = OutputFrames(self._frame_id, self._joint_name, self.pub_ps is not None)
 
-    def _set_priority(self):
-        """SCHED_FIFO for the calling thread when ``thread_priority`` > 0 (real-time mode)."""
-        if self._priority > 0 and not self.simulated:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
-            except (OSError, AttributeError) as exc:
-                self.get_logger().warning(f'thread_priority {self._priority}: SCHED_FIFO not '
-                                          f'permitted ({exc}); normal scheduling')
-
     def _run(self):
         _set_timer_slack()
-        self._set_priority()
+        if not self.simulated:
+            set_fifo_priority(self._priority, self.get_logger())
         # Everything allocated so far (rclpy, numpy, numba, ...) is moved out of the collector's
         # reach: a full collection would otherwise stall a step for ~20 ms.
         gc.collect()

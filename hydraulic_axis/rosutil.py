@@ -92,3 +92,22 @@ def flush_publishers(publishers, timeout=FLUSH_TIMEOUT):
         if not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
             unacked.append(pub.topic_name)
     return unacked
+
+
+def set_fifo_priority(priority, logger):
+    """SCHED_FIFO ``priority`` for the calling thread when > 0; False (warned) if refused.
+
+    Needs CAP_SYS_NICE or an rtprio limit; without them the thread keeps normal scheduling and
+    the node says so once, rather than failing.
+    """
+    import os
+
+    if priority <= 0:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError) as exc:
+        logger.warning(f'thread_priority {priority}: SCHED_FIFO not permitted ({exc}); '
+                       'normal scheduling')
+        return False
+    return True

@@ -8,14 +8,15 @@ on ``valve_command`` (the plant); from then on the node publishes ``program(now 
 ``rate`` (also the zeros, so the plant's watchdog stays fed) and, in addition, exactly at every
 switching edge of the program (a one-shot timer 2 ms ahead of the edge, then a busy wait to the
 edge), so an edge lands on its scheduled time independent of ``rate`` and of executor latency
-below 2 ms.
+below 2 ms. On a loaded machine only ``thread_priority`` (SCHED_FIFO) keeps other processes from
+delaying the wake-up or preempting the busy wait.
 
 Simulated time (``use_sim_time: true``): the node answers every ``/clock`` message with exactly
 one command, the program's value at that clock time. The program starts at the first ``/clock``
 received once ``wait_for_subscribers`` subscribers are matched (until then the first ``/clock``
 stays unanswered, which holds the plant's simulated time, so a recorder started beside the
-plant misses nothing: count it in ``wait_for_subscribers``). This is the lockstep the plant's simulated-clock mode relies on for
-deterministic runs; see :mod:`hydraulic_axis.plant_node`.
+plant misses nothing: count it in ``wait_for_subscribers``). This is the lockstep the plant's
+simulated-clock mode relies on for deterministic runs; see :mod:`hydraulic_axis.plant_node`.
 
 After the program's end the valve stays closed; with ``shutdown_when_done`` the node exits
 (status 0) ``hold_time`` seconds of node time after the end.
@@ -36,7 +37,7 @@ from std_msgs.msg import Float64
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
-                                    SubscriptionWaiter)
+                                    set_fifo_priority, SubscriptionWaiter)
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -75,6 +76,10 @@ PARAMETERS = (
         description='exit (status 0) hold_time after the program has ended', read_only=True)),
     ('hold_time', 1.0, _float('valve kept closed after the end before the exit [s]',
                               0.0, 3600.0)),
+    ('thread_priority', 0, ParameterDescriptor(
+        description='real time: SCHED_FIFO priority of the thread that publishes the edges, '
+                    '0 = normal scheduling (needs CAP_SYS_NICE or an rtprio limit) [-]',
+        read_only=True, integer_range=[IntegerRange(from_value=0, to_value=99, step=1)])),
 )
 PROGRAM_FIELDS = ('start_delay', 'on_time', 'pause', 'repetitions', 'amplitude', 'direction',
                   'ramp_time')
@@ -97,6 +102,7 @@ class ValveCommandNode(Node):
         self.wait_for_subscribers = p['wait_for_subscribers']
         self.shutdown_when_done = p['shutdown_when_done']
         self.hold_time = p['hold_time']
+        self.thread_priority = p['thread_priority']
         self.sim_time = self.get_parameter('use_sim_time').value
         self.done = threading.Event()
         self._stop = threading.Event()
@@ -116,9 +122,9 @@ class ValveCommandNode(Node):
         else:
             self.create_timer(1.0 / self.rate, self._on_rate)
         edges = ', '.join(f'{t:g} s -> {v:+g}' for t, v in self.program.edges())
+        pace = 'simulated time: one command per /clock' if self.sim_time else f'{self.rate:g} Hz'
         self.get_logger().info(
-            f'{self.program!r}; edges {edges}; end at {self.program.end_time:g} s; '
-            f'{"simulated time: one command per /clock" if self.sim_time else f"{self.rate:g} Hz"}')
+            f'{self.program!r}; edges {edges}; end at {self.program.end_time:g} s; {pace}')
 
     def _now_ns(self):
         return self.get_clock().now().nanoseconds
@@ -165,8 +171,12 @@ class ValveCommandNode(Node):
         self._publish(now)
 
     def start(self):
+        """Start the clock thread (simulated time), or give the calling thread, which spins the
+        executor and so publishes the edges, SCHED_FIFO (real time, ``thread_priority`` > 0)."""
         if self._clock_thread is not None:
             self._clock_thread.start()
+        else:
+            set_fifo_priority(self.thread_priority, self.get_logger())
 
     def stop(self):
         self._stop.set()

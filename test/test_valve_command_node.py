@@ -1,4 +1,4 @@
-"""valve_command_node alone (driven by a test /clock) and with plant_node: the paper's experiment."""
+"""valve_command_node alone (driven by a test /clock) and with plant_node (the paper's run)."""
 
 import re
 import signal
@@ -35,8 +35,9 @@ def test_paper_experiment_in_real_time():
         with NodeProcess('plant_node', ros_args=['-r', f'__ns:={NS}'], env=env) as plant:
             obs.wait_for_subscribers('valve_command', 1, timeout=START)
             obs.wait_for_count('joint_states', 100, timeout=START)
+            # SCHED_FIFO where permitted: other processes must not delay the edges
             node = valve(env, '-p', 'shutdown_when_done:=true', '-p', 'hold_time:=0.5',
-                         '-p', 'wait_for_subscribers:=2')
+                         '-p', 'wait_for_subscribers:=2', '-p', 'thread_priority:=50')
             assert node.wait(timeout=START) == 0, node.output()
             valve_log = node.output()
             node.stop()
