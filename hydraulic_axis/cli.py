@@ -1,6 +1,7 @@
 """``hydraulic-axis``: the package's command-line tools, one subcommand per module.
 
-Each subcommand module provides ``add_arguments(parser)`` and ``run(args) -> int`` and raises
+Each subcommand module provides ``add_arguments(parser)`` and ``run(args) -> int`` (and may
+provide ``normalize_argv(argv)``, applied before parsing) and raises
 :class:`hydraulic_axis.errors.UserError` for mistakes the user can correct; this dispatcher
 turns those into one line on stderr and exit status 2.
 """
@@ -14,7 +15,8 @@ from hydraulic_axis.errors import UserError
 SUBCOMMANDS = {
     'simulate': ('hydraulic_axis.simulate', 'run the model offline (no ROS) and write a trace'),
     'run': ('hydraulic_axis.experiment', 'run the lab experiment over ROS 2, record and compare'),
-    'compare': ('hydraulic_axis.compare.cli', 'compare a simulated trace or bag with measurements'),
+    'compare': ('hydraulic_axis.compare.cli',
+                'compare a simulated trace or bag with measurements'),
     'info': ('hydraulic_axis.bag.cli_info', 'summarise a bag (like ros2 bag info)'),
     'replay': ('hydraulic_axis.replay', 'publish a bag again with its recorded timing'),
     'reindex': ('hydraulic_axis.bag.cli_reindex', 'rewrite a truncated bag into a complete one'),
@@ -40,10 +42,18 @@ def build_parser(command=None) -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+def parse_args(argv) -> argparse.Namespace:
+    argv = list(argv)
     command = next((a for a in argv if not a.startswith('-')), None)
-    args = build_parser(command).parse_args(argv)
+    parser = build_parser(command)
+    if command in SUBCOMMANDS:
+        module = importlib.import_module(SUBCOMMANDS[command][0])
+        argv = getattr(module, 'normalize_argv', list)(argv)
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
         return int(args._module.run(args) or 0)
     except UserError as exc:

@@ -238,6 +238,23 @@ def add_arguments(parser):
                         '(default 2; 0: start at once)')
 
 
+def normalize_argv(argv):
+    """Let ``--clock`` without a value stand anywhere, also right before the bag path.
+
+    argparse gives an option with an optional value the next word whenever it does not start
+    with ``-``, so ``replay --clock BAG`` would read BAG as the rate; a following word that is
+    not a number is therefore left to the positional arguments.
+    """
+    out = list(argv)
+    for i, word in enumerate(out[:-1]):
+        if word == '--clock':
+            try:
+                float(out[i + 1])
+            except ValueError:
+                out[i] = f'--clock={DEFAULT_CLOCK_HZ:g}'
+    return out
+
+
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
 

@@ -254,6 +254,20 @@ def test_publisher_qos_and_remap_parsing():
         parse_remaps(['/a=/b'])
 
 
+@pytest.mark.parametrize('argv, bag, clock', [
+    (['replay', '--clock', 'run/bag'], 'run/bag', 40.0),
+    (['replay', 'run/bag', '--clock'], 'run/bag', 40.0),
+    (['replay', '--clock', '250', 'run/bag'], 'run/bag', 250.0),
+    (['replay', '--clock', '--loop', '7'], '7', 40.0),
+    (['replay', 'run/bag'], 'run/bag', None),
+])
+def test_clock_with_or_without_a_rate_anywhere(argv, bag, clock):
+    from hydraulic_axis.cli import parse_args
+
+    args = parse_args(argv)
+    assert (args.bag, args.clock) == (bag, clock)
+
+
 @pytest.mark.parametrize('make, message', [
     (lambda d: d / 'missing', 'missing'),
     (lambda d: (d / 'notes.mcap').write_text('hello') and d / 'notes.mcap', 'notes.mcap'),
