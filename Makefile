@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # Isolated discovery by default; tests reserve their own domain IDs on top of this.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test bench simulate clean venv
+.PHONY: run test lint bench simulate clean venv
 
 venv: $(STAMP)
 
@@ -32,6 +32,10 @@ simulate: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+# also part of `make test` (test/test_flake8.py)
+lint: $(STAMP)
+	$(PY) -m flake8
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py

@@ -29,6 +29,9 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>domain_coordinator</test_depend>
+  <test_depend>python3-flake8</test_depend>
+  <test_depend>python3-flake8-import-order</test_depend>
+  <test_depend>python3-flake8-quotes</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -5,21 +5,19 @@ types with real CDR bytes (rclpy.serialization). Prints the figures and writes
 bench/results/bag.json.
 """
 
+from pathlib import Path
 import shutil
 import sys
 import tempfile
 import time
-from pathlib import Path
-
-from benchutil import write_results
-
-import hydraulic_axis  # noqa: F401
-from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
 
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64
+
+from benchutil import write_results
+from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
 
 HERE = Path(__file__).resolve().parent
 NS = '/hydraulic_axis'

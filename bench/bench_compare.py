@@ -10,18 +10,16 @@ extraction and the report; best of 3. Writes bench/results/compare.json.
 
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
-
-from benchutil import write_results
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
+from benchutil import write_results
+
 
 DURATION_S = 60.0
 TARGET_S = 2.0

@@ -5,17 +5,16 @@ Prints the figures and writes bench/results/model.json.
 """
 
 import os
+from pathlib import Path
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
-
-from benchutil import write_results
 
 import numpy as np
 
-from hydraulic_axis.model import Plant, load_preset, simulate
+from benchutil import write_results
+from hydraulic_axis.model import load_preset, Plant, simulate
 from hydraulic_axis.model.reference import solve_reference
 from hydraulic_axis.signals import ValveProgram
 

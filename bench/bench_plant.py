@@ -25,19 +25,17 @@ import argparse
 import datetime
 import json
 import os
+from pathlib import Path
 import platform
 import sys
 import tempfile
 import time
-from pathlib import Path
+
+from std_msgs.msg import Float64
+
+from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, plant_topics, wait_for
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
-
-from std_msgs.msg import Float64  # noqa: E402
-
-from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer,  # noqa: E402
-                                    plant_topics, wait_for)
 
 NS = '/hydraulic_axis'
 START = 60.0
@@ -137,14 +135,12 @@ def simulated(sim_duration, sync_period, consumer):
             cpu0 = cpu_seconds(plant.pid)
             own0 = time.process_time()
             rec0 = cpu_seconds(recorder.pid) if recorder is not None else 0.0
-            wall0 = time.monotonic()
             valve = NodeProcess('valve_command_node', env=env, ros_args=[
                 '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true', '-p', f'repetitions:={reps}',
                 '-p', 'shutdown_when_done:=true', '-p', 'hold_time:=1.0',
                 '-p', f'wait_for_subscribers:={1 if consumer == "none" else 2}'])
             if valve.wait(timeout=START + 10 * sim_duration) != 0:
                 raise RuntimeError(valve.output())
-            wall1 = time.monotonic()
             cpu1 = cpu_seconds(plant.pid)
             own1 = time.process_time()
             rec1 = cpu_seconds(recorder.pid) if recorder is not None else 0.0
@@ -226,9 +222,9 @@ def main(argv=None):
                         help='simulated run length [s] (default 40)')
     parser.add_argument('--only', choices=('realtime', 'simulated'), default=None)
     parser.add_argument('--spin-margin', type=float, default=None,
-                        help='plant spin_margin [s] (default: the node\'s)')
+                        help="plant spin_margin [s] (default: the node's)")
     parser.add_argument('--sync-periods', type=float, nargs='+', default=[0.02],
-                        help='simulated mode sync periods [s] (default 0.02, the node\'s)')
+                        help="simulated mode sync periods [s] (default 0.02, the node's)")
     parser.add_argument('--consumers', nargs='+', choices=CONSUMERS, default=list(CONSUMERS),
                         help='simulated mode consumers (default: all)')
     parser.add_argument('--output', type=Path, default=HERE / 'results' / 'plant.json')

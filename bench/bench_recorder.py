@@ -13,20 +13,18 @@ Prints the figures and writes ``bench/results/recorder.json``.
 
 import json
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 from benchutil import write_results
+from hydraulic_axis.bag import open_bag
+from hydraulic_axis.testing import executable, isolated_domain, wait_for
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
-
-from hydraulic_axis.bag import open_bag  # noqa: E402
-from hydraulic_axis.testing import executable, isolated_domain, wait_for  # noqa: E402
 
 NOMINAL_SECONDS = 10.0
 RAMP_TOPICS = 10

@@ -4,11 +4,11 @@ domain reservation, three node processes (numba cache warm after the first), dis
 program, clean shutdown, the comparison with report and figure. Writes bench/results/run.json.
 """
 
+from pathlib import Path
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 from benchutil import write_results
 

@@ -2,9 +2,9 @@
 
 import json
 import os
+from pathlib import Path
 import platform
 import time
-from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / 'results'
 

@@ -2,11 +2,11 @@
 bench/results/<name>.json. This collects them into bench/results/summary.json."""
 
 import json
+from pathlib import Path
 import platform
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
@@ -20,7 +20,8 @@ def main() -> int:
         print(f'=== {script.name}', flush=True)
         start = time.monotonic()
         code = subprocess.call([sys.executable, str(script)])
-        print(f'=== {script.name}: exit {code} after {time.monotonic() - start:.1f} s\n', flush=True)
+        elapsed = time.monotonic() - start
+        print(f'=== {script.name}: exit {code} after {elapsed:.1f} s\n', flush=True)
         if code != 0:
             failed.append(script.name)
     summary = {

@@ -11,9 +11,9 @@ Exit status: 0 every measured feature within tolerance, 1 some outside (the comp
 
 import datetime
 import os
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 from hydraulic_axis.errors import UserError
 
@@ -51,7 +51,7 @@ def add_arguments(parser) -> None:
                         help='output directory (default: runs/<UTC date-time>/, with runs/latest '
                              'pointing at it); must not hold a bag already')
     parser.add_argument('--measurement', type=Path, default=None,
-                        help='measurement data for the comparison (default: the paper\'s, '
+                        help="measurement data for the comparison (default: the paper's, "
                              'config/measurements/gregov2010.yaml)')
 
 
@@ -65,7 +65,7 @@ def run(args) -> int:
     program = ValveProgram()
     duration = program.end_time + program.pause if args.duration is None else args.duration
     if not duration > program.end_time:
-        raise UserError(f'--duration: expected more than the valve program\'s end '
+        raise UserError(f"--duration: expected more than the valve program's end "
                         f'({program.end_time:g} s), got {duration:g}')
     out = _prepare_out_dir(args.out)
     bag_dir = out / 'bag'
@@ -167,7 +167,7 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
                 '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
                 '-p', f'real_time_factor:={SIMULATED_SPEED}',
                 '-p', f'thread_priority:={RT_PRIORITY}'])
-            wait('the recorder to subscribe to the plant\'s topics',
+            wait("the recorder to subscribe to the plant's topics",
                  lambda: all(_recorded(observer, t) for t in AXIS_TOPICS))
             start('valve_command', 'valve_command_node', sim_time + [
                 '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',

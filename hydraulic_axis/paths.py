@@ -1,4 +1,4 @@
-"""Where the package's data (config/, launch/) lives: colcon install, pip install or source tree."""
+"""Where the package's data (config/, launch/) lives: colcon install, pip install, source tree."""
 
 from pathlib import Path
 

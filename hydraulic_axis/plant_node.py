@@ -73,11 +73,12 @@ import struct
 import sys
 import threading
 import time
-import rclpy
-import rclpy.exceptions
+
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
+import rclpy
+import rclpy.exceptions
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -420,7 +421,7 @@ class OutputFrames:
         got = self.messages()
         for name, msg in expected.items():
             if got[name] != msg:
-                raise RuntimeError(f'serialized {name} does not match the middleware\'s '
+                raise RuntimeError(f"serialized {name} does not match the middleware's "
                                    f'layout: {got[name]!r} != {msg!r}')
         self.set_joint(0, 0, 0.0, 0.0, 0.0)
         for buf in (self.p_a, self.p_b, self.p_s):

@@ -26,8 +26,8 @@ import os
 import re
 import time
 
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -548,6 +548,7 @@ def main(args=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return status
+
 
 if __name__ == '__main__':
     raise SystemExit(main())

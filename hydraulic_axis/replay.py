@@ -72,7 +72,7 @@ def check_options(bag, rate, start_offset, clock_hz, topics, remap):
                         f'(topics: {", ".join(sorted(known)) or "none"})')
     span = (bag.end_time - bag.start_time) * 1e-9 if bag.message_count else 0.0
     if start_offset > span:
-        raise UserError(f'--start-offset: {start_offset} s is beyond the bag\'s {span:.3f} s')
+        raise UserError(f"--start-offset: {start_offset} s is beyond the bag's {span:.3f} s")
     return wanted
 
 

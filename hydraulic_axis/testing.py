@@ -15,6 +15,7 @@ Every test gets its own ``ROS_DOMAIN_ID`` (reserved across processes on this mac
 
 import contextlib
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
@@ -22,7 +23,6 @@ import sys
 import tempfile
 import threading
 import time
-from pathlib import Path
 from typing import Any, List, NamedTuple
 
 
@@ -65,7 +65,8 @@ def executable(name: str) -> str:
         return str(candidate)
     found = shutil.which(name)
     if found is None:
-        raise FileNotFoundError(f'executable {name!r} not found next to {sys.executable} or on PATH')
+        raise FileNotFoundError(
+            f'executable {name!r} not found next to {sys.executable} or on PATH')
     return found
 
 

@@ -26,9 +26,9 @@ import sys
 import threading
 import time
 
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
 import rclpy.exceptions
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -233,7 +233,7 @@ class ValveCommandNode(Node):
             if a + 1e-9 < t < b - 1e-9:
                 self.get_logger().warning(
                     f'program edge at {t:g} s lies between /clock ticks {a:.6f} s and {b:.6f} s'
-                    f': applied at {b:.6f} s (set the plant\'s sync_period to a divisor)')
+                    f": applied at {b:.6f} s (set the plant's sync_period to a divisor)")
 
 
 def main(args=None):

@@ -2,25 +2,22 @@
 
 import hashlib
 import os
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
-
-import yaml
-
-import hydraulic_axis  # noqa: F401
-from hydraulic_axis.bag import open_bag
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
+import yaml
 
+from hydraulic_axis.bag import open_bag
 from test_bag_writer import sample_messages, write_bag
 
 CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
 
-KILLED_WRITER = r'''
+KILLED_WRITER = r"""
 import os, sys
 import hydraulic_axis
 from hydraulic_axis.bag import BagWriter
@@ -34,7 +31,7 @@ for k in range(int(sys.argv[2])):
             10**18 + k * 10**6, 10**18 + k * 10**6 - 10)
 print(w.message_count, len(w.files), flush=True)
 os.kill(os.getpid(), 9)
-'''
+"""
 
 
 def cli(*args):

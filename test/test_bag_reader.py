@@ -3,20 +3,17 @@
 import os
 import shutil
 
-import numpy as np
-import pytest
-
-import hydraulic_axis  # noqa: F401
-from hydraulic_axis.bag import BagError, BagWriter, open_bag
-
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
+import numpy as np
+import pytest
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64
 
-from test_bag_writer import HASH, TOPICS, sample_messages, write_bag
+from hydraulic_axis.bag import BagError, BagWriter, open_bag
+from test_bag_writer import HASH, sample_messages, TOPICS, write_bag
 
 CLASSES = {'sensor_msgs/msg/JointState': JointState,
            'sensor_msgs/msg/FluidPressure': FluidPressure,

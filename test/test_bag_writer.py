@@ -5,22 +5,20 @@ import signal
 import subprocess
 import sys
 
-import pytest
-import yaml
-
-import hydraulic_axis  # noqa: F401  (sets AMENT_PREFIX_PATH)
-from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
-
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
 from mcap.records import Message
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+import pytest
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64, Header
+import yaml
+
+from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 
 SHARE = os.path.join(sys.prefix, 'share')
 T0 = 1_700_000_000_000_000_000
@@ -291,7 +289,7 @@ def _records_until_eof(f):
         return
 
 
-CRASH_SCRIPT = r'''
+CRASH_SCRIPT = r"""
 import os, sys
 import hydraulic_axis
 from hydraulic_axis.bag import BagWriter
@@ -303,7 +301,7 @@ for k in range(int(sys.argv[2])):
     w.write('/x', serialize_message(Float64(data=float(k))), 10**18 + k * 10**6, 10**18)
 print(w.message_count, flush=True)
 os.kill(os.getpid(), 9)
-'''
+"""
 
 
 def test_sigkill_loses_at_most_the_open_chunk(tmp_path):
@@ -425,7 +423,7 @@ def test_write_errors(tmp_path):
         writer.write('/x', b'', T0, T0)
 
 
-FULL_DISK_SCRIPT = r'''
+FULL_DISK_SCRIPT = r"""
 import resource, signal, sys
 import hydraulic_axis
 from hydraulic_axis.bag import BagError, BagWriter
@@ -449,7 +447,7 @@ try:
 except BagError as exc:
     print('close', exc)
 print('done', k)
-'''
+"""
 
 
 def test_file_size_limit_is_a_clear_bag_error(tmp_path):
@@ -470,7 +468,7 @@ def test_file_size_limit_is_a_clear_bag_error(tmp_path):
     assert not bag.complete and written - 200 <= bag.message_count <= written
 
 
-THING_MSG = '''# A made-up message using every .msg feature rosbag2's scan has to cope with.
+THING_MSG = """# A made-up message using every .msg feature rosbag2's scan has to cope with.
 # Other fields mentioned in a comment: Point p  (not a dependency)
 uint8 MODE_A=1
 uint8 MODE_B = 2          # constant with a comment
@@ -486,11 +484,11 @@ string<=8[<=2] names
 float64 gain 1.5          # default value
 string label "x y"
 bool[3] flags
-'''
-OTHER_MSG = '''# nested, with a dependency of its own
+"""
+OTHER_MSG = """# nested, with a dependency of its own
 builtin_interfaces/Time stamp
 float32 value
-'''
+"""
 
 
 def test_schema_text_with_bounds_constants_defaults(tmp_path, monkeypatch):

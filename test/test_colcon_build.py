@@ -1,9 +1,9 @@
 """`colcon build` of the package: the ament layout a ROS 2 machine gets (ros2 run, share/)."""
 
 import os
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

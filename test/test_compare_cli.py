@@ -1,9 +1,9 @@
 """``hydraulic-axis compare`` as a user runs it: a subprocess, real files, exit status 0/1/2."""
 
 import json
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 from rclpy.serialization import serialize_message
@@ -114,7 +114,7 @@ def test_measurement_file_with_a_missing_field_exit_2(tmp_path, trace_csv):
 
 def test_no_valve_edge_and_missing_file_exit_2(tmp_path):
     flat = tmp_path / 'flat.csv'
-    flat.write_text('t [s],p_a [Pa],p_b [Pa]\n' + ''.join(f'{i / 1000},0,0\n'
-                                                           for i in range(100)))
+    flat.write_text('t [s],p_a [Pa],p_b [Pa]\n'
+                    + ''.join(f'{i / 1000},0,0\n' for i in range(100)))
     expect_usage_error(compare(flat), str(flat), 'no valve-opening edge found')
     expect_usage_error(compare(tmp_path / 'nope.csv'), 'nope.csv', 'no such file')

@@ -1,9 +1,9 @@
 """`hydraulic-axis run` end to end: three node processes over DDS, a bag, the comparison."""
 
 import json
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

@@ -6,8 +6,8 @@ is in the namespace hydraulic_axis, and the preset it defaults to exists in conf
 """
 
 import ast
-import py_compile
 from pathlib import Path
+import py_compile
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = ROOT / 'launch' / 'lab_bench.launch.py'
@@ -64,7 +64,7 @@ def test_launch_file_names_installed_executables_in_the_namespace():
 
 def test_launch_file_loads_an_existing_preset_from_the_share_directory():
     text = LAUNCH.read_text()
-    assert "get_package_share_directory(PACKAGE)" in text
+    assert 'get_package_share_directory(PACKAGE)' in text
     tree = ast.parse(text)
     defaults = {ast.literal_eval(c.args[0]): ast.literal_eval(kw.value)
                 for c in ast.walk(tree) if isinstance(c, ast.Call)

@@ -6,10 +6,10 @@ import pytest
 import yaml
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.model import (DEFAULT_PRESET, PARAM_SPECS, ParamError, Params, list_presets,
-                                  load_params, load_preset)
-from hydraulic_axis.model.operating_point import BAR, LPM, derive
-from hydraulic_axis.model.params import SPECS_BY_NAME, params_from_ros_yaml
+from hydraulic_axis.model import (DEFAULT_PRESET, list_presets, load_params, load_preset,
+                                  PARAM_SPECS, ParamError, Params)
+from hydraulic_axis.model.operating_point import BAR, derive, LPM
+from hydraulic_axis.model.params import params_from_ros_yaml, SPECS_BY_NAME
 from hydraulic_axis.paths import config_dir
 
 

@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from hydraulic_axis.model import Plant, Sample, load_preset, simulate
-from hydraulic_axis.model import kernel as k
-from hydraulic_axis.model.operating_point import BAR, LPM, derive
+from hydraulic_axis.model import kernel as k, load_preset, Plant, Sample, simulate
+from hydraulic_axis.model.operating_point import BAR, derive, LPM
 from hydraulic_axis.signals import ValveProgram
 
 RIG = load_preset('paper_rig')

@@ -3,8 +3,8 @@
 import math
 import os
 
+from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 

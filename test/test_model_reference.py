@@ -57,7 +57,6 @@ def test_stick_slip_and_retraction_match_reference():
     assert np.max(np.abs(trace.p_b - ref.p_b)[keep]) < 0.5 * BAR
 
 
-
 def test_entrained_air_model_matches_reference():
     params = load_preset().replace(fluid__air_fraction=0.01)
     trace, ref, keep = compare(params, ValveProgram(), 3.0)

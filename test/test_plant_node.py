@@ -14,8 +14,8 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.model import PARAM_SPECS
 from hydraulic_axis.plant_node import parameter_descriptors, parameter_table_markdown
-from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
-                                    stamp_ns, wait_for)
+from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics, stamp_ns,
+                                    wait_for)
 
 NS = '/hydraulic_axis'
 START = 60.0  # [s] a cold start compiles the model kernel
@@ -132,14 +132,14 @@ def test_bad_commands_and_watchdog():
 
 def test_parameters_preset_file_reset_and_sigterm(tmp_path):
     params_file = tmp_path / 'rig.yaml'
-    params_file.write_text(textwrap.dedent('''\
+    params_file.write_text(textwrap.dedent("""\
         /**/plant:
           ros__parameters:
             load:
               mass: 7.5
             friction:
               coulomb: 150.0
-        '''))
+        """))
     with isolated_domain() as env, Observer(namespace=NS) as obs:
         for topic, msg_type in plant_topics().items():
             obs.subscribe(topic, msg_type)
@@ -277,7 +277,6 @@ def test_pump_preset_file_publishes_supply_pressure():
     ('cylinder', 'piston', False), ('', 'p', True), ('bâti_1', 'piston_rod_2', True)])
 def test_output_frames_match_the_middleware_serialization(frame_id, joint_name, pump):
     from rclpy.serialization import serialize_message
-    from sensor_msgs.msg import FluidPressure, JointState
 
     from hydraulic_axis.plant_node import OutputFrames
 
@@ -338,8 +337,8 @@ def test_frame_id_change_applies_to_every_stamped_output():
             result = obs.set_parameters('plant', {'frame_id': 'a_much_longer_frame_name'})[0]
             assert result.successful, result.reason
             obs.wait_for('pressure_b',
-                          lambda m: m.header.frame_id == 'a_much_longer_frame_name',
-                          what='the new frame_id')
+                         lambda m: m.header.frame_id == 'a_much_longer_frame_name',
+                         what='the new frame_id')
             obs.wait_for_count('pressure_b', 1500, timeout=10.0)
             status = node.stop()
         assert status == 0, node.output()

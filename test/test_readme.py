@@ -1,7 +1,7 @@
 """The README's generated parts are current, and its first lines are the two commands."""
 
-import re
 from pathlib import Path
+import re
 
 from hydraulic_axis.plant_node import parameter_table_markdown
 

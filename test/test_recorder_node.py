@@ -2,20 +2,20 @@
 
 import importlib.util
 import json
+from pathlib import Path
 import resource
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-import pytest
-import yaml
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+import pytest
+import yaml
 
 from hydraulic_axis.bag import message_definition, qos_profiles_from_yaml
 from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
@@ -176,11 +176,11 @@ def test_subscription_qos_is_compatible_with_every_publisher():
 
     q = subscription_qos([offer(R.RELIABLE, D.TRANSIENT_LOCAL)] * 2, 5000)
     assert (q.reliability, q.durability, q.depth) == (R.RELIABLE, D.TRANSIENT_LOCAL, 5000)
-    q = subscription_qos([offer(R.RELIABLE, D.TRANSIENT_LOCAL), offer(R.BEST_EFFORT,
-                                                                       D.VOLATILE)], 10)
+    q = subscription_qos([offer(R.RELIABLE, D.TRANSIENT_LOCAL),
+                          offer(R.BEST_EFFORT, D.VOLATILE)], 10)
     assert (q.reliability, q.durability) == (R.BEST_EFFORT, D.VOLATILE)
-    q = subscription_qos([offer(R.RELIABLE, D.VOLATILE), offer(R.RELIABLE,
-                                                                D.TRANSIENT_LOCAL)], 10)
+    q = subscription_qos([offer(R.RELIABLE, D.VOLATILE),
+                          offer(R.RELIABLE, D.TRANSIENT_LOCAL)], 10)
     assert (q.reliability, q.durability) == (R.RELIABLE, D.VOLATILE)
 
 

@@ -1,11 +1,11 @@
 """hydraulic-axis replay: a bag published again over DDS into real subscribers."""
 
 import importlib.util
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest

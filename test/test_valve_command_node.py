@@ -9,8 +9,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hydraulic_axis.signals import ValveProgram
-from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
-                                    stamp_ns, wait_for)
+from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics, stamp_ns,
+                                    wait_for)
 
 NS = '/hydraulic_axis'
 START = 60.0

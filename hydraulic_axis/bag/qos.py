@@ -8,7 +8,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
                        ReliabilityPolicy)
 
 from hydraulic_axis.bag.errors import BagError
-from hydraulic_axis.bag.qosyaml import (DURATION_KEYS, duration_to_ns, dump_profiles,
+from hydraulic_axis.bag.qosyaml import (dump_profiles, DURATION_KEYS, duration_to_ns,
                                         load_profiles, ns_to_duration)
 
 _ENUMS = {

@@ -11,8 +11,8 @@ import io
 import os
 import re
 import struct
-import zlib
 from typing import NamedTuple
+import zlib
 
 import numpy as np
 

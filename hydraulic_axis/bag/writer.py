@@ -8,7 +8,7 @@ import time
 from mcap.writer import CompressionType, IndexType, Writer
 
 from hydraulic_axis.bag.errors import BagError
-from hydraulic_axis.bag.metadata import (METADATA_FILE, build_metadata, dump_metadata,
+from hydraulic_axis.bag.metadata import (build_metadata, dump_metadata, METADATA_FILE,
                                          write_metadata)
 from hydraulic_axis.bag.msgdef import message_definition, split_type_name
 from hydraulic_axis.bag.qosyaml import load_profiles

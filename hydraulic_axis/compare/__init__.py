@@ -10,8 +10,7 @@ Python entry point (``hydraulic-axis run`` uses it)::
 from pathlib import Path
 
 from hydraulic_axis.compare.features import extract, FEATURES
-from hydraulic_axis.compare.measurements import (is_features_file, load_measurement,
-                                                 Measurement)
+from hydraulic_axis.compare.measurements import is_features_file, load_measurement, Measurement
 from hydraulic_axis.compare.report import compare_features, compare_traces, Report
 from hydraulic_axis.compare.traces import load_trace, Trace
 

@@ -129,7 +129,7 @@ class Report:
         lines = [f'# Comparison: {self.simulation} vs. {self.measurement}', '',
                  f'**{self.summary_line()}**', '',
                  'error = simulated − measured; pass when |error| ≤ tolerance (the '
-                 'measurement\'s uncertainty). basis: *measured* — a number the paper reports '
+                 "measurement's uncertainty). basis: *measured* — a number the paper reports "
                  'for the measurement; *derived* — fixed by a sentence about the rig (not '
                  'measured); *absent* — nothing reported, simulated only.', '',
                  self.table(), '']
@@ -154,7 +154,7 @@ class Report:
                              f'{_fmt(d.get("t_max_error_s"))} |')
             lines.append('')
         if self.reported_discrepancies:
-            lines += ['## The paper\'s own comparison (Section 4), for context', '']
+            lines += ["## The paper's own comparison (Section 4), for context", '']
             lines += [f'- {d.get("text", "")}' for d in self.reported_discrepancies]
             lines.append('')
         ev = self.sim_features.events

@@ -15,8 +15,8 @@ raises :class:`~hydraulic_axis.errors.UserError` naming the file, line and colum
 import csv
 import dataclasses
 import math
-import re
 from pathlib import Path
+import re
 
 import numpy as np
 

@@ -4,9 +4,9 @@
 (compiled offline loop) -> ``Sample`` / ``Trace``; ``reference`` holds the stiff solve_ivp check.
 """
 
-from hydraulic_axis.model.params import (DEFAULT_PRESET, PARAM_SPECS, ParamError, Params,
-                                         ParamSpec, list_presets, load_params, load_preset)
-from hydraulic_axis.model.plant import Plant, Sample, Trace, simulate
+from hydraulic_axis.model.params import (DEFAULT_PRESET, list_presets, load_params, load_preset,
+                                         PARAM_SPECS, ParamError, Params, ParamSpec)
+from hydraulic_axis.model.plant import Plant, Sample, simulate, Trace
 
 __all__ = ['ParamSpec', 'PARAM_SPECS', 'Params', 'ParamError', 'load_params', 'load_preset',
            'list_presets', 'DEFAULT_PRESET', 'Plant', 'Sample', 'simulate', 'Trace']

@@ -24,8 +24,8 @@ Parameter vector ``p`` (float64[N_PARAM]): built by ``params.Params.to_array``; 
 
 import math
 
-import numpy as np
 from numba import njit
+import numpy as np
 
 # state indices
 X, V, PA, PB, PSUP, SPOOL, STUCK, DIRECTION = range(8)

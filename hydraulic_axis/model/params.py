@@ -145,7 +145,7 @@ PARAM_SPECS = (
        'pipeline volume between valve port B and chamber B, V_pl,B [m^3]', True),
     _f('fluid.bulk_modulus', 1.8e9, 'Pa', 1e8, 1e10, "effective bulk modulus E' [Pa]"),
     _f('fluid.air_fraction', 0.0, '', 0.0, 0.1,
-       'entrained free air volume fraction at 1 bar abs., 0 = constant E\' [-]'),
+       "entrained free air volume fraction at 1 bar abs., 0 = constant E' [-]"),
     _f('fluid.cavitation_pressure', -0.9e5, 'Pa', -1e5, 0.0,
        'gauge pressure floor of every volume (vapour/air release) [Pa]'),
     _f('leakage.internal', 0.0, 'm^3/(s*Pa)', 0.0, 1e-9,

@@ -101,9 +101,9 @@ class _Model:
         vol_a, vol_b = prm.chamber_volumes(xc)
         q_li = lk.internal * (p_a - p_b)
         dpa = _bulk(p_a, prm) / vol_a * (q1 - q2 - c.piston_area * vel - q_li
-                                          - lk.external_a * p_a)
+                                         - lk.external_a * p_a)
         dpb = _bulk(p_b, prm) / vol_b * (q3 - q4 + c.area_ratio * c.piston_area * vel + q_li
-                                          - lk.external_b * p_b)
+                                         - lk.external_b * p_b)
         p_cav = prm.fluid.cavitation_pressure
         if p_a <= p_cav and dpa < 0:
             dpa = 0.0
