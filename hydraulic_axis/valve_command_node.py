@@ -6,10 +6,12 @@ with the node clock, so it follows ``/clock`` under ``use_sim_time``.
 Real (system) time: the program starts once ``wait_for_subscribers`` subscribers are matched
 on ``valve_command`` (the plant); from then on the node publishes ``program(now - start)`` at
 ``rate`` (also the zeros, so the plant's watchdog stays fed) and, in addition, exactly at every
-switching edge of the program (a one-shot timer 2 ms ahead of the edge, then a busy wait to the
+switching edge of the program (a one-shot timer 5 ms ahead of the edge, then a busy wait to the
 edge), so an edge lands on its scheduled time independent of ``rate`` and of executor latency
-below 2 ms. On a loaded machine only ``thread_priority`` (SCHED_FIFO) keeps other processes from
-delaying the wake-up or preempting the busy wait.
+below 5 ms; an edge published more than 1 ms (one plant step) late is warned about and counted.
+Objects allocated at start-up are frozen out of the garbage collector's reach (``gc.freeze``),
+so that no full collection delays an edge. On a loaded machine only ``thread_priority``
+(SCHED_FIFO) keeps other processes from delaying the wake-up or preempting the busy wait.
 
 Simulated time (``use_sim_time: true``): the node answers every ``/clock`` message with exactly
 one command, the program's value at that clock time. The program starts at the first ``/clock``
@@ -22,6 +24,7 @@ After the program's end the valve stays closed; with ``shutdown_when_done`` the 
 (status 0) ``hold_time`` seconds of node time after the end.
 """
 
+import gc
 import sys
 import threading
 import time
@@ -46,7 +49,8 @@ COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-EDGE_LEAD_NS = 2_000_000  # edge timers fire this early, then busy-wait to the edge [ns]
+EDGE_LEAD_NS = 5_000_000  # edge timers fire this early, then busy-wait to the edge [ns]
+EDGE_TOLERANCE_NS = 1_000_000  # an edge published later than this (one plant step) is warned
 
 
 def _float(description, lo, hi):
@@ -108,6 +112,7 @@ class ValveCommandNode(Node):
         self._stop = threading.Event()
         self.start_ns = None
         self.published = 0
+        self.late_edges = 0
         self._msg = Float64()
         self._edge_timers = []
         self._last_clock_ns = None
@@ -142,10 +147,17 @@ class ValveCommandNode(Node):
 
         def fire():
             timer.cancel()
-            now = self._now_ns()
+            woke = now = self._now_ns()
             while now < when_ns:
                 now = self._now_ns()
             self._publish(now)
+            late = self._now_ns() - when_ns
+            if late > EDGE_TOLERANCE_NS:
+                self.late_edges += 1
+                timer_late = woke - (when_ns - EDGE_LEAD_NS)
+                self.get_logger().warning(
+                    f'edge at {(when_ns - self.start_ns) * 1e-9:g} s published '
+                    f'{late * 1e-6:.2f} ms late (timer {timer_late * 1e-6:.2f} ms late)')
 
         timer = self.create_timer(max(delay, 1e-6), fire)
         self._edge_timers.append(timer)
@@ -173,6 +185,8 @@ class ValveCommandNode(Node):
     def start(self):
         """Start the clock thread (simulated time), or give the calling thread, which spins the
         executor and so publishes the edges, SCHED_FIFO (real time, ``thread_priority`` > 0)."""
+        gc.collect()
+        gc.freeze()
         if self._clock_thread is not None:
             self._clock_thread.start()
         else:
@@ -250,7 +264,9 @@ def main(args=None):
         while not stop.is_set() and not node.done.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         if node.done.is_set():
-            node.get_logger().info(f'done: {node.published} commands published; exiting')
+            node.get_logger().info(f'done: {node.published} commands published'
+                                   + (f', {node.late_edges} edges late' if node.late_edges else '')
+                                   + '; exiting')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except UserError as exc:

@@ -56,8 +56,8 @@ def test_paper_experiment_in_real_time():
     assert all(v == 0.0 for v in values[:rise]) and all(v == 1.0 for v in values[rise:fall])
     assert all(v == 0.0 for v in values[fall:])
     rise_ns, fall_ns = commands[rise].source_ns, commands[fall].source_ns
-    assert abs(rise_ns - (t0 + 1_000_000_000)) <= 1_000_000, (rise_ns - t0) * 1e-9
-    assert abs(fall_ns - (t0 + 2_000_000_000)) <= 1_000_000, (fall_ns - t0) * 1e-9
+    assert abs(rise_ns - (t0 + 1_000_000_000)) <= 1_000_000, ((rise_ns - t0) * 1e-9, valve_log)
+    assert abs(fall_ns - (t0 + 2_000_000_000)) <= 1_000_000, ((fall_ns - t0) * 1e-9, valve_log)
     gaps = [(b.source_ns - a.source_ns) * 1e-9 for a, b in zip(commands, commands[1:])]
     assert rise > 10 and len(values) - fall > 10, 'zeros are published too'
     assert 0.008 < statistics.median(gaps) < 0.012, statistics.median(gaps)  # rate 100 Hz
@@ -75,8 +75,9 @@ def test_paper_experiment_in_real_time():
     steady = [t[i] for i in moving[len(moving) // 4: 3 * len(moving) // 4]]
     p_b_motion = statistics.median(p_b[s] for s in steady if s in p_b)
     assert abs(p_b_motion - 6.5e5) < 1e5, p_b_motion  # paper: 6.5 bar
-    end = [s for s in t if t[at_stop] + 50_000_000 < s < fall_ns - 5_000_000]
-    assert end
+    # the model reaches the stop ~0.944 s after the rise; p_A is at the supply ~25 ms later
+    end = [s for s in t if t[at_stop] + 30_000_000 < s < fall_ns - 2_000_000]
+    assert len(end) > 10, (stop_after, len(end))
     assert min(p_a[s] for s in end if s in p_a) > 200e5  # paper: p_A -> 210 bar at the stop
     assert max(p_b[s] for s in end if s in p_b) < 1e5  # ... and p_B -> 0
 
