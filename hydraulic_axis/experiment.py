@@ -134,6 +134,7 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
+    from hydraulic_axis.rosutil import rclpy_init
     from hydraulic_axis.testing import isolated_domain, NodeProcess
 
     simulated = clock == 'simulated'
@@ -142,7 +143,7 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time):
     processes = {}
     with isolated_domain() as env:
         context = rclpy.Context()
-        rclpy.init(context=context)
+        rclpy_init(context=context)
         observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(observer)

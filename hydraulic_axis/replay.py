@@ -268,9 +268,11 @@ def run(args):
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    from hydraulic_axis.rosutil import rclpy_init
+
     previous = signal.signal(signal.SIGTERM, _interrupt)
     context = rclpy.Context()
-    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy_init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = rclpy.create_node('replay', context=context)

@@ -45,6 +45,40 @@ class SubscriptionWaiter:
             return bool(ws.get_ready_entities('subscription'))
 
 
+PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+FASTDDS_RMWS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
+
+
+def use_dds_profile():
+    """Give Fast DDS the package's profile (config/fastdds_profile.xml); its path, or None.
+
+    Only when Fast DDS is the middleware and no profile file of the user's is set; call it
+    before ``rclpy.init``. The profile shortens the writers' heartbeat period from 3 s to
+    100 ms, so that a node that stops publishing has its last messages acknowledged (and any
+    lost one resent) within 0.1 s instead of up to 3 s. Child processes inherit the variable.
+    """
+    import os
+
+    from hydraulic_axis.paths import config_dir
+
+    if os.environ.get('RMW_IMPLEMENTATION', FASTDDS_RMWS[0]) not in FASTDDS_RMWS or any(
+            os.environ.get(name) for name in PROFILE_VARIABLES):
+        return None
+    path = config_dir() / 'fastdds_profile.xml'
+    if not path.is_file():
+        return None
+    os.environ[PROFILE_VARIABLES[0]] = str(path)
+    return path
+
+
+def rclpy_init(**kwargs):
+    """``rclpy.init(**kwargs)`` after :func:`use_dds_profile`."""
+    import rclpy
+
+    use_dds_profile()
+    rclpy.init(**kwargs)
+
+
 def init_with_stop_event(args=None):
     """``rclpy.init`` without rclpy's signal handlers; SIGINT and SIGTERM set the returned Event.
 
@@ -54,10 +88,9 @@ def init_with_stop_event(args=None):
     import signal
     import threading
 
-    import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy_init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.set())

@@ -182,8 +182,10 @@ class Observer:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
+        from hydraulic_axis.rosutil import rclpy_init
+
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        rclpy_init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(self.name, namespace=self.namespace,
                                       context=self.context)
         self._executor = SingleThreadedExecutor(context=self.context)
