@@ -146,6 +146,7 @@ def simulated(sim_duration, sync_period, consumer):
             rec1 = cpu_seconds(recorder.pid) if recorder is not None else 0.0
             time.sleep(0.5)
             if consumer == 'observer':
+                obs.drain()  # what is still queued in the observer's subscriptions
                 received = {topic: obs.count(topic) for topic in plant_topics()}
                 states = [r.msg for r in obs.messages('joint_states')]
         finally:

@@ -220,14 +220,16 @@ def _follow_program(observer, executor, processes):
     valve = processes['valve_command']
     tty = sys.stdout.isatty()
     t0 = None
+    next_line = 0.0
     try:
         while valve.alive():
             _check_alive(processes, expected_exit={'valve_command'})
-            executor.spin_once(timeout_sec=0.1 if tty else 1.0)
+            executor.spin_once(timeout_sec=0.1)
             with sub.handle:
                 taken = sub.handle.take_message(JointState, False)
-            if taken is None:
+            if taken is None or (not tty and time.monotonic() < next_line):
                 continue
+            next_line = time.monotonic() + 1.0  # a line a second into a log file
             msg = taken[0]
             stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             t0 = stamp if t0 is None else t0

@@ -18,7 +18,7 @@ def _clear(monkeypatch):
         monkeypatch.delenv(name)
 
 
-def test_profile_sets_a_100_ms_writer_heartbeat(monkeypatch):
+def test_profile_sets_short_heartbeat_and_announcement_periods(monkeypatch):
     _clear(monkeypatch)
     monkeypatch.delenv('RMW_IMPLEMENTATION', raising=False)
     path = use_dds_profile()
@@ -27,6 +27,10 @@ def test_profile_sets_a_100_ms_writer_heartbeat(monkeypatch):
     assert writer.get('is_default_profile') == 'true'
     period = writer.find(f'{NS}times/{NS}heartbeatPeriod')
     assert (period.find(f'{NS}sec').text, period.find(f'{NS}nanosec').text) == ('0', '100000000')
+    participant = ET.parse(path).getroot().find(f'{NS}participant')
+    assert participant.get('is_default_profile') == 'true'
+    period = participant.find(f'{NS}rtps/{NS}builtin/{NS}discovery_config/{NS}leaseAnnouncement')
+    assert (period.find(f'{NS}sec').text, period.find(f'{NS}nanosec').text) == ('0', '500000000')
 
 
 def test_a_profile_of_the_users_or_another_middleware_is_left_alone(monkeypatch, tmp_path):
