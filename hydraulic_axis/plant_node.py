@@ -56,7 +56,8 @@ point (t = 0) waits without a time limit until every matched publisher has answe
 publisher that does not answer within ``sync_timeout`` seconds of wall time is not waited for
 at that sync point; such timeouts are counted and warned about, because they break the
 determinism (a late answer is taken for the next sync point's). The default (5 s) is longer
-than the DDS heartbeat period (3 s in Fast DDS): an answer lost in transport is repaired by the
+than the DDS heartbeat period (3 s in Fast DDS, 100 ms with the package's profile, see
+:func:`hydraulic_axis.rosutil.use_dds_profile`): an answer lost in transport is repaired by the
 reliable protocol only after the writer's next heartbeat, and must not count as missing.
 Command edges therefore land on the sync grid: the paper's program (edges at whole seconds)
 is exact with any sync period that divides 1 s; ``sync_period: 0.001`` places any edge on

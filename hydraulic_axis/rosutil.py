@@ -1,10 +1,13 @@
-"""Small rclpy pieces the nodes share: subscriptions whose messages are taken by hand.
+"""Small rclpy pieces the nodes share.
 
-At 1 kHz the executor's per-callback cost (tens of µs in Jazzy's rclpy) dominates a node's CPU.
-The plant, the valve node, the recorder and the test observer therefore put their hot
-subscriptions into a :class:`ManualCallbackGroup` — the executor never runs them — and take the
-queued messages themselves with ``subscription.handle.take_message(msg_type, raw)``, the call the
-executor itself makes.
+- Start-up and shutdown: :func:`rclpy_init` (with the package's Fast DDS profile),
+  :func:`init_with_stop_event`, :func:`flush_publishers`, :func:`set_fifo_priority`.
+- Subscriptions whose messages are taken by hand. At 1 kHz the executor's per-callback cost
+  (tens of µs in Jazzy's rclpy) dominates a node's CPU. The plant, the valve node, the recorder
+  and the test observer therefore put their hot subscriptions into a
+  :class:`ManualCallbackGroup` — the executor never runs them — and take the queued messages
+  themselves with ``subscription.handle.take_message(msg_type, raw)``, the call the executor
+  itself makes (:class:`SubscriptionWaiter` blocks until one is there).
 """
 
 from rclpy.callback_groups import CallbackGroup
@@ -53,9 +56,11 @@ def use_dds_profile():
     """Give Fast DDS the package's profile (config/fastdds_profile.xml); its path, or None.
 
     Only when Fast DDS is the middleware and no profile file of the user's is set; call it
-    before ``rclpy.init``. The profile shortens the writers' heartbeat period from 3 s to
-    100 ms, so that a node that stops publishing has its last messages acknowledged (and any
-    lost one resent) within 0.1 s instead of up to 3 s. Child processes inherit the variable.
+    before ``rclpy.init``. The profile shortens two periods that are 3 s by default: the
+    writers' heartbeat (a node that stops publishing has its last messages acknowledged, and
+    any lost one resent, within 0.1 s) and the participants' announcements (a process that
+    missed the others' first announcements finds them within 0.5 s). Child processes inherit
+    the variable.
     """
     import os
 
@@ -107,9 +112,10 @@ def flush_publishers(publishers, timeout=FLUSH_TIMEOUT):
     the plant on SIGINT, a replay at its end) would otherwise drop samples still in flight: a
     sample lost in transport (a reader's shared-memory or socket queue full on a loaded machine)
     is resent only when the writer's next periodic heartbeat (every 3 s in Fast DDS) brings the
-    reader's negative acknowledgement, and only while the writer exists. ``timeout`` [s] bounds
-    the whole wait, so a reader that hangs cannot hold the exit up for long; it is 0 in the
-    normal case, where every sample arrived.
+    reader's negative acknowledgement, and only while the writer exists. Readers acknowledge
+    only on a heartbeat too, so the wait normally lasts up to one heartbeat period (100 ms with
+    :func:`use_dds_profile`). ``timeout`` [s] bounds the whole wait, so a reader that hangs
+    cannot hold the exit up for long.
     """
     import time
 
