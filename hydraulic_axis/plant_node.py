@@ -977,10 +977,7 @@ def main(args=None):
         if node is not None:
             node.stop()
             node.log_statistics()
-            unacked = flush_publishers(node.publishers())
-            if unacked:
-                node.get_logger().warning('exiting with messages not acknowledged by every '
-                                          f'subscriber of {", ".join(unacked)}')
+            flush_publishers(node.publishers(), warn=node.get_logger().warning)
             if executor is not None:
                 executor.shutdown()
             if spinner is not None:

@@ -179,9 +179,7 @@ class Player:
                     break
         finally:
             from hydraulic_axis.rosutil import flush_publishers
-            unacked = flush_publishers(self.publishers.values())
-            if unacked:
-                self.log(f'not acknowledged by every subscriber: {", ".join(unacked)}')
+            flush_publishers(self.publishers.values(), warn=self.log)
             total = sum(self.counts.values())
             self.log(f'replayed {total} messages in {time.monotonic() - started:.3f} s')
         return dict(self.counts)

@@ -105,7 +105,7 @@ def init_with_stop_event(args=None):
 FLUSH_TIMEOUT = 5.0  # [s] > Fast DDS's 3 s heartbeat period, after which lost samples are resent
 
 
-def flush_publishers(publishers, timeout=FLUSH_TIMEOUT):
+def flush_publishers(publishers, warn=None, timeout=FLUSH_TIMEOUT):
     """Wait until every reliable reader acknowledged what ``publishers`` sent; unacked topics.
 
     A process that exits right after its last publish (the valve node when its program is done,
@@ -115,7 +115,7 @@ def flush_publishers(publishers, timeout=FLUSH_TIMEOUT):
     reader's negative acknowledgement, and only while the writer exists. Readers acknowledge
     only on a heartbeat too, so the wait normally lasts up to one heartbeat period (100 ms with
     :func:`use_dds_profile`). ``timeout`` [s] bounds the whole wait, so a reader that hangs
-    cannot hold the exit up for long.
+    cannot hold the exit up for long; ``warn(text)`` is told about topics left unacknowledged.
     """
     import time
 
@@ -130,6 +130,9 @@ def flush_publishers(publishers, timeout=FLUSH_TIMEOUT):
         remaining = max(deadline - time.monotonic(), 0.0)
         if not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
             unacked.append(pub.topic_name)
+    if unacked and warn is not None:
+        warn('exiting with messages not acknowledged by every subscriber of '
+             + ', '.join(unacked))
     return unacked
 
 

@@ -275,10 +275,7 @@ def main(args=None):
     finally:
         if node is not None:
             node.stop()
-            unacked = flush_publishers([node.pub])
-            if unacked:
-                node.get_logger().warning('exiting with commands not acknowledged by every '
-                                          f'subscriber of {unacked[0]}')
+            flush_publishers([node.pub], warn=node.get_logger().warning)
             node.destroy_node()
         rclpy.try_shutdown()
     return status
