@@ -1,9 +1,11 @@
 """``hydraulic-axis run``: the paper's laboratory experiment over ROS 2, recorded and compared.
 
-Starts ``recorder_node``, ``plant_node`` and ``valve_command_node`` as separate processes in the
-namespace ``/hydraulic_axis`` of a private ROS domain, waits until the recorder has subscribed to
-every topic of the axis, lets the valve program run, stops every node with SIGINT (checking that
-each exits with status 0), and compares the recorded bag with the measurement data.
+Starts ``plant_with_recorder`` (the plant node and the recorder node composed into one process,
+as rosbag2 composes its recorder: the plant's outputs reach the bag in memory,
+:mod:`hydraulic_axis.composed`) and ``valve_command_node`` in the namespace
+``/hydraulic_axis`` of a private ROS domain, lets the valve program run, stops both with SIGINT
+(checking that each exits with status 0), and compares the recorded bag with the measurement
+data.
 
 Exit status: 0 every measured feature within tolerance, 1 some outside (the comparison's verdict),
 2 bad input, 3 a node failed to start or died (the others are stopped, the bag is kept), 70 an
@@ -13,6 +15,7 @@ gets a directory of its own, ``runs/<UTC date-time>`` or, for a second run in th
 """
 
 import datetime
+import json
 import os
 from pathlib import Path
 import sys
@@ -21,15 +24,12 @@ import time
 from hydraulic_axis.errors import EXIT_NODE_FAILURE, EXIT_OK, EXIT_VERDICT, UserError
 
 NAMESPACE = '/hydraulic_axis'
-AXIS_TOPICS = ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', 'valve_command',
-               'valve_state')
-#: published by the plant when it has a transducer (sensor.model not none)
-SENSOR_TOPICS = ('pressure_a_sensor', 'pressure_b_sensor')
-NODES = ('recorder', 'plant', 'valve_command')
+#: the processes: the plant with its recorder (``plant_with_recorder``), the valve program
+NODES = ('plant', 'valve_command')
 START_TIMEOUT = 60.0  # [s] wall time for a node to come up (includes the model's JIT compile)
 LOG_TAIL = 15  # lines of a failed node's log shown to the user
-# Simulated clock: as fast as possible; the plant's flow control waits for the recorder's
-# acknowledgements, so the recorder cannot lose messages (plant_node.lockstep).
+# Simulated clock: as fast as possible; the plant's flow control waits for the recorder (in its
+# process) and for every reliable subscriber, so nothing can be lost (plant_node.lockstep).
 SIMULATED_SPEED = 0.0
 # Simulated clock: lockstep every 100 ms (the plant's default is 20 ms). The valve program's
 # edges (whole seconds) stay exact; the plant waits for the valve node's answer 5x less often,
@@ -95,7 +95,7 @@ def run(args) -> int:
     started = time.monotonic()
     try:
         codes = _run_nodes(args.clock, params_file, bag_dir, log_dir, duration - program.end_time,
-                           sensor_args, sensor.model != 'none')
+                           sensor_args)
     except NodeFailure as exc:
         print(f'hydraulic-axis run: error: {exc}', file=sys.stderr)
         if bag_dir.exists():
@@ -171,7 +171,7 @@ def _prepare_out_dir(out):
     return out
 
 
-def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), sensed=False):
+def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -202,18 +202,20 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), s
                                           + _tails(processes))
                     executor.spin_once(timeout_sec=0.05)
 
-            # The processes start together (their imports overlap). Under the simulated clock
-            # nothing can be missed: the plant holds time at 0 until the recorder subscribes to
-            # every output (sync_min_subscribers) and the valve node answers /clock, which it
-            # does once the plant and the recorder subscribe to valve_command. In real time the
-            # valve program starts only once the recorder records every topic.
-            start('recorder', 'recorder_node', sim_time + [
-                '-p', f'output:={bag_dir}', '-p', 'overwrite:=false'])
-            # the run's sync period comes first, so that a parameter file of the user's wins
+            # The processes start together (their imports overlap). Nothing can be missed: the
+            # recorder takes the plant's outputs in memory from its first step on; under the
+            # simulated clock the plant holds time at 0 until the valve node answers /clock,
+            # which it does once the plant and the recorder subscribe to valve_command (in real
+            # time the valve node waits for the same two subscribers before its program starts).
+            # The run's parameters come first, so that a parameter file of the user's wins.
             defaults = log_dir / 'run_parameters.yaml'
-            defaults.write_text('/**/plant:\n  ros__parameters:\n    sync_period: '
-                                f'{SIMULATED_SYNC_PERIOD}\n')
-            start('plant', 'plant_node', [
+            defaults.write_text(
+                '/**/plant:\n  ros__parameters:\n'
+                f'    sync_period: {SIMULATED_SYNC_PERIOD}\n'
+                '/**/recorder:\n  ros__parameters:\n'
+                f'    use_sim_time: {"true" if simulated else "false"}\n'
+                f'    output: {json.dumps(str(bag_dir))}\n    overwrite: false\n')
+            start('plant', 'plant_with_recorder', [
                 '--params-file', str(defaults),
                 '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
                 '-p', f'real_time_factor:={SIMULATED_SPEED}',
@@ -223,18 +225,10 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), s
                 '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',
                 '-p', f'thread_priority:={RT_PRIORITY}',
                 '-p', 'wait_for_subscribers:=2']  # the plant and the recorder
-            if not simulated:
-                outputs = [t for t in AXIS_TOPICS if t != 'valve_command']
-                outputs += list(SENSOR_TOPICS) if sensed else []
-                wait("the recorder to subscribe to the plant's topics",
-                     lambda: all(_recorded(observer, t) for t in outputs))
             start('valve_command', 'valve_command_node', valve_args)
             _follow_program(observer, executor, processes)
-            codes = {'valve_command': processes['valve_command'].returncode, 'recorder': None,
-                     'plant': None}
-            # the plant first: it exits once the recorder acknowledged everything it sent
-            for name in ('plant', 'recorder'):
-                codes[name] = processes[name].stop()
+            codes = {'valve_command': processes['valve_command'].returncode,
+                     'plant': processes['plant'].stop()}
         finally:
             for process in processes.values():
                 if process.returncode is None:
@@ -247,16 +241,6 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), s
         raise NodeFailure('; '.join(f'{name} exited with status {code}'
                                     for name, code in bad.items()) + _tails(processes, bad))
     return codes
-
-
-def _has_node(observer, name):
-    return (name, NAMESPACE) in observer.get_node_names_and_namespaces()
-
-
-def _recorded(observer, topic):
-    full = f'{NAMESPACE}/{topic}'
-    return any(info.node_name == 'recorder'
-               for info in observer.get_subscriptions_info_by_topic(full))
 
 
 def _follow_program(observer, executor, processes):

@@ -197,10 +197,16 @@ class RecorderNode(Node):
         recorder hosted in another process's executor). :func:`main` passes False and calls
         :meth:`drain` from its own loop, which spins the executor only every
         :data:`SPIN_PERIOD` for services, discovery and events.
+    taps : dict, optional
+        Full topic name -> :class:`hydraulic_axis.plant_node.tap.TopicTap`: topics published by
+        a node in this process (the plant in ``plant_with_recorder``), taken from the tap in
+        memory instead of through a subscription. Their log time is the publisher's time at
+        publication (the step's stamp); nothing can be lost between publisher and recorder.
     """
 
-    def __init__(self, drain_timer=True, **kwargs):
+    def __init__(self, drain_timer=True, taps=None, **kwargs):
         super().__init__('recorder', **kwargs)
+        self._taps = {}
         self._declare('output', '',
                       'bag directory to create (files <name>_<index>.mcap and metadata.yaml '
                       'inside); an existing bag is refused unless overwrite is true; empty: '
@@ -255,6 +261,8 @@ class RecorderNode(Node):
             raise UserError(f'exclude: not a valid regular expression ({exc}): '
                             f'{p["exclude"]!r}') from None
         self._explicit = [self.resolve_topic_name(t) for t in explicit if t]
+        self._taps = {t: tap for t, tap in (taps or {}).items() if self._wanted(t)}
+        self._dropped_taps = set()
         self._depth = p['queue_depth']
         self._paused = p['start_paused']
         self._grid_topics = {self.resolve_topic_name(t) for t in p['grid_topics'] if t}
@@ -364,7 +372,9 @@ class RecorderNode(Node):
                 continue
             type_name = types[0]
             if topic not in self._subs:
-                if (topic, type_name) not in self._skipped:
+                if topic in self._taps and topic not in self._dropped_taps:
+                    self._subscribe_tap(topic, type_name)
+                elif (topic, type_name) not in self._skipped:
                     self._subscribe(topic, type_name)
                 continue
             if self._types[topic] != type_name:
@@ -374,6 +384,10 @@ class RecorderNode(Node):
                 continue
             if topic not in self._registered:
                 self._register(topic, infos)
+            elif topic in self._taps:
+                if len(infos) > 1:
+                    self._warn_once((topic, 'tap'), f'{topic}: {len(infos)} publishers; only '
+                                    "the plant's own messages are recorded (taken in memory)")
             else:
                 self._adapt_qos(topic, [i.qos_profile for i in infos])
 
@@ -403,6 +417,25 @@ class RecorderNode(Node):
         if infos:
             self._register(topic, infos)
 
+    def _subscribe_tap(self, topic, type_name):
+        """Record ``topic`` from its in-process tap (see ``taps``), not from a subscription."""
+        tap = self._taps[topic]
+        if tap.type_name != type_name:
+            self._warn_once((topic, type_name), f'not recording {topic}: published as '
+                            f'{type_name} in the graph but tapped as {tap.type_name}')
+            return
+        msg_class = import_message_class(type_name)
+        self._types[topic] = type_name
+        self._subs[topic] = tap
+        self._offered[topic] = QoSProfile(depth=self._depth)
+        self.counts.setdefault(topic, 0)
+        self.losses.topic(topic, grid=bool(self._grid_period) and topic in self._grid_topics
+                          and msg_class is not None and _header_first(msg_class),
+                          sequence=False)
+        infos = self._publisher_infos(topic)
+        if infos:
+            self._register(topic, infos)
+
     def _make_subscription(self, topic, msg_class, qos):
         """A raw subscription drained by hand, and a message-lost event handler for it.
 
@@ -427,7 +460,15 @@ class RecorderNode(Node):
         self.add_waitable(handler)
         self._lost_events[topic] = handler
 
+    @property
+    def tapped_topics(self):
+        """The topics of ``taps`` this recorder records (the others are none of its business)."""
+        return set(self._taps)
+
     def _destroy_subscription(self, topic):
+        if topic in self._taps:
+            self._dropped_taps.add(topic)   # its messages are taken and dropped from now on
+            return
         handler = self._lost_events.pop(topic, None)
         if handler is not None:
             self.remove_waitable(handler)
@@ -474,9 +515,9 @@ class RecorderNode(Node):
             return
         self._registered.add(topic)
         qos = self._offered[topic]
-        self.get_logger().info(
-            f'recording {topic} [{type_name}] ({qos.reliability.name.lower()}, '
-            f'{qos.durability.name.lower()})')
+        how = ('in memory from the publisher in this process' if topic in self._taps else
+               f'{qos.reliability.name.lower()}, {qos.durability.name.lower()}')
+        self.get_logger().info(f'recording {topic} [{type_name}] ({how})')
 
     def _adapt_qos(self, topic, offered):
         """Re-subscribe best effort / volatile when a later publisher offers less."""
@@ -527,6 +568,9 @@ class RecorderNode(Node):
                 add(info['received_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     def _drain_one(self, topic, sub):
+        if topic in self._taps:
+            self._drain_tap(topic, sub)
+            return
         if topic not in self._registered:
             if not sub.get_publisher_count():
                 return
@@ -554,6 +598,34 @@ class RecorderNode(Node):
                 self._fail(exc)
             self.counts[topic] += len(datas)
         self._account(topic, account, infos, datas)
+
+    def _drain_tap(self, topic, tap):
+        """Write what the in-process publisher put into the tap (log time: its stamp time)."""
+        if topic in self._dropped_taps:
+            tap.take()
+            return
+        if topic not in self._registered:
+            infos = self._publisher_infos(topic)
+            if not infos:
+                return
+            self._register(topic, infos)
+            if topic not in self._registered:
+                return
+        datas, logs, pubs = tap.take()
+        if not datas or self._paused:
+            return
+        try:
+            self._writer.write_many(topic, datas, logs, pubs)
+        except (BagError, OSError) as exc:
+            self._fail(exc)
+        self.counts[topic] += len(datas)
+        account = self.losses.topics[topic]
+        account.received += len(datas)
+        if account.grid:
+            before = account.lost
+            account.observe_stamps(header_stamps(datas), self._grid_period)
+            if account.lost > before:
+                self._report_losses(topic)
 
     def _account(self, topic, account, infos, datas):
         account.received += len(datas)

@@ -7,12 +7,15 @@ and the values overwritten in place, through the publishers' raw handles
 
 import math
 import struct
+import time
 
 from builtin_interfaces.msg import Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64, Header
+
+from hydraulic_axis.plant_node.tap import tapped
 
 # Publisher history [messages]: what a reliable subscriber can still have repaired after a loss
 # (a starved reader's shared-memory port overflows). Real time: 250 ms at 1 kHz; 1000 made Fast
@@ -258,7 +261,8 @@ class OutputFrames:
 
 
 def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, counts,
-                   pub_valve=None, valve_last=None, spool_jumps=False, pub_sensed=None):
+                   pub_valve=None, valve_last=None, spool_jumps=False, pub_sensed=None,
+                   tap=None):
     """``publish(sample, sec, nanosec) -> bool``: all outputs of one step, raw CDR.
 
     ``frames`` is the :class:`OutputFrames`, ``pub_*`` the output publishers (``pub_ps`` None
@@ -277,6 +281,9 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     ``pub_sensed`` (pressure_a_sensor, pressure_b_sensor publishers, with frames built with
     ``sensor=True``) publishes the transducer readings ``sample.p_a_sensor`` /
     ``p_b_sensor`` (absolute, like pressure_a / pressure_b), same stamp.
+
+    ``tap`` (:class:`hydraulic_axis.plant_node.tap.OutputTap`) receives every message after it
+    was published, with the step's stamp as log time, for a recorder in the same process.
     """
     f = frames
     joint, p_a, p_b, p_s, q_a, q_b = f.joint, f.p_a, f.p_b, f.p_s, f.q_a, f.q_b
@@ -297,18 +304,36 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     valve_into = _VALVE.pack_into
     pub_valve = pub_valve.handle.publish_raw if pub_valve is not None else None
     last = valve_last if valve_last is not None else [None, 0, 0.0]
+    pub_xa = pub_xb = None
+    if pub_sensed is not None:
+        pub_xa, pub_xb = pub_sensed[0].handle.publish_raw, pub_sensed[1].handle.publish_raw
+    now = None
+    if tap is not None:
+        now = [0, 0]
+        taps = tap.topics
+        raw = {'joint_states': pub_joint, 'pressure_a': pub_pa, 'pressure_b': pub_pb,
+               'supply_pressure': pub_ps, 'flow_a': pub_qa, 'flow_b': pub_qb,
+               'valve_state': pub_valve, 'pressure_a_sensor': pub_xa,
+               'pressure_b_sensor': pub_xb}
+        raw = {name: tapped(fn, taps[name], now) if fn is not None and name in taps else fn
+               for name, fn in raw.items()}
+        (pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, pub_valve, pub_xa,
+         pub_xb) = raw.values()
+    time_ns = time.time_ns
     sensed = None
     if pub_sensed is not None:
         sensed = (f.sensed['pressure_a_sensor'], f.sensed['pressure_b_sensor'],
                   f._pressure_offsets['pressure_a_sensor'],
-                  f._pressure_offsets['pressure_b_sensor'],
-                  pub_sensed[0].handle.publish_raw, pub_sensed[1].handle.publish_raw)
+                  f._pressure_offsets['pressure_b_sensor'], pub_xa, pub_xb)
 
     def publish(s, sec, nanosec):
         if not isfinite(s.x + s.v + s.p_a + s.p_b + s.q_a + s.q_b + s.force + s.p_s
                         + s.p_a_sensor + s.p_b_sensor):
             counts['bad_outputs'] += 1
             return False
+        if now is not None:
+            now[0] = sec * 1_000_000_000 + nanosec
+            now[1] = time_ns()
         stamp_into(joint, o_stamp, sec, nanosec)
         joint_into(joint, o_joint, s.x, 1, s.v, 1, s.force)
         pub_joint(joint)

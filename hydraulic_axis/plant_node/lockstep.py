@@ -12,7 +12,8 @@ Flow control: every ``ack_window`` steps (a multiple of the sync period, at most
 history depth) the loop waits at a sync point until every reliable reader of every output has
 acknowledged everything sent so far (``wait_for_all_acked``); no unacknowledged sample is ever
 pushed out of the writer's history, so a reliable subscriber that falls behind slows simulated
-time instead of losing data. Best-effort readers do not acknowledge and are not waited for.
+time instead of losing data. Best-effort readers do not acknowledge and are not waited for. A
+recorder in the plant's process (:mod:`hydraulic_axis.plant_node.tap`) is waited for alike.
 Because the window equals the output history depth, the history is full whenever the loop
 waits, and Fast DDS then piggybacks a heartbeat on every sample: readers acknowledge within a
 few milliseconds instead of the writer's heartbeat period.
@@ -169,6 +170,9 @@ class LockstepLoop:
         timeout = Duration(nanoseconds=int(self._sync_timeout * 1e9))
         late = [pub.topic_name for pub in self._acked_publishers
                 if not pub.handle.wait_for_all_acked(timeout._duration_handle)]
+        if self.tap is not None and not self.tap.wait_taken(self._sync_timeout,
+                                                            self._stop.is_set):
+            late.append('the in-process recorder')
         waited = time.monotonic_ns() - t0
         ack = self.ack_stats
         ack['waits'] += 1
@@ -284,7 +288,8 @@ class LockstepLoop:
     def _subscribed(self):
         """Every output has at least ``sync_min_subscribers`` subscribers."""
         n = self._sync_min_subs
-        return n <= 0 or all(pub.get_subscription_count() >= n
+        local = 1 if self.tap is not None else 0
+        return n <= 0 or all(pub.get_subscription_count() + local >= n
                              for pub in self._acked_publishers)
 
     def _take_reports(self, t_ns):

@@ -113,6 +113,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self.pub_qb = self.create_publisher(Float64, 'flow_b', qos)
         self.pub_valve = self.create_publisher(JointState, 'valve_state', qos)
         self._valve_last = [None, 0, 0.0]
+        self.tap = None   # OutputTap of an in-process recorder (attach_tap)
         self.pub_sensed = None
         if params.sensor.model != 'none':
             self.pub_sensed = tuple(self.create_publisher(FluidPressure, name, qos)
@@ -182,7 +183,28 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         return step_publisher(self.frames, self.pub_joint, self.pub_pa, self.pub_pb, self.pub_ps,
                               self.pub_qa, self.pub_qb, self.counts, self.pub_valve,
                               self._valve_last, _spool_jumps(self.plant.params),
-                              self.pub_sensed)
+                              self.pub_sensed, self.tap)
+
+    def attach_tap(self):
+        """Create and return the :class:`~hydraulic_axis.plant_node.tap.OutputTap` of every
+        output (not ``/clock``) for a recorder in this process; call it before :meth:`start`.
+
+        The tapped outputs count as subscribed (``sync_min_subscribers``), and the simulated
+        clock's flow control waits for the tap's reader as for a reliable DDS reader.
+        """
+        from hydraulic_axis.plant_node.tap import OutputTap
+
+        if self._thread.is_alive():
+            raise RuntimeError('attach_tap: the step loop is running already')
+        topics = {pub.topic_name.rsplit('/', 1)[-1]: (pub.topic_name, _type_name(pub.msg_type))
+                  for pub in self._acked_publishers}
+        self.tap = OutputTap(topics, max_backlog=self.ack_steps)
+        return self.tap
+
+    def detach_tap(self):
+        """Stop feeding the tap (its reader is gone) from the next step on."""
+        self.tap = None
+        self._dirty = True
 
     def _hold_handles(self):
         """Context holding the publisher and subscription handles for the whole step loop.
@@ -354,6 +376,11 @@ def main(args=None):
 
 if __name__ == '__main__':
     raise SystemExit(main())
+
+
+def _type_name(msg_class):
+    """``pkg/msg/Type`` of a message class."""
+    return f'{msg_class.__module__.split(".")[0]}/msg/{msg_class.__name__}'
 
 
 def _spool_jumps(params):

@@ -1,0 +1,109 @@
+"""``plant_with_recorder``: the plant and the recorder composed into one process.
+
+As rosbag2 composes its recorder with the nodes it records, this executable runs
+:class:`~hydraulic_axis.plant_node.PlantNode` (node ``plant``) and
+:class:`~hydraulic_axis.recorder_node.RecorderNode` (node ``recorder``) in one process. The
+plant's outputs reach the bag in memory (:mod:`hydraulic_axis.plant_node.tap`) and are still
+published through the middleware for everyone else; every other topic (``valve_command``,
+``/clock``, ``/diagnostics``, ...) is recorded through subscriptions, as by ``recorder_node``.
+Under the simulated clock the plant's flow control waits for the in-memory reader as for a
+reliable subscriber, so nothing is lost and no middleware take is paid per message.
+
+Both nodes take the process's ROS arguments (a parameter file's ``plant:`` and ``recorder:``
+sections, ``-p name:=value`` for a parameter of either): ``ros2 run hydraulic_axis
+plant_with_recorder --ros-args -r __ns:=/hydraulic_axis -p output:=my_bag -p
+clock_mode:=simulated -p use_sim_time:=true``.
+
+The main thread drains the recorder every ``drain_period`` and turns the executor of both
+nodes every :data:`hydraulic_axis.recorder_node.SPIN_PERIOD` (services, parameters,
+discovery); the plant steps in its own thread. SIGINT / SIGTERM stop the plant first, then the
+recorder takes what is left and closes the bag. The recorder's ``~/stop`` closes the bag and
+detaches it from the plant, which keeps running. Exit status 0, 2 for bad parameters or an
+existing bag, 1 when the step loop failed or the bag could not be written.
+"""
+
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from hydraulic_axis.errors import UserError
+from hydraulic_axis.plant_node import PlantNode
+from hydraulic_axis.recorder_node import EXIT_FAILURE, RecorderFailure, RecorderNode, SPIN_PERIOD
+from hydraulic_axis.rosutil import flush_publishers, init_with_stop_event
+
+
+def main(args=None):
+    """Run plant and recorder until SIGINT / SIGTERM (see the module docstring)."""
+    stop = init_with_stop_event(args)
+    sys.setswitchinterval(1e-4)
+    status = 0
+    plant = recorder = executor = None
+    try:
+        plant = PlantNode()
+        plant.on_exit = stop.set
+        tap = plant.attach_tap()
+        recorder = RecorderNode(drain_timer=False, taps=tap.by_full_name())
+        tap.keep(recorder.tapped_topics)
+        executor = SingleThreadedExecutor()
+        executor.add_node(plant)
+        executor.add_node(recorder)
+        plant.start()
+        status = _loop(plant, recorder, executor, stop)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except UserError as exc:
+        rclpy.logging.get_logger('plant_with_recorder').error(str(exc))
+        status = 2
+    except RecorderFailure as exc:
+        recorder.get_logger().error(str(exc))
+        status = EXIT_FAILURE
+    finally:
+        if plant is not None:
+            plant.stop()
+            if plant.failed:
+                status = status or EXIT_FAILURE
+            plant.log_statistics()
+        if recorder is not None:
+            try:
+                recorder.close()   # takes what the plant left in the tap
+            except RecorderFailure as exc:
+                recorder.get_logger().error(str(exc))
+                status = EXIT_FAILURE
+        if plant is not None:
+            flush_publishers(plant.publishers(), warn=plant.get_logger().warning)
+        if executor is not None:
+            executor.shutdown()
+        for node in (recorder, plant):
+            if node is not None:
+                node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+def _loop(plant, recorder, executor, stop):
+    period = recorder.drain_period
+    next_drain = next_spin = time.monotonic()
+    while not stop.is_set() and rclpy.ok():
+        now = time.monotonic()
+        if now >= next_drain and not recorder.done:
+            recorder.drain()
+            next_drain = max(next_drain + period, now)
+        if now >= next_spin:
+            executor.spin_once(timeout_sec=0.0)
+            next_spin = now + SPIN_PERIOD
+            if recorder.done and plant.tap is not None:
+                plant.detach_tap()
+        delay = min(next_drain, next_spin) - time.monotonic()
+        if delay > 0:
+            stop.wait(delay)
+    if rclpy.ok() and not recorder.done:
+        recorder.drain()
+        for _ in range(10):   # message-lost events still queued in the executor
+            executor.spin_once(timeout_sec=0.0)
+    return EXIT_FAILURE if plant.failed else 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
