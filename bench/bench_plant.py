@@ -12,10 +12,12 @@ Simulated-clock mode (``--sim-duration`` s of simulated time, sync period 20 ms,
 ``real_time_factor`` 0): plant + valve_command_node (use_sim_time) + a consumer of every
 output, real-time factor, CPU and the flow control's waits for acknowledgements:
 
-* ``recorder``: the package's recorder_node recording every topic under use_sim_time, what
-  ``hydraulic-axis run --clock simulated`` runs; the messages are counted from the bag read
+* ``composed``: ``plant_with_recorder``, the recorder in the plant's process taking the outputs
+  in memory (what ``hydraulic-axis run`` runs); the messages are counted from the bag read
   back (hydraulic_axis.bag.Bag.read_topic), not from its metadata: lossless means every step
   of every output is in the bag;
+* ``recorder``: the package's recorder_node in a process of its own recording every topic under
+  use_sim_time through DDS subscriptions; counted from the bag in the same way;
 * ``observer``: a Python subscriber in this process (hydraulic_axis.testing.Observer);
 * ``none``: no consumer, the plant's own ceiling.
 
@@ -47,7 +49,7 @@ HERE = Path(__file__).resolve().parent
 NS = '/hydraulic_axis'
 START = 60.0
 TARGETS = {'lateness_p99_us': 200.0, 'cpu_percent': 12.0, 'real_time_factor': 20.0}
-CONSUMERS = ('recorder', 'observer', 'none')
+CONSUMERS = ('composed', 'recorder', 'observer', 'none')
 
 
 def cpu_seconds(pid):
@@ -129,9 +131,16 @@ def simulated(sim_duration, sync_period, consumer):
                 '-p', f'output:={work / "bag"}'])
             wait_for(lambda: ('recorder', NS) in obs.node.get_node_names_and_namespaces(),
                      START, what='the recorder')
-        plant = NodeProcess('plant_node', env=env, ros_args=[
-            '-r', f'__ns:={NS}', '-p', 'clock_mode:=simulated', '-p', f'stats_file:={stats_file}',
-            '-p', f'sync_period:={sync_period}'])
+        extra = []
+        if consumer == 'composed':
+            params = work / 'recorder.yaml'
+            params.write_text('/**/recorder:\n  ros__parameters:\n    use_sim_time: true\n')
+            extra = ['--params-file', str(params), '-p', f'output:={work / "bag"}']
+        plant = NodeProcess('plant_with_recorder' if consumer == 'composed' else 'plant_node',
+                            env=env, ros_args=[
+                                '-r', f'__ns:={NS}', '-p', 'clock_mode:=simulated',
+                                '-p', f'stats_file:={stats_file}',
+                                '-p', f'sync_period:={sync_period}'] + extra)
         try:
             wait_for(lambda: 'plant ready' in plant.output(), START, what='the plant')
             for sub in subs:
@@ -166,7 +175,7 @@ def simulated(sim_duration, sync_period, consumer):
         raise RuntimeError(f'plant exited with {status}:\n{log}')
     if rec_status != 0:
         raise RuntimeError(f'recorder exited with {rec_status}:\n{recorder.output()}')
-    if consumer == 'recorder':
+    if consumer in ('recorder', 'composed'):
         bag = Bag(work / 'bag')
         data = {topic: bag.read_topic(f'{NS}/{topic}').data if f'{NS}/{topic}' in bag.topics
                 else [] for topic in plant_topics()}
@@ -302,7 +311,8 @@ def main(argv=None):
                      f', observer process CPU {r["observer_process_cpu_percent"]:.0f} %'
                      if 'observer_process_cpu_percent' in r else '')
             if 'lossless' in r:
-                got += (' (counted from the bag: ' if consumer == 'recorder' else ' (') + \
+                got += (' (counted from the bag: ' if consumer in ('recorder', 'composed')
+                        else ' (') + \
                     ('lossless)' if r['lossless'] else 'MESSAGES LOST)')
             print(f'simulated (sync {sync_period * 1e3:g} ms, consumer {consumer}): '
                   f'{r["steps"]} steps in {r["wall_time_s"]:.2f} s wall = '

@@ -25,7 +25,7 @@ from hydraulic_axis.errors import EXIT_NODE_FAILURE, EXIT_OK, EXIT_VERDICT, User
 
 NAMESPACE = '/hydraulic_axis'
 #: the processes: the plant with its recorder (``plant_with_recorder``), the valve program
-NODES = ('plant', 'valve_command')
+NODES = ('plant_with_recorder', 'valve_command')
 START_TIMEOUT = 60.0  # [s] wall time for a node to come up (includes the model's JIT compile)
 LOG_TAIL = 15  # lines of a failed node's log shown to the user
 # Simulated clock: as fast as possible; the plant's flow control waits for the recorder (in its
@@ -93,6 +93,8 @@ def run(args) -> int:
           f'{duration:g} s, output {out}', flush=True)
 
     started = time.monotonic()
+    # the offline columns and the plotting library do not depend on the run: prepared meanwhile
+    prepared = _Background(_prepare_comparison, params_file, args.measurement)
     try:
         codes = _run_nodes(args.clock, params_file, bag_dir, log_dir, duration - program.end_time,
                            sensor_args)
@@ -108,12 +110,48 @@ def run(args) -> int:
     from hydraulic_axis.bag import open_bag
     from hydraulic_axis.compare import compare_run
     print('recording losses: ' + '; '.join(open_bag(bag_dir).losses().describe()), flush=True)
-    report = compare_run(bag_dir, params_file, args.measurement, out, run_sensor=run_sensor)
+    report = compare_run(bag_dir, params_file, args.measurement, out, run_sensor=run_sensor,
+                         offline=prepared.result())
     print(report.table())
     print(report.summary_line())
     for name in ('bag', 'report.md', 'report.json', 'comparison.png'):
         print(f'wrote {out / name}')
     return EXIT_OK if report.passed else EXIT_VERDICT
+
+
+class _Background:
+    """``fn(*args)`` in a daemon thread; :meth:`result` waits and returns (or raises) it."""
+
+    def __init__(self, fn, *args):
+        import threading
+
+        self._result = self._error = None
+        self._thread = threading.Thread(target=self._run, args=(fn, args), daemon=True,
+                                        name='prepare')
+        self._thread.start()
+
+    def _run(self, fn, args):
+        try:
+            self._result = fn(*args)
+        except BaseException as exc:  # noqa: B902 - re-raised in the caller's thread
+            self._error = exc
+
+    def result(self):
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+
+def _prepare_comparison(params_file, measurement):
+    """The offline columns of the report, and the plotting library imported."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot  # noqa: F401 - imported here to be ready for the report
+    import scipy.signal  # noqa: F401 - the transducer filter of the comparison
+
+    from hydraulic_axis.compare import offline_columns
+    return offline_columns(params_file, measurement)
 
 
 def _params_file(args, config_dir: Path) -> Path:
@@ -215,7 +253,7 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
                 '/**/recorder:\n  ros__parameters:\n'
                 f'    use_sim_time: {"true" if simulated else "false"}\n'
                 f'    output: {json.dumps(str(bag_dir))}\n    overwrite: false\n')
-            start('plant', 'plant_with_recorder', [
+            start('plant_with_recorder', 'plant_with_recorder', [
                 '--params-file', str(defaults),
                 '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
                 '-p', f'real_time_factor:={SIMULATED_SPEED}',
@@ -228,7 +266,7 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
             start('valve_command', 'valve_command_node', valve_args)
             _follow_program(observer, executor, processes)
             codes = {'valve_command': processes['valve_command'].returncode,
-                     'plant': processes['plant'].stop()}
+                     'plant_with_recorder': processes['plant_with_recorder'].stop()}
         finally:
             for process in processes.values():
                 if process.returncode is None:

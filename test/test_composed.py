@@ -11,7 +11,7 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.bag import Bag
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
-                                    stamp_ns, wait_for)
+                                    stamp_ns)
 
 START = 60.0  # [s] a cold start compiles the model kernel
 NS = '/hydraulic_axis'

@@ -60,7 +60,7 @@ def test_simulated_run_records_the_whole_experiment(simulated_run):
     from std_msgs.msg import Float64
     values = [deserialize_message(m.data, Float64).data for m in commands]
     assert values[0] == 0.0 and 1.0 in values and values[-1] == 0.0
-    assert 'valve_command exit 0, recorder exit 0, plant exit 0' in result.stdout
+    assert 'valve_command exit 0, plant_with_recorder exit 0' in result.stdout
 
 
 def test_run_refuses_an_existing_bag(simulated_run):
@@ -93,7 +93,7 @@ def test_a_node_that_dies_is_named_and_the_run_fails(tmp_path):
     result = run_cli('--clock', 'simulated', '--params', str(params),
                      '--out', str(tmp_path / 'out'), timeout=120)
     assert result.returncode == 3, result.stdout + result.stderr
-    assert 'plant died (exit status 2)' in result.stderr
-    assert 'last lines of plant' in result.stderr
+    assert 'plant_with_recorder died (exit status 2)' in result.stderr
+    assert 'last lines of plant_with_recorder' in result.stderr
     assert 'sync_period' in result.stderr
     assert 'Traceback' not in result.stderr

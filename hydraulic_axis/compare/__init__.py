@@ -16,7 +16,7 @@ from hydraulic_axis.compare.traces import load_trace, Trace
 
 __all__ = ['compare_paths', 'compare', 'compare_run', 'sense', 'extract', 'load_trace',
            'load_measurement', 'Report', 'Comparison', 'Trace', 'Measurement', 'FEATURES',
-           'write_outputs', 'REPORT_PRESETS', 'report_presets']
+           'write_outputs', 'REPORT_PRESETS', 'report_presets', 'offline_columns']
 
 #: The presets ``hydraulic-axis run`` puts side by side (the ROS run's own preset from the bag,
 #: the others simulated offline): the paper's own simulation and the rig as it was.
@@ -159,8 +159,42 @@ def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=No
     return report
 
 
+def offline_columns(params_file, measurement=None, presets=None, dt=1e-3):
+    """The offline simulations :func:`compare_run` shows beside a ROS run of ``params_file``.
+
+    Each preset (default :func:`report_presets`) with other parameters than ``params_file`` is
+    simulated offline (the paper's valve programme, ``conditions.duration_s``, output every
+    ``dt`` [s] like the plant node, the measurement's transducer integrated in the model:
+    ``sensor.*`` copied from its ``sensor:`` section) and compared with the measurement.
+    They do not depend on the run: ``hydraulic-axis run`` computes them while its nodes run.
+
+    Returns
+    -------
+    list of Report
+    """
+    from hydraulic_axis.compare.traces import from_model
+    from hydraulic_axis.model import load_params, load_preset, simulate
+    from hydraulic_axis.signals import ValveProgram
+
+    meas = load_measurement(measurement)
+    own = Path(params_file).stem
+    own_params = meas.sensor.in_model(load_params(params_file, ignore_unknown=True))
+    program = ValveProgram()
+    duration = float(meas.conditions.get('duration_s', program.end_time + program.pause))
+    columns = []
+    for preset in report_presets() if presets is None else presets:
+        params = meas.sensor.in_model(load_preset(preset))
+        if preset == own or params == own_params:
+            continue
+        trace = from_model(simulate(params, program, duration, dt=dt),
+                           source=f'offline simulation of {preset}')
+        columns.append(compare(trace, meas, sim_name=f'offline simulation, {dt * 1e3:g} ms '
+                               f'samples', preset=preset))
+    return columns
+
+
 def compare_run(bag, params_file, measurement=None, out_dir=None, presets=None, dt=1e-3,
-                run_sensor=None):
+                run_sensor=None, offline=None):
     """The comparison of ``hydraulic-axis run``: the recorded bag beside offline simulations.
 
     Parameters
@@ -173,43 +207,28 @@ def compare_run(bag, params_file, measurement=None, out_dir=None, presets=None, 
         Features file (default: the shipped gregov2010.yaml).
     out_dir : str or Path, optional
         Where report.json, report.md and comparison.png go.
-    presets : iterable of str, optional
-        Presets shown beside the run (default :func:`report_presets`); each one with other
-        parameters than the run's is simulated offline (the
-        paper's valve programme, ``conditions.duration_s``, output every ``dt`` [s] like the
-        plant node) and compared the same way, with the measurement's transducer
-        integrated in the model (``sensor.*`` parameters copied from its ``sensor:`` section).
+    presets, dt
+        The offline columns (:func:`offline_columns`).
     run_sensor : dict, optional
         The ``sensor.*`` parameters the ROS run's plant ran with (:attr:`Trace.sensor`
         layout); when they are the measurement's, the bag's pressure_a_sensor /
         pressure_b_sensor readings are used instead of filtering its 1 ms pressures.
+    offline : list of Report, optional
+        :func:`offline_columns` computed already (same arguments).
 
     Returns
     -------
     Comparison
         Its verdict (``passed``, ``exit_code``) is the ROS run's.
     """
-    from hydraulic_axis.compare.traces import from_model
-    from hydraulic_axis.model import load_params, load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
-
     meas = load_measurement(measurement)
     own = Path(params_file).stem
-    own_params = load_params(params_file, ignore_unknown=True)
     run_trace = load_trace(bag)
     if run_sensor is not None:
         run_trace.sensor = run_sensor
     columns = [compare(run_trace, meas, sim_name=f'{bag} (ROS run, {own})', preset=own)]
-    program = ValveProgram()
-    duration = float(meas.conditions.get('duration_s', program.end_time + program.pause))
-    for preset in report_presets() if presets is None else presets:
-        params = meas.sensor.in_model(load_preset(preset))
-        if preset == own or params == meas.sensor.in_model(own_params):
-            continue
-        trace = from_model(simulate(params, program, duration, dt=dt),
-                           source=f'offline simulation of {preset}')
-        columns.append(compare(trace, meas, sim_name=f'offline simulation, {dt * 1e3:g} ms '
-                               f'samples', preset=preset))
-    report = Comparison(columns)
+    if offline is None:
+        offline = offline_columns(params_file, measurement, presets, dt)
+    report = Comparison(columns + list(offline))
     report.written = write_outputs(report, out_dir)
     return report
