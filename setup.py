@@ -30,7 +30,7 @@ setup(
             'recorder_node = hydraulic_axis.recorder_node:main',
             'plant_with_recorder = hydraulic_axis.composed:main',
             'position_controller_node = hydraulic_axis.position_controller_node:main',
-            'hydraulic-axis = hydraulic_axis.cli:main',
+            'hydraulic-axis = hydraulic_axis.cli:console',
         ],
     },
 )

@@ -110,5 +110,21 @@ def main(argv=None) -> int:
         return EXIT_INTERNAL_ERROR
 
 
+def console() -> int:
+    """The ``hydraulic-axis`` executable: :func:`main`; ``run`` then ends the process at once.
+
+    When ``run`` returns, its nodes are stopped, its ROS context is shut down and every file is
+    closed; tearing down the interpreter's modules (numba, matplotlib, rclpy, ...) would only
+    add about 0.4 s to every run.
+    """
+    argv = sys.argv[1:]
+    status = main(argv)
+    if argv[:1] == ['run']:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(console())

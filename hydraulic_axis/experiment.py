@@ -19,6 +19,7 @@ import json
 import os
 from pathlib import Path
 import sys
+import threading
 import time
 
 from hydraulic_axis.errors import EXIT_NODE_FAILURE, EXIT_OK, EXIT_VERDICT, UserError
@@ -35,6 +36,8 @@ SIMULATED_SPEED = 0.0
 # edges (whole seconds) stay exact; the plant waits for the valve node's answer 5x less often,
 # which under load was most of its wall time (bench_plant: sync_wait_total_s).
 SIMULATED_SYNC_PERIOD = 0.1
+# nice value of the thread that prepares the comparison while the nodes start and run
+BACKGROUND_NICE = 10
 # SCHED_FIFO, where permitted (else a warning only), for the plant's 1 kHz step loop and the
 # valve node's edges in real time
 RT_PRIORITY = 50
@@ -123,14 +126,17 @@ class _Background:
     """``fn(*args)`` in a daemon thread; :meth:`result` waits and returns (or raises) it."""
 
     def __init__(self, fn, *args):
-        import threading
-
         self._result = self._error = None
         self._thread = threading.Thread(target=self._run, args=(fn, args), daemon=True,
                                         name='prepare')
         self._thread.start()
 
     def _run(self, fn, args):
+        try:
+            # after the nodes' start-up, which is what the run waits for (Linux: per thread)
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), BACKGROUND_NICE)
+        except (OSError, AttributeError):
+            pass
         try:
             self._result = fn(*args)
         except BaseException as exc:  # noqa: B902 - re-raised in the caller's thread
@@ -148,7 +154,6 @@ def _prepare_comparison(params_file, measurement):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot  # noqa: F401 - imported here to be ready for the report
-    import scipy.signal  # noqa: F401 - the transducer filter of the comparison
 
     from hydraulic_axis.compare import offline_columns
     return offline_columns(params_file, measurement)
@@ -303,7 +308,7 @@ def _follow_program(observer, executor, processes):
     try:
         while valve.alive():
             _check_alive(processes, expected_exit={'valve_command'})
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.02)  # the valve node exits: stop at once
             with sub.handle:
                 taken = sub.handle.take_message(JointState, False)
             if taken is None or (not tty and time.monotonic() < next_line):

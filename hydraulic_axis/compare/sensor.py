@@ -276,17 +276,43 @@ def _augmented(a, b, h):
 
 
 def _filter_uniform(a, b, c, h, u):
-    from scipy.signal import lfilter, lfilter_zi, ss2tf
-
+    """The exact discretisation over one step h, applied by a compiled loop over the samples."""
     phi, g0, g1 = _augmented(a, b, h)
-    n = a.shape[0]
-    num0, den = ss2tf(phi, g0.reshape(n, 1), c.reshape(1, n), np.zeros((1, 1)))
-    num1, _ = ss2tf(phi, g1.reshape(n, 1), c.reshape(1, n), np.zeros((1, 1)))
-    num = num0[0] + np.append(num1[0][1:], 0.0)
-    num = num / np.sum(num) * np.sum(den)    # exact unit DC gain (rounding of ss2tf)
-    zi = lfilter_zi(num, den) * u[0]
-    y, _ = lfilter(num, den, u, zi=zi)
-    return y
+    x0 = -np.linalg.solve(a, b) * u[0]
+    return _recursion()(phi, g0, g1, np.ascontiguousarray(c, dtype=float), x0,
+                        np.ascontiguousarray(u, dtype=float))
+
+
+_RECURSION = []
+
+
+def _recursion():
+    """``y = recur(phi, g0, g1, c, x0, u)``: x[k+1] = phi x[k] + g0 u[k] + g1 u[k+1], y = c x.
+
+    Compiled with numba on first use (cached on disk, like the model's kernel).
+    """
+    if not _RECURSION:
+        from numba import njit
+
+        @njit(cache=True)
+        def recur(phi, g0, g1, c, x0, u):
+            n = x0.size
+            x = x0.copy()
+            nxt = np.empty(n)
+            y = np.empty(u.size)
+            y[0] = np.dot(c, x)
+            for k in range(u.size - 1):
+                for i in range(n):
+                    acc = g0[i] * u[k] + g1[i] * u[k + 1]
+                    for j in range(n):
+                        acc += phi[i, j] * x[j]
+                    nxt[i] = acc
+                x[:] = nxt
+                y[k + 1] = np.dot(c, x)
+            return y
+
+        _RECURSION.append(recur)
+    return _RECURSION[0]
 
 
 def _filter_general(a, b, c, steps, u):
