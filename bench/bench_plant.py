@@ -21,6 +21,13 @@ output, real-time factor, CPU and the flow control's waits for acknowledgements:
 * ``observer``: a Python subscriber in this process (hydraulic_axis.testing.Observer);
 * ``none``: no consumer, the plant's own ceiling.
 
+The floor of this machine (``floor``, no ROS at all, in this process): a thread that wakes at
+1 kHz absolute deadlines exactly as the step loop does (timer slack 1 ns, sleep to
+``spin_margin`` before the deadline, busy-wait the rest) and does nothing, or only
+``Plant.step`` of the paper_simulation preset moving; its CPU (% of a core, thread CPU time)
+and its wake-up lateness. On a VM every wake-up from an idle vCPU costs CPU in the guest
+kernel and leaves the caches cold, so these are what any 1 kHz loop pays before it publishes.
+
 Load averages are recorded before and after every case: figures from a loaded machine (other
 test runs on the 2 cores) are not comparable; rerun when ``uptime`` is quiet.
 
@@ -101,6 +108,60 @@ def realtime(duration, priority, spin_margin=None):
     stats['spin_margin_s'] = spin_margin
     stats['load_average_before'], stats['load_average_after'] = load_before, load()
     return stats
+
+
+FLOOR_CASES = ('sleep only', 'sleep + Plant.step')
+
+
+def floor(duration, spin_margin_s, work):
+    """CPU [% of a core] and lateness [us] of a bare 1 kHz loop (see the module docstring)."""
+    import ctypes
+    import threading
+
+    import numpy as np
+
+    from hydraulic_axis.model import load_preset, Plant
+
+    plant = Plant(load_preset('paper_simulation')) if work else None
+    if plant is not None:
+        plant.step(0.0)
+    result = {}
+
+    def loop():
+        try:
+            ctypes.CDLL(None).prctl(29, ctypes.c_ulong(1), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+        clock, sleep = time.monotonic_ns, time.sleep
+        margin = int(spin_margin_s * 1e9)
+        steps = int(duration * 1000)
+        late = np.empty(steps, dtype=np.int64)
+        cpu0 = time.thread_time()
+        deadline = clock() + 1_000_000
+        for k in range(steps):
+            now = clock()
+            if now < deadline - margin:
+                sleep((deadline - margin - now) * 1e-9)
+            now = clock()
+            while now < deadline:
+                now = clock()
+            late[k] = now - deadline
+            if plant is not None:
+                plant.step(1.0 if (k // 500) % 2 else -1.0)
+            deadline += 1_000_000
+        cpu = time.thread_time() - cpu0
+        result.update(cpu_percent=100.0 * cpu / (steps * 1e-3),
+                      lateness_p50_us=float(np.percentile(late, 50)) * 1e-3,
+                      lateness_p99_us=float(np.percentile(late, 99)) * 1e-3,
+                      lateness_max_us=float(late.max()) * 1e-3)
+
+    load_before = load()
+    thread = threading.Thread(target=loop)
+    thread.start()
+    thread.join()
+    result['spin_margin_s'] = spin_margin_s
+    result['load_average_before'], result['load_average_after'] = load_before, load()
+    return result
 
 
 def _recorder_subscribed(obs, topics):
@@ -248,7 +309,7 @@ def main(argv=None):
                         help='real-time run length [s] (default 60)')
     parser.add_argument('--sim-duration', type=float, default=40.0,
                         help='simulated run length [s] (default 40)')
-    parser.add_argument('--only', choices=('realtime', 'simulated'), default=None)
+    parser.add_argument('--only', choices=('realtime', 'simulated', 'floor'), default=None)
     parser.add_argument('--spin-margin', type=float, default=None,
                         help="plant spin_margin [s] (default: the node's)")
     parser.add_argument('--sync-periods', type=float, nargs='+', default=[0.02],
@@ -273,8 +334,24 @@ def main(argv=None):
         'targets': TARGETS,
         'realtime': {},
         'simulated': {},
+        'floor': {},
     }
-    for priority in (0, 50) if args.only != 'simulated' else ():
+    margins = sorted({0.0, 1e-4 if args.spin_margin is None else args.spin_margin})
+    for case in FLOOR_CASES if args.only in (None, 'floor') else ():
+        for margin in margins:
+            runs = [floor(min(args.duration, 10.0), margin, case != 'sleep only')
+                    for _ in range(args.runs)]
+            key = f'{case}, spin margin {margin * 1e6:g} us'
+            result['floor'][key] = {'runs': runs, 'range': {
+                name: [min(r[name] for r in runs), max(r[name] for r in runs)]
+                for name in ('cpu_percent', 'lateness_p50_us', 'lateness_p99_us')}}
+            rng = result['floor'][key]['range']
+            print(f'floor ({key}, {args.runs} runs): CPU {rng["cpu_percent"][0]:.1f}-'
+                  f'{rng["cpu_percent"][1]:.1f} % of a core, lateness p50 '
+                  f'{rng["lateness_p50_us"][0]:.0f}-{rng["lateness_p50_us"][1]:.0f} us, p99 '
+                  f'{rng["lateness_p99_us"][0]:.0f}-{rng["lateness_p99_us"][1]:.0f} us; load '
+                  f'{runs[0]["load_average_before"]}', flush=True)
+    for priority in (0, 50) if args.only in (None, 'realtime') else ():
         key = 'normal' if priority == 0 else 'sched_fifo_50'
         runs = []
         for index in range(args.runs):
@@ -298,7 +375,7 @@ def main(argv=None):
               f'{rng["lateness_p99_us"][0]:.0f}-{rng["lateness_p99_us"][1]:.0f} us (target <= '
               f'{TARGETS["lateness_p99_us"]:g}), plant CPU {rng["cpu_percent"][0]:.1f}-'
               f'{rng["cpu_percent"][1]:.1f} % (target <= {TARGETS["cpu_percent"]:g})', flush=True)
-    for sync_period in args.sync_periods if args.only != 'realtime' else ():
+    for sync_period in args.sync_periods if args.only in (None, 'simulated') else ():
         for consumer in args.consumers:
             r = simulated(args.sim_duration, sync_period, consumer)
             key = f'sync_{sync_period * 1e3:g}ms_{consumer}'
@@ -324,9 +401,11 @@ def main(argv=None):
     result['load_average_at_end'] = load()
     out = args.output
     out.parent.mkdir(parents=True, exist_ok=True)
-    if args.only and out.is_file():  # keep the other part's figures from an earlier run
-        other = 'simulated' if args.only == 'realtime' else 'realtime'
-        result[other] = json.loads(out.read_text()).get(other, {})
+    if args.only and out.is_file():  # keep the other parts' figures from an earlier run
+        earlier = json.loads(out.read_text())
+        for other in ('realtime', 'simulated', 'floor'):
+            if other != args.only:
+                result[other] = earlier.get(other, {})
     out.write_text(json.dumps(result, indent=2) + '\n')
     print(table(result))
     print(f'wrote {out}')
