@@ -7,7 +7,17 @@ transmission lines; the spool from ``valve``) or ``simulate`` (compiled offline 
 
 from hydraulic_axis.model.params import (DEFAULT_PRESET, list_presets, load_params, load_preset,
                                          PARAM_SPECS, ParamError, Params, ParamSpec)
-from hydraulic_axis.model.plant import Plant, Sample, simulate, Trace
+
+#: imported on first use: loading parameters needs no compiled kernel (numba: ~0.3 s import)
+_PLANT_NAMES = ('Plant', 'Sample', 'simulate', 'Trace')
+
+
+def __getattr__(name):
+    if name in _PLANT_NAMES:
+        from hydraulic_axis.model import plant
+        return getattr(plant, name)
+    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+
 
 __all__ = ['ParamSpec', 'PARAM_SPECS', 'Params', 'ParamError', 'load_params', 'load_preset',
            'list_presets', 'DEFAULT_PRESET', 'Plant', 'Sample', 'simulate', 'Trace']
