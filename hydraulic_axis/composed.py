@@ -61,10 +61,12 @@ def main(args=None):
         status = EXIT_FAILURE
     finally:
         if plant is not None:
+            started = plant._thread.ident is not None
             plant.stop()
             if plant.failed:
                 status = status or EXIT_FAILURE
-            plant.log_statistics()
+            if started:
+                plant.log_statistics()
         if recorder is not None:
             try:
                 recorder.close()   # takes what the plant left in the tap
