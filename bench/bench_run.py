@@ -4,10 +4,12 @@ Targets (issue 10): the paper's 3 s experiment with ``--clock simulated`` in <= 
 plant ready to step <= 1 s after its process starts (warm numba cache).
 
 Each repetition of ``run`` is the whole command as a user types it, in a subprocess: domain
-reservation, three node processes (numba cache warm after the first), discovery, the program,
-clean shutdown, the comparison with report and figure. The plant start-up is timed from the
-process start to its ``plant ready`` log line (parameters declared, model loaded, publishers
-created), alone in an isolated domain.
+reservation, the two node processes (``plant_with_recorder`` and ``valve_command_node``; numba
+cache warm after the first), discovery, the program, clean shutdown, the comparison with report
+and figure. The plant start-up is timed from the process start to its ``plant ready`` log line
+(parameters declared, model loaded, publishers created), alone in an isolated domain, for
+``plant_node`` and for ``plant_with_recorder`` (what ``run`` starts; its recorder is created
+after that line).
 
 Quick mode (``--quick`` or ``BENCH_QUICK=1``): one run of each kind, simulated clock only.
 Writes bench/results/run.json.
@@ -43,13 +45,15 @@ def one_run(clock, out):
     return wall, float(nodes.split()[3]) if nodes else float('nan')
 
 
-def plant_ready():
+def plant_ready(executable='plant_node'):
     """Wall time [s] from the plant process's start to its 'plant ready' line."""
     from hydraulic_axis.testing import isolated_domain, NodeProcess
 
-    with isolated_domain() as env:
+    with isolated_domain() as env, tempfile.TemporaryDirectory(prefix='bench_ready_') as tmp:
         start = time.monotonic()
-        plant = NodeProcess('plant_node', env=env, ros_args=['-p', 'clock_mode:=simulated'])
+        extra = ['-p', f'output:={Path(tmp) / "bag"}'] if executable != 'plant_node' else []
+        plant = NodeProcess(executable, env=env,
+                            ros_args=['-p', 'clock_mode:=simulated'] + extra)
         try:
             while 'plant ready' not in plant.output():
                 if not plant.alive():
@@ -69,10 +73,12 @@ def main(argv=None):
     repeats = 1 if args.quick else REPEATS
     figures = {}
     plant_ready()  # warm the numba cache
-    ready = [plant_ready() for _ in range(repeats)]
-    figures['plant_ready_s'] = ready
-    print(f'plant ready after {", ".join(f"{r:.2f}" for r in ready)} s '
-          f'(target <= {TARGET_READY_S:g} s); load {os.getloadavg()[0]:.1f}', flush=True)
+    for executable, key in (('plant_node', 'plant_ready_s'),
+                            ('plant_with_recorder', 'plant_with_recorder_ready_s')):
+        ready = [plant_ready(executable) for _ in range(repeats)]
+        figures[key] = ready
+        print(f'{executable} ready after {", ".join(f"{r:.2f}" for r in ready)} s '
+              f'(target <= {TARGET_READY_S:g} s); load {os.getloadavg()[0]:.1f}', flush=True)
     with tempfile.TemporaryDirectory(prefix='bench_run_') as tmp:
         for clock in ('simulated',) if args.quick else ('simulated', 'realtime'):
             runs = [one_run(clock, Path(tmp) / f'{clock}_{i}') for i in range(repeats)]

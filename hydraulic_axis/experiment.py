@@ -226,31 +226,19 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
     common = ['-r', f'__ns:={NAMESPACE}']
     processes = {}
     with isolated_domain() as env:
-        context = rclpy.Context()
-        rclpy_init(context=context)
-        observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(observer)
+        context = observer = executor = None
         try:
             def start(name, executable, ros_args):
                 processes[name] = NodeProcess(executable, ros_args=common + ros_args, env=env,
                                               log_dir=log_dir)
 
-            def wait(what, predicate, timeout=START_TIMEOUT):
-                deadline = time.monotonic() + timeout
-                while not predicate():
-                    _check_alive(processes)
-                    if time.monotonic() > deadline:
-                        raise NodeFailure(f'timed out after {timeout:g} s waiting for {what}'
-                                          + _tails(processes))
-                    executor.spin_once(timeout_sec=0.05)
-
-            # The processes start together (their imports overlap). Nothing can be missed: the
-            # recorder takes the plant's outputs in memory from its first step on; under the
-            # simulated clock the plant holds time at 0 until the valve node answers /clock,
-            # which it does once the plant and the recorder subscribe to valve_command (in real
-            # time the valve node waits for the same two subscribers before its program starts).
-            # The run's parameters come first, so that a parameter file of the user's wins.
+            # The processes start first and together (their imports overlap). Nothing can be
+            # missed: the recorder takes the plant's outputs in memory from its first step on;
+            # under the simulated clock the plant holds time at 0 until the valve node answers
+            # /clock, which it does once the plant and the recorder subscribe to valve_command
+            # (in real time the valve node waits for the same two subscribers before its program
+            # starts). The run's parameters come first, so that a parameter file of the user's
+            # wins.
             defaults = log_dir / 'run_parameters.yaml'
             defaults.write_text(
                 '/**/plant:\n  ros__parameters:\n'
@@ -264,11 +252,15 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
                 '-p', f'real_time_factor:={SIMULATED_SPEED}',
                 '-p', f'sync_min_subscribers:={1 if simulated else 0}',
                 '-p', f'thread_priority:={RT_PRIORITY}', *plant_args])
-            valve_args = sim_time + [
+            start('valve_command', 'valve_command_node', sim_time + [
                 '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',
                 '-p', f'thread_priority:={RT_PRIORITY}',
-                '-p', 'wait_for_subscribers:=2']  # the plant and the recorder
-            start('valve_command', 'valve_command_node', valve_args)
+                '-p', 'wait_for_subscribers:=2'])  # the plant and the recorder
+            context = rclpy.Context()
+            rclpy_init(context=context)
+            observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(observer)
             _follow_program(observer, executor, processes)
             codes = {'valve_command': processes['valve_command'].returncode,
                      'plant_with_recorder': processes['plant_with_recorder'].stop()}
@@ -276,9 +268,12 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
             for process in processes.values():
                 if process.returncode is None:
                     process.stop()
-            executor.shutdown()
-            observer.destroy_node()
-            rclpy.try_shutdown(context=context)
+            if executor is not None:
+                executor.shutdown()
+            if observer is not None:
+                observer.destroy_node()
+            if context is not None:
+                rclpy.try_shutdown(context=context)
     bad = {name: code for name, code in codes.items() if code != 0}
     if bad:
         raise NodeFailure('; '.join(f'{name} exited with status {code}'
@@ -305,12 +300,16 @@ def _follow_program(observer, executor, processes):
     tty = sys.stdout.isatty()
     t0 = None
     next_line = 0.0
+    deadline = time.monotonic() + START_TIMEOUT
     try:
         while valve.alive():
             _check_alive(processes, expected_exit={'valve_command'})
             executor.spin_once(timeout_sec=0.02)  # the valve node exits: stop at once
             with sub.handle:
                 taken = sub.handle.take_message(JointState, False)
+            if t0 is None and taken is None and time.monotonic() > deadline:
+                raise NodeFailure(f'timed out after {START_TIMEOUT:g} s waiting for the '
+                                  "plant's first joint_states" + _tails(processes))
             if taken is None or (not tty and time.monotonic() < next_line):
                 continue
             next_line = time.monotonic() + 1.0  # a line a second into a log file
