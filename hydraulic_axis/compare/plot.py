@@ -23,7 +23,8 @@ def plot_report(report, path, dpi=110):
 
     sim_ev = report.sim_features.events
     duration = float(report.conditions.get('duration_s', 3.0))
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.065, top=0.92, wspace=0.16, hspace=0.3)
     for col, (name, label) in enumerate((('p_a', 'p_A'), ('p_b', 'p_B'))):
         for row, (xlim, title) in enumerate((((0.0, duration), f'{label}, whole experiment'),
                                              ((0.9, 1.2), f'{label}, valve opening detail '
