@@ -28,7 +28,7 @@ setup(
             'plant_node = hydraulic_axis.plant_node:main',
             'valve_command_node = hydraulic_axis.valve_command_node:main',
             'recorder_node = hydraulic_axis.recorder_node:main',
-            'plant_with_recorder = hydraulic_axis.composed:main',
+            'plant_with_recorder = hydraulic_axis.composed:console',
             'position_controller_node = hydraulic_axis.position_controller_node:main',
             'hydraulic-axis = hydraulic_axis.cli:console',
         ],

@@ -22,6 +22,7 @@ detaches it from the plant, which keeps running. Exit status 0, 2 for bad parame
 existing bag, 1 when the step loop failed or the bag could not be written.
 """
 
+import os
 import sys
 import time
 
@@ -107,5 +108,18 @@ def _loop(plant, recorder, executor, stop):
     return EXIT_FAILURE if plant.failed else 0
 
 
+def console():
+    """The ``plant_with_recorder`` executable: :func:`main`, then exit without module teardown.
+
+    Once main returns, the bag is closed, both nodes are destroyed and rclpy is shut down; what
+    is left is the interpreter's teardown of numba, numpy and rclpy (about 0.2 s), which every
+    ``hydraulic-axis run`` would wait for.
+    """
+    status = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
 if __name__ == '__main__':
-    raise SystemExit(main())
+    console()
