@@ -18,6 +18,8 @@ import datetime
 import json
 import os
 from pathlib import Path
+import signal
+import subprocess
 import sys
 import threading
 import time
@@ -29,6 +31,7 @@ NAMESPACE = '/hydraulic_axis'
 NODES = ('plant_with_recorder', 'valve_command')
 START_TIMEOUT = 60.0  # [s] wall time for a node to come up (includes the model's JIT compile)
 LOG_TAIL = 15  # lines of a failed node's log shown to the user
+VALVE_EXIT_TIMEOUT = 10.0  # [s] for the valve node to exit once its program has ended
 # Simulated clock: as fast as possible; the plant's flow control waits for the recorder (in its
 # process) and for every reliable subscriber, so nothing can be lost (plant_node.lockstep).
 SIMULATED_SPEED = 0.0
@@ -100,7 +103,7 @@ def run(args) -> int:
     prepared = _Background(_prepare_comparison, params_file, args.measurement)
     try:
         codes = _run_nodes(args.clock, params_file, bag_dir, log_dir, duration - program.end_time,
-                           sensor_args)
+                           sensor_args, duration)
     except NodeFailure as exc:
         print(f'hydraulic-axis run: error: {exc}', file=sys.stderr)
         if bag_dir.exists():
@@ -214,7 +217,7 @@ def _prepare_out_dir(out):
     return out
 
 
-def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
+def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), end_s=None):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -261,9 +264,18 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
             observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(observer)
-            _follow_program(observer, executor, processes)
-            codes = {'valve_command': processes['valve_command'].returncode,
-                     'plant_with_recorder': processes['plant_with_recorder'].stop()}
+            _follow_program(observer, executor, processes,
+                            int(round(end_s * 1e9)) if simulated and end_s else None)
+            # the plant stops now; the valve node, whose program has ended, exits by itself
+            # meanwhile (a signal during its interpreter's teardown would kill it)
+            plant = processes['plant_with_recorder']
+            plant.process.send_signal(signal.SIGINT)
+            valve = processes['valve_command']
+            try:
+                valve.wait(timeout=VALVE_EXIT_TIMEOUT)
+            except subprocess.TimeoutExpired:
+                pass
+            codes = {'valve_command': valve.stop(), 'plant_with_recorder': plant.stop()}
         finally:
             for process in processes.values():
                 if process.returncode is None:
@@ -281,11 +293,14 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=()):
     return codes
 
 
-def _follow_program(observer, executor, processes):
+def _follow_program(observer, executor, processes, end_ns=None):
     """Wait until the valve node has ended its program; show a progress line meanwhile.
 
-    The progress subscription keeps only the newest joint state and is read by hand ten times a
-    second, so watching costs nothing at 1 kHz (no executor callback per message).
+    ``end_ns`` (simulated clock): the experiment's end on the plant's clock [ns]; the wait ends
+    as well once a joint state stamped there or later is seen (the valve node's program ends
+    there too, and the plant can be stopped while it exits). The progress subscription keeps
+    only the newest joint state and is read by hand every 20 ms, so watching costs nothing at
+    1 kHz (no executor callback per message).
     """
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -307,25 +322,27 @@ def _follow_program(observer, executor, processes):
             executor.spin_once(timeout_sec=0.02)  # the valve node exits: stop at once
             with sub.handle:
                 taken = sub.handle.take_message(JointState, False)
-            if t0 is None and taken is None and time.monotonic() > deadline:
-                raise NodeFailure(f'timed out after {START_TIMEOUT:g} s waiting for the '
-                                  "plant's first joint_states" + _tails(processes))
-            if taken is None or (not tty and time.monotonic() < next_line):
+            if taken is None:
+                if t0 is None and time.monotonic() > deadline:
+                    raise NodeFailure(f'timed out after {START_TIMEOUT:g} s waiting for the '
+                                      "plant's first joint_states" + _tails(processes))
+                continue
+            stamp = taken[0].header.stamp
+            stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+            t0 = stamp_ns if t0 is None else t0
+            if end_ns is not None and stamp_ns >= end_ns:
+                break
+            if not tty and time.monotonic() < next_line:
                 continue
             next_line = time.monotonic() + 1.0  # a line a second into a log file
-            msg = taken[0]
-            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            t0 = stamp if t0 is None else t0
-            line = (f'  plant time {stamp - t0:7.3f} s   x = {msg.position[0] * 1e3:6.1f} mm   '
-                    f'v = {msg.velocity[0]:+.3f} m/s')
+            line = (f'  plant time {(stamp_ns - t0) * 1e-9:7.3f} s   '
+                    f'x = {taken[0].position[0] * 1e3:6.1f} mm   '
+                    f'v = {taken[0].velocity[0]:+.3f} m/s')
             print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
     finally:
         observer.destroy_subscription(sub)
         if tty:
             print()
-    if valve.wait() != 0:
-        raise NodeFailure(f'valve_command exited with status {valve.returncode}'
-                          + _tails(processes, {'valve_command': valve.returncode}))
 
 
 def _check_alive(processes, expected_exit=()):
