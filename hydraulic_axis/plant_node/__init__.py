@@ -83,7 +83,9 @@ Modules
 ``frames`` (pre-serialized CDR outputs, QoS, the raw publish path), ``commands`` (valve
 command input and watchdog), ``realtime`` (the real-time loop), ``lockstep`` (the
 simulated-clock loop and its sync), ``stats`` (:class:`StepStats`), ``health``
-(``/diagnostics``, status ``plant: step loop``, once a second), ``constants``.
+(``/diagnostics``, status ``plant: step loop``, once a second), ``tap`` (in-memory readers of
+the outputs, for the recorder composed into the plant's process: ``plant_with_recorder``,
+:mod:`hydraulic_axis.composed`), ``constants``.
 """
 
 from hydraulic_axis.plant_node.constants import (CLOCK_MODES, HIST_NS, HIST_US, STEP, STEP_NS,
