@@ -129,27 +129,35 @@ class _Background:
     """``fn(*args)`` in a daemon thread; :meth:`result` waits and returns (or raises) it."""
 
     def __init__(self, fn, *args):
-        self._result = self._error = None
+        self._result = self._error = self._tid = None
         self._thread = threading.Thread(target=self._run, args=(fn, args), daemon=True,
                                         name='prepare')
         self._thread.start()
 
     def _run(self, fn, args):
-        try:
-            # after the nodes' start-up, which is what the run waits for (Linux: per thread)
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), BACKGROUND_NICE)
-        except (OSError, AttributeError):
-            pass
+        self._tid = threading.get_native_id()
+        _set_nice(self._tid, BACKGROUND_NICE)  # after the nodes' start-up, which the run waits for
         try:
             self._result = fn(*args)
         except BaseException as exc:  # noqa: B902 - re-raised in the caller's thread
             self._error = exc
 
     def result(self):
+        if self._thread.is_alive() and self._tid is not None:
+            _set_nice(self._tid, 0)  # now the run waits for it (permitted as root or with
+            #                          CAP_SYS_NICE; otherwise it finishes at its nice value)
         self._thread.join()
         if self._error is not None:
             raise self._error
         return self._result
+
+
+def _set_nice(tid, value):
+    """Nice value of one thread (Linux; ignored where not permitted or not supported)."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, tid, value)
+    except (OSError, AttributeError):
+        pass
 
 
 def _prepare_comparison(params_file, measurement):

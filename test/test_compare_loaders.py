@@ -242,6 +242,25 @@ def test_cdr_fast_path_matches_rclpy():
         decode_field(datas[:3], 'sensor_msgs/msg/JointState', 'effort[0]', '/js')
 
 
+def test_cdr_fast_path_with_empty_sequences():
+    """valve_state's layout (two joints, positions only): empty sequences have no padding."""
+    datas, expect = [], []
+    for i in range(200):
+        m = JointState(name=['valve_command', 'valve_spool'],
+                       position=[float(i % 3) - 1.0, i * 0.004 - 0.4])
+        m.header.stamp.sec, m.header.stamp.nanosec = i // 1000, (i % 1000) * 1_000_000
+        m.header.frame_id = 'port_a' if i % 2 else 'base'
+        if i % 4 == 0:
+            m.effort = [1.5, -2.5]   # a second layout in the same batch
+        datas.append(serialize_message(m))
+        expect.append(m.position[1])
+    stamps, values, fast = decode_field(datas, 'sensor_msgs/msg/JointState',
+                                        'position[valve_spool]')
+    np.testing.assert_array_equal(values, expect)
+    np.testing.assert_array_equal(stamps, np.arange(200) * 1_000_000)
+    assert fast == 200
+
+
 # ---- the features file ----
 
 def test_shipped_measurement_file_is_complete():

@@ -66,7 +66,8 @@ class _Walker:
 
     def f64_sequence(self):
         n = self.u32()
-        self.align(8)
+        if n:   # CDR aligns the elements, so an empty sequence has no padding
+            self.align(8)
         start = self.pos
         self.pos += 8 * n
         if self.pos > len(self.data):
