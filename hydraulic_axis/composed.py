@@ -47,6 +47,7 @@ def main(args=None):
         tap = plant.attach_tap()
         recorder = RecorderNode(drain_timer=False, taps=tap.by_full_name())
         tap.keep(recorder.tapped_topics)
+        tap.set_limit(recorder.queue_depth)
         executor = SingleThreadedExecutor()
         executor.add_node(plant)
         executor.add_node(recorder)

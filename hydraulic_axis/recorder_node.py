@@ -263,7 +263,8 @@ class RecorderNode(Node):
         self._explicit = [self.resolve_topic_name(t) for t in explicit if t]
         self._taps = {t: tap for t, tap in (taps or {}).items() if self._wanted(t)}
         self._dropped_taps = set()
-        self._depth = p['queue_depth']
+        self._tap_dropped = {}
+        self._depth = self.queue_depth = p['queue_depth']
         self._paused = p['start_paused']
         self._grid_topics = {self.resolve_topic_name(t) for t in p['grid_topics'] if t}
         self._grid_period = int(round(p['grid_period'] * 1e9))
@@ -611,6 +612,12 @@ class RecorderNode(Node):
             self._register(topic, infos)
             if topic not in self._registered:
                 return
+        account = self.losses.topics[topic]
+        dropped = tap.dropped - self._tap_dropped.get(topic, 0)
+        if dropped:   # the in-memory queue was full (queue_depth): lost like a full reader queue
+            self._tap_dropped[topic] = tap.dropped
+            account.middleware_lost += dropped
+            self._report_losses(topic)
         datas, logs, pubs = tap.take()
         if not datas or self._paused:
             return
@@ -619,7 +626,6 @@ class RecorderNode(Node):
         except (BagError, OSError) as exc:
             self._fail(exc)
         self.counts[topic] += len(datas)
-        account = self.losses.topics[topic]
         account.received += len(datas)
         if account.grid:
             before = account.lost

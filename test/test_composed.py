@@ -11,7 +11,7 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.bag import Bag
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
-                                    stamp_ns)
+                                    stamp_ns, wait_for)
 
 START = 60.0  # [s] a cold start compiles the model kernel
 NS = '/hydraulic_axis'
@@ -133,3 +133,63 @@ def test_an_existing_bag_is_refused_with_status_2(tmp_path):
     assert 'output' in output and 'Traceback' not in output
     assert (tmp_path / 'bag' / 'metadata.yaml').read_text() == \
         'rosbag2_bagfile_information: {}\n'
+
+
+def test_a_full_tap_drops_and_the_recorder_counts_it(tmp_path):
+    """Real time: a tap holds at most its limit; the drops reach the bag's loss account."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile
+    from rclpy.serialization import serialize_message
+
+    from hydraulic_axis.plant_node.tap import OutputTap, tapped
+    from hydraulic_axis.recorder_node import RecorderNode
+
+    bag = tmp_path / 'bag'
+    with isolated_domain():
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        try:
+            host = rclpy.create_node('plant', namespace=NS, context=ctx)
+            pub = host.create_publisher(JointState, 'joint_states', QoSProfile(depth=10))
+            tap = OutputTap({'joint_states': (f'{NS}/joint_states',
+                                              'sensor_msgs/msg/JointState')}, max_backlog=100)
+            rec = RecorderNode(context=ctx, namespace=NS, drain_timer=False,
+                               taps=tap.by_full_name(), parameter_overrides=[
+                                   Parameter('output', value=str(bag)),
+                                   Parameter('topics', value=['joint_states'])])
+            tap.set_limit(10)           # raised to two flow-control windows: 200 messages
+            assert tap.topics['joint_states'].limit == 200
+            now = [0, 0]
+            publish = tapped(pub.handle.publish_raw, tap.topics['joint_states'], now)
+            executor = SingleThreadedExecutor(context=ctx)
+            executor.add_node(rec)
+            executor.add_node(host)
+            wait_for(lambda: executor.spin_once(timeout_sec=0.05) or rec.discover()
+                     or f'{NS}/joint_states' in rec._writer.topics, 20, what='the topic')
+            with pub.handle:
+                for i in range(250):       # the recorder does not drain meanwhile
+                    now[0] = now[1] = i * 1_000_000
+                    msg = JointState(name=['piston'], position=[i * 1e-6])
+                    msg.header.stamp.nanosec = i * 1_000_000
+                    publish(bytearray(serialize_message(msg)))
+            assert tap.topics['joint_states'].dropped == 50
+            rec.drain()
+            with pub.handle:
+                for i in range(250, 300):
+                    now[0] = now[1] = i * 1_000_000
+                    msg = JointState(name=['piston'], position=[i * 1e-6])
+                    msg.header.stamp.nanosec = i * 1_000_000
+                    publish(bytearray(serialize_message(msg)))
+            rec.close()
+            executor.shutdown()
+            rec.destroy_node()
+            host.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=ctx)
+    read = Bag(bag)
+    joints = read.read_topic(f'{NS}/joint_states')
+    assert len(joints.data) == 250           # 0..199 and 250..299
+    account = read.losses().topics[f'{NS}/joint_states']
+    assert account.lost == 50, account

@@ -10,10 +10,12 @@ that topic; a recorder in the same process (``plant_with_recorder``,
 :mod:`hydraulic_axis.composed`) takes them from there instead of subscribing. Everything else
 (other publishers, other readers) still goes through the middleware.
 
-Nothing can be lost on this path: the plant's flow control (simulated clock) waits at every
+Nothing is lost on this path under the simulated clock: the plant's flow control waits at every
 acknowledgement point until the recorder has taken all but ``max_backlog`` steps, as it waits
-for the acknowledgements of its DDS readers; in real time the backlog is what the recorder has
-not yet drained (milliseconds).
+for the acknowledgements of its DDS readers. In real time the backlog is what the recorder has
+not drained yet (milliseconds); a tap holds at most ``limit`` messages (the recorder's
+``queue_depth``, like a subscription's queue), and what does not fit is counted in ``dropped``
+and reported by the recorder as lost.
 """
 
 import threading
@@ -31,15 +33,17 @@ class TopicTap:
     """
 
     __slots__ = ('topic', 'type_name', 'datas', 'log_times', 'publish_times', 'taken',
-                 '_event')
+                 'limit', 'dropped', '_event')
 
-    def __init__(self, topic, type_name, event=None):
+    def __init__(self, topic, type_name, event=None, limit=1 << 62):
         self.topic = topic
         self.type_name = type_name
         self.datas = []
         self.log_times = []
         self.publish_times = []
         self.taken = 0
+        self.limit = limit      # messages held at most; more are dropped and counted
+        self.dropped = 0
         self._event = event   # set after every take (OutputTap.wait_taken waits for it)
 
     def take(self):
@@ -76,6 +80,15 @@ class OutputTap:
                        for name, (full, type_name) in topics.items()}
         self.max_backlog = int(max_backlog)
 
+    def set_limit(self, limit):
+        """Hold at most ``limit`` untaken messages per topic (call before the loop starts).
+
+        Never less than two flow-control windows: the simulated clock lets the backlog reach
+        ``max_backlog`` plus one window of steps, and must never drop.
+        """
+        for tap in self.topics.values():
+            tap.limit = max(int(limit), 2 * self.max_backlog)
+
     def keep(self, full_names):
         """Tap only the topics in ``full_names`` (what the reader records); call before start."""
         self.topics = {name: tap for name, tap in self.topics.items() if tap.topic in full_names}
@@ -108,11 +121,15 @@ def tapped(raw_publish, tap, now):
     ``now`` is the step loop's [log time, publish time] of the step being published [ns].
     """
     datas, logs, pubs = tap.datas.append, tap.log_times.append, tap.publish_times.append
+    held, limit = tap.publish_times, tap.limit
 
     def publish(buf):
         raw_publish(buf)
-        datas(bytes(buf))
-        logs(now[0])
-        pubs(now[1])
+        if len(held) < limit:
+            datas(bytes(buf))
+            logs(now[0])
+            pubs(now[1])
+        else:
+            tap.dropped += 1
 
     return publish
