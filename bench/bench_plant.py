@@ -292,6 +292,12 @@ def table(result) -> str:
                      f'{_range(runs, "lateness_max_us")} | '
                      f'{_range(runs, "period_jitter_p99_us")} | {_range(runs, "overruns")} | '
                      f'{_range(runs, "cpu_percent", ".1f")} | – |')
+    for key, case in result.get('floor', {}).items():
+        runs = case['runs']
+        lines.append(f'| floor: {key} ({len(runs)} runs, no ROS) | – | '
+                     f'{_range(runs, "lateness_p50_us")} / {_range(runs, "lateness_p99_us")} / '
+                     f'{_range(runs, "lateness_max_us")} | – | – | '
+                     f'{_range(runs, "cpu_percent", ".1f")} | – |')
     for key, r in result['simulated'].items():
         got = r['received_by_consumer']
         lost = '' if got is None else \
