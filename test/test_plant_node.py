@@ -457,3 +457,43 @@ def test_pressures_are_absolute_pascals_at_their_sensor_frames(atmospheric):
             assert all(m.fluid_pressure == pytest.approx(gauge + atm, abs=1e-6) for m in msgs)
             assert all(gauge_pressure(m, atm) == pytest.approx(gauge, abs=1e-6) for m in msgs)
             assert min(m.fluid_pressure for m in msgs) > 0.0  # absolute: never below vacuum
+
+
+def test_outputs_without_subscribers_are_not_sent_and_a_late_subscriber_gets_every_step():
+    """Lazy publishing: the writer's sequence numbers stand still while nobody subscribes; a
+    subscriber that appears gets every step from its first message on."""
+    import rclpy
+    from rclpy.qos import QoSProfile
+
+    with isolated_domain() as env:
+        proc = plant(env)
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        try:
+            wait_for(lambda: 'plant ready' in proc.output(), START, what='the plant')
+            time.sleep(1.5)   # > 1000 steps published to nobody
+            node = rclpy.create_node('late', namespace=NS, context=ctx)
+            sub = node.create_subscription(JointState, 'joint_states', lambda msg: None,
+                                           QoSProfile(depth=5000), raw=True)
+            taken = []
+            deadline = time.monotonic() + START
+            while len(taken) < 300 and time.monotonic() < deadline:
+                with sub.handle:
+                    got = sub.handle.take_message(JointState, True)
+                if got is None:
+                    time.sleep(0.01)
+                    continue
+                taken.append(got)
+            node.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=ctx)
+            assert proc.stop() == 0, proc.output()
+    assert len(taken) == 300
+    from rclpy.serialization import deserialize_message
+    stamps = [stamp_ns(deserialize_message(data, JointState)) for data, _ in taken]
+    seqs = [info['publication_sequence_number'] for _, info in taken]
+    assert all(b - a == 1_000_000 for a, b in zip(stamps, stamps[1:]))
+    assert all(b - a == 1 for a, b in zip(seqs, seqs[1:]))
+    # more than 1000 steps ran before this subscriber appeared, but the writer had sent only
+    # the first step's messages (before its first look for subscribers)
+    assert seqs[0] < 50, seqs[0]

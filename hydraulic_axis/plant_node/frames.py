@@ -260,9 +260,13 @@ class OutputFrames:
         self.set_valve(0, 0, 0.0, 0.0)
 
 
+def _unsent(buf):
+    """The publish of an output without subscribers: nothing to hand to the middleware."""
+
+
 def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, counts,
                    pub_valve=None, valve_last=None, spool_jumps=False, pub_sensed=None,
-                   tap=None):
+                   tap=None, quiet=()):
     """``publish(sample, sec, nanosec) -> bool``: all outputs of one step, raw CDR.
 
     ``frames`` is the :class:`OutputFrames`, ``pub_*`` the output publishers (``pub_ps`` None
@@ -284,6 +288,8 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
 
     ``tap`` (:class:`hydraulic_axis.plant_node.tap.OutputTap`) receives every message after it
     was published, with the step's stamp as log time, for a recorder in the same process.
+    ``quiet``: output topics (relative names) without a subscriber, not handed to the
+    middleware (their tap still gets them).
     """
     f = frames
     joint, p_a, p_b, p_s, q_a, q_b = f.joint, f.p_a, f.p_b, f.p_s, f.q_a, f.q_b
@@ -308,13 +314,15 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     if pub_sensed is not None:
         pub_xa, pub_xb = pub_sensed[0].handle.publish_raw, pub_sensed[1].handle.publish_raw
     now = None
-    if tap is not None:
+    if tap is not None or quiet:
         now = [0, 0]
-        taps = tap.topics
+        taps = tap.topics if tap is not None else {}
         raw = {'joint_states': pub_joint, 'pressure_a': pub_pa, 'pressure_b': pub_pb,
                'supply_pressure': pub_ps, 'flow_a': pub_qa, 'flow_b': pub_qb,
                'valve_state': pub_valve, 'pressure_a_sensor': pub_xa,
                'pressure_b_sensor': pub_xb}
+        raw = {name: _unsent if fn is not None and name in quiet else fn
+               for name, fn in raw.items()}
         raw = {name: tapped(fn, taps[name], now) if fn is not None and name in taps else fn
                for name, fn in raw.items()}
         (pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, pub_valve, pub_xa,

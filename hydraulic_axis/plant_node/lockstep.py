@@ -27,7 +27,8 @@ import time
 
 from rclpy.duration import Duration
 
-from hydraulic_axis.plant_node.constants import HIST_NS, HIST_US, STEP_NS
+from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
+                                                 SUBSCRIBER_CHECK_STEPS)
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
 
@@ -149,6 +150,8 @@ class LockstepLoop:
                 u = command_now(t_ns)
                 if self._dirty:
                     self._between_steps()
+                    publish = self._publisher()
+                if steps % SUBSCRIBER_CHECK_STEPS == 1 and self._check_subscribers():
                     publish = self._publisher()
                 sample = step(u)
                 if sample.void_a or sample.void_b:

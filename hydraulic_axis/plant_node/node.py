@@ -114,6 +114,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self.pub_valve = self.create_publisher(JointState, 'valve_state', qos)
         self._valve_last = [None, 0, 0.0]
         self.tap = None   # OutputTap of an in-process recorder (attach_tap)
+        self._quiet = frozenset()   # outputs without subscribers (_check_subscribers)
         self.pub_sensed = None
         if params.sensor.model != 'none':
             self.pub_sensed = tuple(self.create_publisher(FluidPressure, name, qos)
@@ -183,7 +184,22 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         return step_publisher(self.frames, self.pub_joint, self.pub_pa, self.pub_pb, self.pub_ps,
                               self.pub_qa, self.pub_qb, self.counts, self.pub_valve,
                               self._valve_last, _spool_jumps(self.plant.params),
-                              self.pub_sensed, self.tap)
+                              self.pub_sensed, self.tap, self._quiet)
+
+    def _check_subscribers(self):
+        """Update the outputs without a subscriber (``_quiet``); True when the set changed.
+
+        Called by the step loops every :data:`SUBSCRIBER_CHECK_STEPS` steps: an output nobody
+        subscribes to is not handed to the middleware (the lazy publishing of ROS drivers), so
+        a subscriber that appears gets its first message at most that many steps after it
+        matched, as if discovery had taken that much longer.
+        """
+        quiet = frozenset(pub.topic_name.rsplit('/', 1)[-1] for pub in self._acked_publishers
+                          if pub.get_subscription_count() == 0)
+        if quiet == self._quiet:
+            return False
+        self._quiet = quiet
+        return True
 
     def attach_tap(self):
         """Create and return the :class:`~hydraulic_axis.plant_node.tap.OutputTap` of every

@@ -11,7 +11,8 @@ import time
 
 from std_msgs.msg import Float64
 
-from hydraulic_axis.plant_node.constants import HIST_NS, HIST_US, STEP_NS
+from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
+                                                 SUBSCRIBER_CHECK_STEPS)
 from hydraulic_axis.plant_node.frames import command_value
 from hydraulic_axis.plant_node.health import CAVITATING
 
@@ -77,6 +78,8 @@ class RealtimeLoop:
                 u = command_now(now)
                 if self._dirty:
                     self._between_steps()
+                    publish = self._publisher()
+                if steps % SUBSCRIBER_CHECK_STEPS == 1 and self._check_subscribers():
                     publish = self._publisher()
                 sample = step(u)
                 if sample.void_a or sample.void_b:
