@@ -23,7 +23,9 @@ The outputs are published as CDR bytes built once (:class:`OutputFrames`) with o
 and the values overwritten in place, through the publishers' raw handles (held for the whole
 loop); the loops keep their state and statistics in local variables, take commands raw, and
 allocate no container objects, and the garbage collector's view of everything allocated before
-the loop is frozen (``gc.freeze``), so no collection stalls a step.
+the loop is frozen (``gc.freeze``), so no collection stalls a step. Every
+``SUBSCRIBER_CHECK_STEPS`` (100) steps the loop looks which outputs have no subscriber and stops
+handing those to the middleware (lazy publishing) until one appears.
 
 Real-time mode (``clock_mode: realtime``, default)
 --------------------------------------------------
