@@ -6,7 +6,9 @@ over the runs): steps/s, lateness of the step starts against their absolute dead
 period jitter (p50/p99/max, from the step loop's own histograms written at shutdown), overruns
 (steps started more than one period late), CPU of the plant process (% of one core,
 /proc/<pid>/stat). Run with normal scheduling and with ``thread_priority:=50`` (SCHED_FIFO,
-what ``hydraulic-axis run`` uses; refused without CAP_SYS_NICE, which the result records).
+what ``hydraulic-axis run`` uses; refused without CAP_SYS_NICE, which the result records), and
+``plant_with_recorder`` as ``hydraulic-axis run`` starts it (every output recorded in memory, no
+DDS subscriber, so lazy publishing hands nothing to the middleware), normal scheduling.
 
 Simulated-clock mode (``--sim-duration`` s of simulated time, sync period 20 ms,
 ``real_time_factor`` 0): plant + valve_command_node (use_sim_time) + a consumer of every
@@ -69,20 +71,32 @@ def load():
     return [round(x, 2) for x in os.getloadavg()]
 
 
-def realtime(duration, priority, spin_margin=None):
-    stats_file = Path(tempfile.mkdtemp(prefix='bench_plant_')) / 'stats.json'
+def realtime(duration, priority, spin_margin=None, composed=False):
+    """One real-time run: plant_node with a subscriber to every output, or (``composed``)
+    plant_with_recorder recording every output in memory with no DDS subscriber, as
+    ``hydraulic-axis run`` runs it."""
+    work = Path(tempfile.mkdtemp(prefix='bench_plant_'))
+    stats_file = work / 'stats.json'
     reps = max(1, int(duration // 2))
     load_before = load()
     with isolated_domain() as env, Observer(namespace=NS) as obs:
-        for topic, msg_type in plant_topics().items():
-            obs.subscribe(topic, msg_type, raw=True)
-        plant = NodeProcess('plant_node', env=env, ros_args=[
-            '-r', f'__ns:={NS}', '-p', f'stats_file:={stats_file}',
-            '-p', f'thread_priority:={priority}'] + (
-                [] if spin_margin is None else ['-p', f'spin_margin:={spin_margin}']))
+        if not composed:
+            for topic, msg_type in plant_topics().items():
+                obs.subscribe(topic, msg_type, raw=True)
+        ros_args = ['-r', f'__ns:={NS}', '-p', f'stats_file:={stats_file}',
+                    '-p', f'thread_priority:={priority}']
+        if spin_margin is not None:
+            ros_args += ['-p', f'spin_margin:={spin_margin}']
+        if composed:
+            ros_args += ['-p', f'output:={work / "bag"}']
+        plant = NodeProcess('plant_with_recorder' if composed else 'plant_node', env=env,
+                            ros_args=ros_args)
         valve = None
         try:
-            obs.wait_for_count('joint_states', 100, timeout=START)
+            if composed:
+                wait_for(lambda: 'recording /' in plant.output(), START, what='the recorder')
+            else:
+                obs.wait_for_count('joint_states', 100, timeout=START)
             valve = NodeProcess('valve_command_node', env=env, ros_args=[
                 '-r', f'__ns:={NS}', '-p', 'start_delay:=0.5', '-p', 'on_time:=1.0',
                 '-p', 'pause:=1.0', '-p', f'repetitions:={reps}', '-p', 'direction:=alternate'])
@@ -91,7 +105,7 @@ def realtime(duration, priority, spin_margin=None):
             cpu0, wall0 = cpu_seconds(plant.pid), time.monotonic()
             time.sleep(duration)
             cpu1, wall1 = cpu_seconds(plant.pid), time.monotonic()
-            received = {topic: obs.count(topic) for topic in plant_topics()}
+            received = None if composed else {topic: obs.count(topic) for topic in plant_topics()}
         finally:
             if valve is not None:
                 valve.stop()
@@ -100,6 +114,11 @@ def realtime(duration, priority, spin_margin=None):
     if status != 0:
         raise RuntimeError(f'plant exited with {status}:\n{log}')
     stats = json.loads(stats_file.read_text())
+    if composed:
+        from hydraulic_axis.bag import open_bag
+        bag = open_bag(work / 'bag')
+        received = {topic: len(bag.read_topic(f'{NS}/{topic}').data) for topic in plant_topics()}
+        stats['bag_losses'] = bag.losses().total
     stats['cpu_percent'] = 100.0 * (cpu1 - cpu0) / (wall1 - wall0)
     stats['measured_wall_s'] = wall1 - wall0
     stats['received_by_subscriber'] = received
@@ -285,8 +304,10 @@ def table(result) -> str:
              '| --- | --- | --- | --- | --- | --- | --- |']
     for key, case in result['realtime'].items():
         runs = case['runs']
-        name = 'real time, normal scheduling' if key == 'normal' else \
-            f'real time, SCHED_FIFO {runs[0]["thread_priority"]}'
+        name = {'normal': 'real time, normal scheduling',
+                'composed_normal': 'real time, plant_with_recorder (as `run`), normal '
+                                   'scheduling'}.get(
+            key, f'real time, SCHED_FIFO {runs[0]["thread_priority"]}')
         lines.append(f'| {name} ({len(runs)} runs) | {_range(runs, "steps_per_s", ".2f")} | '
                      f'{_range(runs, "lateness_p50_us")} / {_range(runs, "lateness_p99_us")} / '
                      f'{_range(runs, "lateness_max_us")} | '
@@ -357,11 +378,12 @@ def main(argv=None):
                   f'{rng["lateness_p50_us"][0]:.0f}-{rng["lateness_p50_us"][1]:.0f} us, p99 '
                   f'{rng["lateness_p99_us"][0]:.0f}-{rng["lateness_p99_us"][1]:.0f} us; load '
                   f'{runs[0]["load_average_before"]}', flush=True)
-    for priority in (0, 50) if args.only in (None, 'realtime') else ():
-        key = 'normal' if priority == 0 else 'sched_fifo_50'
+    cases = ((0, False, 'normal'), (50, False, 'sched_fifo_50'),
+             (0, True, 'composed_normal'))
+    for priority, composed, key in cases if args.only in (None, 'realtime') else ():
         runs = []
         for index in range(args.runs):
-            r = realtime(args.duration, priority, args.spin_margin)
+            r = realtime(args.duration, priority, args.spin_margin, composed)
             runs.append(r)
             print(f'real time ({key}, run {index + 1}/{args.runs}): {r["steps"]} steps in '
                   f'{r["wall_time_s"]:.1f} s = {r["steps_per_s"]:.2f} steps/s; lateness p50 '
