@@ -106,7 +106,7 @@ CX_Y0, CX_Y1, CX_DT, CX_CA0, CX_CA1, CX_CB0, CX_CB1, CX_T0, CX_DTL = range(9)
 N_CTX = 9
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def orifice(dp, p_tr):
     """Regularised square-root law: sign(dp)*sqrt(|dp|) [sqrt(Pa)], C1 laminar blend below p_tr."""
     a = abs(dp)
@@ -117,7 +117,7 @@ def orifice(dp, p_tr):
     return dp / math.sqrt(p_tr) * (1.25 - 0.25 * z * z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def orifice_slope(dp, p_tr):
     """d orifice / d dp [1/sqrt(Pa)]."""
     a = abs(dp)
@@ -127,7 +127,7 @@ def orifice_slope(dp, p_tr):
     return (1.25 - 0.75 * z * z) / math.sqrt(p_tr)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def opening(y, overlap):
     """Opening [-] (0..1 of full) of an edge that opens for y > 0, with land overlap [-].
 
@@ -140,7 +140,7 @@ def opening(y, overlap):
     return a if a < 1.0 else 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def bulk_modulus(p_gauge, p):
     """Effective bulk modulus [Pa]: E' of the oil, lowered by entrained air when AIR > 0.
 
@@ -156,7 +156,7 @@ def bulk_modulus(p_gauge, p):
     return e * (1.0 + r) / (1.0 + r * e / (KAPPA * p_abs))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def relief_flow(p_s, p):
     """Flow through the relief valve [m^3/s]: linear above cracking, C1 knee of 10 % override."""
     g = p[Q_PUMP] / p[RELIEF_OVERRIDE]
@@ -169,7 +169,7 @@ def relief_flow(p_s, p):
     return g * (d - 0.5 * w)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def relief_slope(p_s, p):
     g = p[Q_PUMP] / p[RELIEF_OVERRIDE]
     w = 0.1 * p[RELIEF_OVERRIDE]
@@ -179,14 +179,14 @@ def relief_slope(p_s, p):
     return g * d / w if d < w else g
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def edge_gains(spool, p):
     """Edge conductances (P->A, A->T, P->B, B->T) [m^3/(s*sqrt(Pa))] at spool position y."""
     return (p[CV_PA] * opening(spool, p[OV_PA]), p[CV_AT] * opening(-spool, p[OV_AT]),
             p[CV_PB] * opening(-spool, p[OV_PB]), p[CV_BT] * opening(spool, p[OV_BT]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def valve_flows(spool, p_sup, p_a, p_b, p):
     """Edge flows (q1 P->A, q2 A->T, q3 P->B, q4 B->T) [m^3/s], equations (2)-(3).
 
@@ -245,13 +245,13 @@ def port_flow(p_port, p_sup, g_in, g_out, p_tr):
     return q_in - q_out, q_in
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def hydraulic_force(p_a, p_b, p):
     """Net driving force without friction [N]: (p_a - alpha*p_b)*A_p - F_ext."""
     return p[AREA] * (p_a - p[ALPHA] * p_b) - p[F_EXT]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _liquid_pressure(p_ch, void, vol, p):
     """Chamber pressure [Pa] that the pair (p_ch, void) stands for, below the floor if the
     void exceeds what the pressure above the floor holds (RK4 stages mix both)."""
@@ -260,7 +260,7 @@ def _liquid_pressure(p_ch, void, vol, p):
     return p_ch - void * bulk_modulus(p[P_CAV], p) / vol
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def rhs(y, tau, ctx, stuck, direction, p, dy):
     """Time derivatives of y = (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s].
 
@@ -328,7 +328,7 @@ def rhs(y, tau, ctx, stuck, direction, p, dy):
     dy[4] = dps
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _chamber_fix(s, ip, iv, vol, p):
     """Normalise (pressure, void) to the oil they hold: void only at the floor."""
     p_cav = p[P_CAV]
