@@ -261,25 +261,22 @@ def _liquid_pressure(p_ch, void, vol, p):
 
 
 @njit(cache=True, inline='always')
-def rhs(y, tau, ctx, stuck, direction, p, dy):
-    """Time derivatives of y = (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s].
+def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction, p):
+    """Time derivatives of (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s].
 
     Cavitation: the oil deficit d = void - (p - p_cav)*V/E' has d' = -(net inflow) on both
     sides of the floor; above it the pressure moves, at it the void does.
     """
-    x = y[0]
-    v = y[1]
     area = p[AREA]
     alpha = p[ALPHA]
     x_c = min(max(x, 0.0), p[STROKE])
     vol_a = p[V_A0] + area * x_c
     vol_b = p[V_B0] + alpha * area * (p[STROKE] - x_c)
     p_cav = p[P_CAV]
-    la = _liquid_pressure(y[2], y[5], vol_a, p)
-    lb = _liquid_pressure(y[3], y[6], vol_b, p)
+    la = _liquid_pressure(pa_, void_a, vol_a, p)
+    lb = _liquid_pressure(pb_, void_b, vol_b, p)
     p_a = la if la > p_cav else p_cav
     p_b = lb if lb > p_cav else p_cav
-    p_s = y[4]
     p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else p_s
     dps = 0.0
     if p[LINE_MODEL] == 0.0:
@@ -311,21 +308,27 @@ def rhs(y, tau, ctx, stuck, direction, p, dy):
     q_li = p[C_LI] * (p_a - p_b)
     net_a = qin_a - area * vel - q_li - p[C_LEA] * p_a
     net_b = qin_b + alpha * area * vel + q_li - p[C_LEB] * p_b
-    dy[0] = vel
-    dy[1] = acc
     if la < p_cav or (la == p_cav and net_a < 0.0):
-        dy[2] = 0.0
-        dy[5] = -net_a
+        dpa = 0.0
+        dva = -net_a
     else:
-        dy[2] = bulk_modulus(p_a, p) / vol_a * net_a
-        dy[5] = 0.0
+        dpa = bulk_modulus(p_a, p) / vol_a * net_a
+        dva = 0.0
     if lb < p_cav or (lb == p_cav and net_b < 0.0):
-        dy[3] = 0.0
-        dy[6] = -net_b
+        dpb = 0.0
+        dvb = -net_b
     else:
-        dy[3] = bulk_modulus(p_b, p) / vol_b * net_b
-        dy[6] = 0.0
-    dy[4] = dps
+        dpb = bulk_modulus(p_b, p) / vol_b * net_b
+        dvb = 0.0
+    return vel, acc, dpa, dpb, dps, dva, dvb
+
+
+@njit(cache=True)
+def rhs(y, tau, ctx, stuck, direction, p, dy):
+    """:func:`derivatives` of the array y = (x, v, p_a, p_b, p_s, void_a, void_b) into dy."""
+    d = derivatives(y[0], y[1], y[2], y[3], y[4], y[5], y[6], tau, ctx, stuck, direction, p)
+    for i in range(N_ODE):
+        dy[i] = d[i]
 
 
 @njit(cache=True, inline='always')
@@ -341,29 +344,32 @@ def _chamber_fix(s, ip, iv, vol, p):
         s[ip] = liquid if abs(liquid) >= 1e-9 else 0.0   # no subnormal decay towards 0 Pa
 
 
-@njit(cache=True)
-def _rk4(s, t, h, ctx, p, w):
-    """Classical RK4 over [t, t + h] [s] of the continuous states, mode frozen.
-
-    w is a (6, N_ODE) scratch array.
-    """
-    y, k1, k2, k3, k4, tmp = w[0], w[1], w[2], w[3], w[4], w[5]
-    for i in range(N_ODE):
-        y[i] = s[i]
+@njit(cache=True, inline='always')
+def _rk4(s, t, h, ctx, p):
+    """Classical RK4 over [t, t + h] [s] of the continuous states, mode frozen."""
+    y0, y1, y2, y3, y4, y5, y6 = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
     stuck = s[STUCK]
     direction = s[DIRECTION]
-    rhs(y, t, ctx, stuck, direction, p, k1)
-    for i in range(N_ODE):
-        tmp[i] = y[i] + 0.5 * h * k1[i]
-    rhs(tmp, t + 0.5 * h, ctx, stuck, direction, p, k2)
-    for i in range(N_ODE):
-        tmp[i] = y[i] + 0.5 * h * k2[i]
-    rhs(tmp, t + 0.5 * h, ctx, stuck, direction, p, k3)
-    for i in range(N_ODE):
-        tmp[i] = y[i] + h * k3[i]
-    rhs(tmp, t + h, ctx, stuck, direction, p, k4)
-    for i in range(N_ODE):
-        s[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    hh = 0.5 * h
+    a0, a1, a2, a3, a4, a5, a6 = derivatives(y0, y1, y2, y3, y4, y5, y6, t, ctx, stuck,
+                                             direction, p)
+    b0, b1, b2, b3, b4, b5, b6 = derivatives(
+        y0 + hh * a0, y1 + hh * a1, y2 + hh * a2, y3 + hh * a3, y4 + hh * a4, y5 + hh * a5,
+        y6 + hh * a6, t + hh, ctx, stuck, direction, p)
+    c0, c1, c2, c3, c4, c5, c6 = derivatives(
+        y0 + hh * b0, y1 + hh * b1, y2 + hh * b2, y3 + hh * b3, y4 + hh * b4, y5 + hh * b5,
+        y6 + hh * b6, t + hh, ctx, stuck, direction, p)
+    d0, d1, d2, d3, d4, d5, d6 = derivatives(
+        y0 + h * c0, y1 + h * c1, y2 + h * c2, y3 + h * c3, y4 + h * c4, y5 + h * c5,
+        y6 + h * c6, t + h, ctx, stuck, direction, p)
+    h6 = h / 6.0
+    s[0] = y0 + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+    s[1] = y1 + h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+    s[2] = y2 + h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+    s[3] = y3 + h6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
+    s[4] = y4 + h6 * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
+    s[5] = y5 + h6 * (a5 + 2.0 * b5 + 2.0 * c5 + d5)
+    s[6] = y6 + h6 * (a6 + 2.0 * b6 + 2.0 * c6 + d6)
     x_c = min(max(s[X], 0.0), p[STROKE])
     _chamber_fix(s, PA, VOID_A, p[V_A0] + p[AREA] * x_c, p)
     _chamber_fix(s, PB, VOID_B, p[V_B0] + p[ALPHA] * p[AREA] * (p[STROKE] - x_c), p)
@@ -405,7 +411,7 @@ def _settle(s, p):
 
 
 @njit(cache=True)
-def substep(s, t, h, ctx, p, w, save):
+def substep(s, t, h, ctx, p, save):
     """One RK4 substep over [t, t + h] [s] with the hybrid events located inside it.
 
     Breakaway (|F| crosses F_c0 + F_s0 while stuck), end-stop impact (x crosses 0 or the
@@ -415,7 +421,7 @@ def substep(s, t, h, ctx, p, w, save):
     """
     for i in range(N_STATE):
         save[i] = s[i]
-    _rk4(s, t, h, ctx, p, w)
+    _rk4(s, t, h, ctx, p)
     breakaway = p[F_C] + p[F_S]
     stroke = p[STROKE]
     theta = 2.0
@@ -451,7 +457,7 @@ def substep(s, t, h, ctx, p, w, save):
         start = t if piece == 0 else t + theta * h
         length = theta * h if piece == 0 else (1.0 - theta) * h
         if length > 0.0:
-            _rk4(s, start, length, ctx, p, w)
+            _rk4(s, start, length, ctx, p)
         if piece == 1:
             _settle(s, p)
         elif event == 1 or event == 2:
@@ -653,7 +659,7 @@ def advance(s, ln, y0, y1, p, dt, n):
             for i in range(n):
                 ua = s[PA]
                 ub = s[PB]
-                substep(s, i * h, h, ctx, p, w, save)
+                substep(s, i * h, h, ctx, p, save)
                 if sensing:
                     _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
                     _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
@@ -684,7 +690,7 @@ def advance(s, ln, y0, y1, p, dt, n):
         for i in range(k):
             ua = s[PA]
             ub = s[PB]
-            substep(s, t0 + i * h, h, ctx, p, w, save)
+            substep(s, t0 + i * h, h, ctx, p, save)
             if at_chamber:
                 _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
                 _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
