@@ -101,6 +101,11 @@ N_LFIELD = 7
 OUT_QA, OUT_QB, OUT_PS, OUT_FORCE, OUT_END, OUT_PVA, OUT_PVB = range(7)
 N_OUT = 7
 
+# fields of one plant sample (plant.Sample's order), filled by sample_row
+(R_T, R_U, R_SPOOL, R_X, R_V, R_PA, R_PB, R_QA, R_QB, R_PS, R_FORCE, R_END, R_PVA, R_PVB,
+ R_VOID_A, R_VOID_B, R_SEN_A, R_SEN_B) = range(18)
+N_ROW = 18
+
 # context of one step (spool interpolation, chamber-end characteristics over the line step)
 CX_Y0, CX_Y1, CX_DT, CX_CA0, CX_CA1, CX_CB0, CX_CB1, CX_T0, CX_DTL = range(9)
 N_CTX = 9
@@ -763,10 +768,46 @@ def outputs(s, ln, p, out):
 
 
 @njit(cache=True)
-def step_out(s, ln, y0, y1, p, dt, n, out):
-    """advance() then outputs(): one call per plant step (keeps the Python overhead to one)."""
-    advance(s, ln, y0, y1, p, dt, n)
+def sample_row(s, ln, p, t, u, out, row):
+    """outputs() into out, then the plant's Sample fields (order of plant.Sample) into row.
+
+    row: t [s], u [-], spool, x, v, p_a, p_b, q_a, q_b, p_s, force, end stop, p_a_valve,
+    p_b_valve, void_a, void_b, p_a_sensor, p_b_sensor (the transducer states, or without a
+    transducer the pressures at sensor.location).
+    """
     outputs(s, ln, p, out)
+    row[R_T] = t
+    row[R_U] = u
+    row[R_SPOOL] = s[SPOOL]
+    row[R_X] = s[X]
+    row[R_V] = s[V]
+    row[R_PA] = s[PA]
+    row[R_PB] = s[PB]
+    row[R_QA] = out[OUT_QA]
+    row[R_QB] = out[OUT_QB]
+    row[R_PS] = out[OUT_PS]
+    row[R_FORCE] = out[OUT_FORCE]
+    row[R_END] = out[OUT_END]
+    row[R_PVA] = out[OUT_PVA]
+    row[R_PVB] = out[OUT_PVB]
+    row[R_VOID_A] = s[VOID_A]
+    row[R_VOID_B] = s[VOID_B]
+    if p[SEN_MODEL] != 0.0:
+        row[R_SEN_A] = s[SEN_A]
+        row[R_SEN_B] = s[SEN_B]
+    elif p[SEN_LOCATION] != 0.0:
+        row[R_SEN_A] = out[OUT_PVA]
+        row[R_SEN_B] = out[OUT_PVB]
+    else:
+        row[R_SEN_A] = s[PA]
+        row[R_SEN_B] = s[PB]
+
+
+@njit(cache=True)
+def step_row(s, ln, p, y0, y1, dt, n, t, u, out, row):
+    """advance() then sample_row() at the new time t [s]: the one compiled call per plant step."""
+    advance(s, ln, y0, y1, p, dt, n)
+    sample_row(s, ln, p, t, u, out, row)
 
 
 @njit(cache=True)

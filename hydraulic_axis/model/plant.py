@@ -86,6 +86,7 @@ class Plant:
             raise ValueError(f'dt: expected 0 < dt <= 1 s, got {dt!r}')
         self.dt = float(dt)
         self._out = np.zeros(k.N_OUT)
+        self._row = np.zeros(k.N_ROW)
         self._set(params)
         self.reset()
 
@@ -166,26 +167,23 @@ class Plant:
             raise ValueError(f'u: expected a finite valve command in -1..1, got {u!r}')
         u = min(max(u, -1.0), 1.0)
         y0, y1 = self._spool.step(u)
-        k.step_out(self._s, self._ln, y0, y1, self._p, self.dt, self.n_substeps, self._out)
+        t = (self._k + 1) * self.dt
+        k.step_row(self._s, self._ln, self._p, y0, y1, self.dt, self.n_substeps, t, u,
+                   self._out, self._row)
         self._u = u
         self._k += 1
-        self.t = self._k * self.dt
-        return self._sample()  # step_out has filled self._out
+        self.t = t
+        return self._sample()
 
     def sample(self) -> Sample:
         """Outputs at the current time (no integration)."""
-        k.outputs(self._s, self._ln, self._p, self._out)
+        k.sample_row(self._s, self._ln, self._p, self.t, self._u, self._out, self._row)
         return self._sample()
 
     def _sample(self) -> Sample:
-        s, o = self._s, self._out
-        sa, sb = sensor_readings(self.params, s[k.SEN_A], s[k.SEN_B], s[k.PA], s[k.PB],
-                                 o[k.OUT_PVA], o[k.OUT_PVB])
-        return Sample(self.t, self._u, float(s[k.SPOOL]), float(s[k.X]), float(s[k.V]),
-                      float(s[k.PA]), float(s[k.PB]), float(o[k.OUT_QA]), float(o[k.OUT_QB]),
-                      float(o[k.OUT_PS]), float(o[k.OUT_FORCE]), int(o[k.OUT_END]),
-                      float(o[k.OUT_PVA]), float(o[k.OUT_PVB]), float(s[k.VOID_A]),
-                      float(s[k.VOID_B]), float(sa), float(sb))
+        row = self._row.tolist()      # Python floats in one call (the kernel filled it)
+        row[k.R_END] = int(row[k.R_END])
+        return Sample._make(row)
 
 
 def sensor_readings(params: Params, sen_a, sen_b, p_a, p_b, p_a_valve, p_b_valve):
