@@ -238,6 +238,33 @@ def test_simulate_matches_step_by_step_plant():
     assert trace.t[1000] == 1.0 and trace.u[1000] == 1.0 and trace.u[999] == 0.0
 
 
+@pytest.mark.parametrize('preset, changes', [
+    ('lab_rig', {}),
+    ('lab_rig_proportional', {}),
+    ('paper_simulation', {'line__model': 'transmission', 'sensor__location': 'valve',
+                          'valve__model': 'lag', 'valve__time_constant': 0.005}),
+    ('paper_simulation', {'sensor__model': 'second_order', 'valve__model': 'lag',
+                          'valve__time_constant': 0.005}),
+])
+def test_every_sample_field_of_step_equals_simulate(preset, changes):
+    """The compiled row behind Plant.step/sample (kernel.sample_row) against simulate's arrays:
+    every Sample field bit for bit, with its type, over the opening and the end stop (a
+    continuous spool; u of a step's Sample is the command held over the step just ended)."""
+    params = load_preset(preset).replace(**changes)
+    program = ValveProgram()
+    trace = simulate(params, program, 2.2)
+    plant = Plant(params)
+    samples = [plant.sample()] + [plant.step(program(ti)) for ti in trace.t[:-1]]
+    assert len(Sample._fields) == k.N_ROW
+    for i, name in enumerate(Sample._fields):
+        got = np.array([sample[i] for sample in samples])
+        want = getattr(trace, name) if name != 'u' else np.r_[0.0, trace.u[:-1]]
+        np.testing.assert_array_equal(got, want, err_msg=name)
+    assert all(type(sample.end_stop) is int and type(sample.x) is float for sample in samples)
+    assert {0, 1} <= {sample.end_stop for sample in samples}
+    assert plant.sample() == samples[-1]
+
+
 def test_trace_csv(tmp_path):
     trace = simulate(RIG, ValveProgram(), 0.01)
     trace.write_csv(tmp_path / 'trace.csv')
