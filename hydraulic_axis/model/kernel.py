@@ -621,24 +621,69 @@ def _sense(s, i, u0, u1, p, base):
 
 
 @njit(cache=True)
-def _shortcut(s, ctx, p, w):
-    """True if the state is an exact equilibrium of the step (at rest, spool still, lumped)."""
-    if p[LINE_MODEL] != 0.0 or s[STUCK] == 0.0 or ctx[CX_Y0] != ctx[CX_Y1]:
+def _at_rest(s, ctx, p, w):
+    """True if the chamber and mechanics state is an exact equilibrium of the step: stuck
+    and held, no void and none forming, every rate exactly 0 (with ctx's valve flows or
+    line characteristics), transducers at their input, nothing the RK4 clean-up would move."""
+    if s[STUCK] == 0.0 or ctx[CX_Y0] != ctx[CX_Y1] or s[V] != 0.0:
         return False
     if s[VOID_A] != 0.0 or s[VOID_B] != 0.0:
         return False
+    for i in (PA, PB):
+        if s[i] != 0.0 and abs(s[i]) < 1e-9:     # _chamber_fix would flush it to 0
+            return False
     if p[SEN_MODEL] != 0.0 and (s[SEN_A] != s[PA] or s[SEN_B] != s[PB] or
                                 s[SEN_A_RATE] != 0.0 or s[SEN_B_RATE] != 0.0):
         return False
     y, d = w[0], w[1]
     for i in range(N_ODE):
         y[i] = s[i]
-    rhs(y, 0.0, ctx, 1.0, s[DIRECTION], p, d)
+    rhs(y, ctx[CX_T0], ctx, 1.0, s[DIRECTION], p, d)
     force = hydraulic_force(s[PA], s[PB], p)
     breakaway = p[F_C] + p[F_S]
     held = not ((force > breakaway and s[X] < p[STROKE]) or
                 (force < -breakaway and s[X] > 0.0))
-    return held and d[2] == 0.0 and d[3] == 0.0 and d[4] == 0.0
+    return (held and d[2] == 0.0 and d[3] == 0.0 and d[4] == 0.0 and d[5] == 0.0
+            and d[6] == 0.0)
+
+
+@njit(cache=True)
+def _shortcut(s, ctx, p, w):
+    """True if the state is an exact equilibrium of the step (at rest, spool still, lumped)."""
+    if p[LINE_MODEL] != 0.0:
+        return False
+    return _at_rest(s, ctx, p, w)
+
+
+@njit(cache=True)
+def _lines_at_rest(s, ln, p, spool):
+    """True if both transmission lines are an exact fixed point of a line step: all four
+    valve edges shut at ``spool``, and at every node the oil at rest at its chamber's
+    pressure (no flow, no cavity, no friction history), as the chamber-end characteristic."""
+    g1, g2, g3, g4 = edge_gains(spool, p)
+    if g1 != 0.0 or g2 != 0.0 or g3 != 0.0 or g4 != 0.0:
+        return False
+    for j in range(2):
+        p_ch = s[PA] if j == 0 else s[PB]
+        if s[CEND_A + j] != p_ch:
+            return False
+        for i in range(int(p[LINE0 + j * LINE_STRIDE + L_NSEG]) + 1):
+            if (ln[j, LP, i] != p_ch or ln[j, LQU, i] != 0.0 or ln[j, LQD, i] != 0.0
+                    or ln[j, LVC, i] != 0.0 or ln[j, LY1, i] != 0.0 or ln[j, LY2, i] != 0.0
+                    or ln[j, LY3, i] != 0.0):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _supply_step(s, p, dtl, q1, q3):
+    """Supply pressure (pump mode) over one line step dtl [s] with P-edge flows q1, q3
+    [m^3/s]: linearly implicit in the relief valve."""
+    ps = s[PSUP]
+    gain = bulk_modulus(ps, p) / p[V_SUPPLY]
+    f = gain * (p[Q_PUMP] - relief_flow(ps, p) - q1 - q3)
+    ps += dtl * f / (1.0 + dtl * gain * relief_slope(ps, p))
+    s[PSUP] = max(ps, p[P_CAV])
 
 
 @njit(cache=True)
@@ -676,6 +721,19 @@ def advance(s, ln, y0, y1, p, dt, n):
     k = max(1, n // m)
     dtl = dt / m
     h = dtl / k
+    if s[STUCK] != 0.0 and y0 == y1 and _lines_at_rest(s, ln, p, y0):
+        ctx[CX_CA0] = ctx[CX_CA1] = s[CEND_A]
+        ctx[CX_CB0] = ctx[CX_CB1] = s[CEND_B]
+        ctx[CX_T0] = 0.0
+        ctx[CX_DTL] = dtl
+        if _at_rest(s, ctx, p, w):     # an exact fixed point: only the supply moves
+            if p[MODE] == 0.0:
+                s[PSUP] = p[P_SUPPLY]
+            else:
+                for j in range(m):
+                    _supply_step(s, p, dtl, 0.0, 0.0)
+            s[SPOOL] = y1
+            return
     nodes = ln.shape[2]
     new_a = np.empty((4, nodes))
     new_b = np.empty((4, nodes))
@@ -711,11 +769,7 @@ def advance(s, ln, y0, y1, p, dt, n):
         _line_commit(ln, 0, p, new_a, c_pa, s[PA])
         _line_commit(ln, 1, p, new_b, c_pb, s[PB])
         if p[MODE] != 0.0:
-            ps = s[PSUP]
-            gain = bulk_modulus(ps, p) / p[V_SUPPLY]
-            f = gain * (p[Q_PUMP] - relief_flow(ps, p) - q1 - q3)
-            ps += dtl * f / (1.0 + dtl * gain * relief_slope(ps, p))
-            s[PSUP] = max(ps, p[P_CAV])
+            _supply_step(s, p, dtl, q1, q3)
     s[SPOOL] = y1
 
 
