@@ -296,3 +296,38 @@ def test_set_params_keeps_waves_unless_the_grid_changes():
     for _ in range(100):
         sample = plant.step(1.0)
     assert math.isfinite(sample.p_a) and s[k.X] < sample.x < LINES.cylinder.stroke
+
+
+def _rest_state(params, p_a, p_b):
+    plant = Plant(params)
+    s, ln = plant._s, plant._ln
+    s[k.PA], s[k.PB] = p_a, p_b
+    s[k.CEND_A], s[k.CEND_B] = p_a, p_b
+    s[k.SEN_A], s[k.SEN_B] = p_a, p_b
+    ln[0, k.LP, :], ln[1, k.LP, :] = p_a, p_b
+    return plant
+
+
+@pytest.mark.parametrize('p_a, p_b', [(0.0, 0.0), (3 * BAR, 2 * BAR)])
+def test_rest_shortcut_of_the_lines_is_exactly_the_full_step(p_a, p_b):
+    """Ports shut and the lines at rest: the step the kernel skips is the one it would compute.
+
+    The full path is forced by a spool that moves inside the land overlap (y 0 -> 1e-12, every
+    edge still shut, so the same model); both must agree bit for bit, with the pump filling
+    the supply volume meanwhile. A disturbance of 1e-12 m^3/s at one node is not skipped."""
+    params = load_preset('lab_rig')
+    assert min(params.valve.overlap_pa, params.valve.overlap_pb) > 0.0
+    fast, full = _rest_state(params, p_a, p_b), _rest_state(params, p_a, p_b)
+    n, dt = fast.n_substeps, fast.dt
+    for _ in range(30):
+        k.advance(fast._s, fast._ln, 0.0, 0.0, fast._p, dt, n)
+        k.advance(full._s, full._ln, 0.0, 1e-12, full._p, dt, n)
+        full._s[k.SPOOL] = 0.0
+        np.testing.assert_array_equal(fast._s, full._s)
+        np.testing.assert_array_equal(fast._ln, full._ln)
+    assert fast._s[k.PSUP] > 10 * BAR                 # the supply moved; the rest did not
+    assert fast._s[k.PA] == p_a and np.all(fast._ln[0, k.LP] == p_a)
+    fast._ln[1, k.LQU, 7] = fast._ln[1, k.LQD, 7] = 1e-12
+    before = fast._ln.copy()
+    k.advance(fast._s, fast._ln, 0.0, 0.0, fast._p, dt, n)
+    assert np.count_nonzero(fast._ln[1, k.LP] != before[1, k.LP]) >= 2
