@@ -2,6 +2,11 @@
 offline 3 s experiment, numba start-up, and a solve_ivp solution of the same (lumped) model at
 the same accuracy, side by side.
 
+Each Plant.step figure comes with its split: the compiled model alone (kernel.run over the
+same spool trajectory, no Python), the rest being Python overhead, itemised as the spool
+step (SpoolModel.step), the compiled call from Python (kernel.step_row: model + dispatch) and
+the Sample built from the row.
+
 Prints the figures and writes bench/results/model.json. BENCH_QUICK=1: fewer repetitions,
 no solve_ivp tolerance scan (a check that the benchmark runs, not figures to quote).
 """
@@ -16,8 +21,10 @@ import time
 import numpy as np
 
 from benchutil import write_results
-from hydraulic_axis.model import list_presets, load_preset, Plant, simulate
+from hydraulic_axis.model import kernel as k, list_presets, load_preset, Plant, simulate
+from hydraulic_axis.model.plant import initial_lines, initial_state
 from hydraulic_axis.model.reference import solve_reference
+from hydraulic_axis.model.valve import spool_trajectory, SpoolModel
 from hydraulic_axis.signals import ValveProgram
 
 HERE = Path(__file__).resolve().parent
@@ -35,21 +42,65 @@ def best_of(fn, repeat=5):
     return min(times), float(np.median(times))
 
 
-def step_cost(params, program, steps=3000, repeat=5):
-    """Mean cost of one Plant.step [us] over ``steps`` steps: best, median, worst of repeats."""
-    plant = Plant(params)
-    commands = [program(i * plant.dt) for i in range(steps)]
-    plant.step(0.0)
+def _per_step(fn, steps, repeat):
     times = []
     for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - start) / steps * 1e6)
+    return times
+
+
+def step_cost(params, program, steps=3000, repeat=5):
+    """Mean cost of one Plant.step [us] over ``steps`` steps: best, median, worst of repeats,
+    and its split (medians [us]): the compiled model alone, Python overhead (the difference)
+    and its parts."""
+    plant = Plant(params)
+    dt = plant.dt
+    commands = [program(i * dt) for i in range(steps)]
+    plant.step(0.0)
+
+    def stepping():
         plant.reset()
         step = plant.step
-        start = time.perf_counter()
         for u in commands:
             step(u)
-        times.append((time.perf_counter() - start) / steps * 1e6)
-    return {'best': min(times), 'median': float(np.median(times)), 'worst': max(times),
-            'runs': len(times), 'substeps': plant.n_substeps}
+
+    times = _per_step(stepping, steps, repeat)
+    y_start, y_end = spool_trajectory(params, np.array(commands), dt)
+    s0, ln0 = initial_state(params), initial_lines(params, dt)
+    p, n = params.to_array(dt), plant.n_substeps
+    states, outs = np.empty((steps, k.N_STATE)), np.empty((steps, k.N_OUT))
+    out, row = np.empty(k.N_OUT), np.empty(k.N_ROW)
+    pairs = list(zip(y_start.tolist(), y_end.tolist()))
+
+    def compiled():
+        k.run(s0.copy(), ln0.copy(), y_start, y_end, p, dt, n, states, outs)
+
+    def calls():
+        s, ln, step_row = s0.copy(), ln0.copy(), k.step_row
+        for a, b in pairs:
+            step_row(s, ln, p, a, b, dt, n, 0.0, 0.0, out, row)
+
+    def spool():
+        spool_step = SpoolModel(params, dt).step
+        for u in commands:
+            spool_step(u)
+
+    def sample():
+        build = plant._sample
+        for _ in range(steps):
+            build()
+
+    compiled()
+    median = float(np.median(times))
+    kernel = float(np.median(_per_step(compiled, steps, repeat)))
+    split = {'compiled_model_us': kernel, 'python_overhead_us': median - kernel,
+             'spool_step_us': float(np.median(_per_step(spool, steps, repeat))),
+             'step_row_call_us': float(np.median(_per_step(calls, steps, repeat))),
+             'sample_build_us': float(np.median(_per_step(sample, steps, repeat)))}
+    return {'best': min(times), 'median': median, 'worst': max(times),
+            'runs': len(times), 'substeps': plant.n_substeps, 'split': split}
 
 
 def line_costs(base, program, busy, repeat):
@@ -102,6 +153,11 @@ def print_costs(costs):
             print(f'Plant.step, {model} lines, {case.replace("_", " ")}: {c["best"]:.2f} us best, '
                   f'{c["median"]:.2f} median, {c["worst"]:.2f} worst of {c["runs"]} runs '
                   f'({c["substeps"]} RK4 substeps; target <= 20 us)')
+            sp = c['split']
+            print(f'  split (medians): compiled model {sp["compiled_model_us"]:.2f} us + Python '
+                  f'{sp["python_overhead_us"]:.2f} us (spool step {sp["spool_step_us"]:.2f}, '
+                  f'compiled call from Python {sp["step_row_call_us"]:.2f}, Sample '
+                  f'{sp["sample_build_us"]:.2f})')
         if 'grid' in entry:
             g = entry['grid']
             print(f'  transmission grid: {g["line_steps_per_plant_step"]} line steps per 1 ms, '
