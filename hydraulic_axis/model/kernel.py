@@ -211,7 +211,9 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
     """Port pressure p [Pa] with p = c + bp*q and q = g_in*f(p_sup - p) - g_out*f(p).
 
     g(p) = p - c - bp*q(p) is strictly increasing; its root lies in [min(c, 0, p_sup),
-    max(c, 0, p_sup)]. Newton from ``guess`` with bisection as the safeguard.
+    max(c, 0, p_sup)]. Newton from ``guess`` (the port's pressure at the last line step),
+    done when the Newton step is below 1e-4 Pa (+1e-12 relative); bisection of the bracket as
+    the safeguard where a step would leave it.
     """
     if g_in == 0.0 and g_out == 0.0:
         return c
@@ -228,15 +230,17 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
             q -= g_out * orifice(x, p_tr)
             dq += g_out * orifice_slope(x, p_tr)
         g = x - c - bp * q
+        step = g / (1.0 + bp * dq)
+        if abs(step) < 1e-4 + 1e-12 * abs(x):
+            return x - step       # converged (also where the step is below x's resolution)
         if g > 0.0:
             hi = x
         else:
             lo = x
-        step = g / (1.0 + bp * dq)
         xn = x - step
         if xn <= lo or xn >= hi:
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) < 1e-4 + 1e-12 * abs(x) or hi - lo < 1e-4:
+        if hi - lo < 1e-4:
             return xn
         x = xn
     return x
