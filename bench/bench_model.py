@@ -4,8 +4,8 @@ the same accuracy, side by side.
 
 Each Plant.step figure comes with its split: the compiled model alone (kernel.run over the
 same spool trajectory, no Python), the rest being Python overhead, itemised as the spool
-step (SpoolModel.step), the compiled call from Python (kernel.step_row: model + dispatch) and
-the Sample built from the row.
+step (SpoolModel.step), the compiled call from Python (kernel.plant_step: model + dispatch)
+and the Sample built from the row.
 
 Prints the figures and writes bench/results/model.json. BENCH_QUICK=1: fewer repetitions,
 no solve_ivp tolerance scan (a check that the benchmark runs, not figures to quote).
@@ -22,7 +22,7 @@ import numpy as np
 
 from benchutil import write_results
 from hydraulic_axis.model import kernel as k, list_presets, load_preset, Plant, simulate
-from hydraulic_axis.model.plant import initial_lines, initial_state
+from hydraulic_axis.model.plant import initial_lines, initial_state, Sample
 from hydraulic_axis.model.reference import solve_reference
 from hydraulic_axis.model.valve import spool_trajectory, SpoolModel
 from hydraulic_axis.signals import ValveProgram
@@ -71,16 +71,16 @@ def step_cost(params, program, steps=3000, repeat=5):
     s0, ln0 = initial_state(params), initial_lines(params, dt)
     p, n = params.to_array(dt), plant.n_substeps
     states, outs = np.empty((steps, k.N_STATE)), np.empty((steps, k.N_OUT))
-    out, row = np.empty(k.N_OUT), np.empty(k.N_ROW)
     pairs = list(zip(y_start.tolist(), y_end.tolist()))
 
     def compiled():
         k.run(s0.copy(), ln0.copy(), y_start, y_end, p, dt, n, states, outs)
 
     def calls():
-        s, ln, step_row = s0.copy(), ln0.copy(), k.step_row
+        w, ln, plant_step = plant._w.copy(), ln0.copy(), k.plant_step
+        w[k.W_S:k.W_P] = s0
         for a, b in pairs:
-            step_row(s, ln, p, a, b, dt, n, 0.0, 0.0, out, row)
+            plant_step(w, ln, a, b, 0.0, 0.0)
 
     def spool():
         spool_step = SpoolModel(params, dt).step
@@ -88,16 +88,18 @@ def step_cost(params, program, steps=3000, repeat=5):
             spool_step(u)
 
     def sample():
-        build = plant._sample
+        row, end, make = plant._row, k.R_END, Sample._make
         for _ in range(steps):
-            build()
+            values = row.tolist()
+            values[end] = int(values[end])
+            make(values)
 
     compiled()
     median = float(np.median(times))
     kernel = float(np.median(_per_step(compiled, steps, repeat)))
     split = {'compiled_model_us': kernel, 'python_overhead_us': median - kernel,
              'spool_step_us': float(np.median(_per_step(spool, steps, repeat))),
-             'step_row_call_us': float(np.median(_per_step(calls, steps, repeat))),
+             'plant_step_call_us': float(np.median(_per_step(calls, steps, repeat))),
              'sample_build_us': float(np.median(_per_step(sample, steps, repeat)))}
     return {'best': min(times), 'median': median, 'worst': max(times),
             'runs': len(times), 'substeps': plant.n_substeps, 'split': split}
@@ -156,7 +158,7 @@ def print_costs(costs):
             sp = c['split']
             print(f'  split (medians): compiled model {sp["compiled_model_us"]:.2f} us + Python '
                   f'{sp["python_overhead_us"]:.2f} us (spool step {sp["spool_step_us"]:.2f}, '
-                  f'compiled call from Python {sp["step_row_call_us"]:.2f}, Sample '
+                  f'compiled call from Python {sp["plant_step_call_us"]:.2f}, Sample '
                   f'{sp["sample_build_us"]:.2f})')
         if 'grid' in entry:
             g = entry['grid']

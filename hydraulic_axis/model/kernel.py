@@ -106,6 +106,15 @@ N_OUT = 7
  R_VOID_A, R_VOID_B, R_SEN_A, R_SEN_B) = range(18)
 N_ROW = 18
 
+# packed work array of plant.Plant: state, parameters, outputs, sample row, dt [s], substeps
+W_S = 0
+W_P = W_S + N_STATE
+W_OUT = W_P + N_PARAM
+W_ROW = W_OUT + N_OUT
+W_DT = W_ROW + N_ROW
+W_N = W_DT + 1
+N_WORK = W_N + 1
+
 # context of one step (spool interpolation, chamber-end characteristics over the line step)
 CX_Y0, CX_Y1, CX_DT, CX_CA0, CX_CA1, CX_CB0, CX_CB1, CX_T0, CX_DTL = range(9)
 N_CTX = 9
@@ -862,10 +871,20 @@ def sample_row(s, ln, p, t, u, out, row):
 
 
 @njit(cache=True)
-def step_row(s, ln, p, y0, y1, dt, n, t, u, out, row):
-    """advance() then sample_row() at the new time t [s]: the one compiled call per plant step."""
-    advance(s, ln, y0, y1, p, dt, n)
-    sample_row(s, ln, p, t, u, out, row)
+def plant_step(w, ln, y0, y1, t, u):
+    """One plant step on the packed work array w (layout W_*): advance() over w[W_DT] with
+    w[W_N] substeps, then sample_row() at the new time t [s] with command u [-]. The one
+    compiled call of Plant.step (two arrays and four floats to unbox)."""
+    s = w[W_S:W_P]
+    p = w[W_P:W_OUT]
+    advance(s, ln, y0, y1, p, w[W_DT], int(w[W_N]))
+    sample_row(s, ln, p, t, u, w[W_OUT:W_ROW], w[W_ROW:W_DT])
+
+
+@njit(cache=True)
+def plant_sample(w, ln, t, u):
+    """sample_row() on the packed work array w, no integration (Plant.sample)."""
+    sample_row(w[W_S:W_P], ln, w[W_P:W_OUT], t, u, w[W_OUT:W_ROW], w[W_ROW:W_DT])
 
 
 @njit(cache=True)

@@ -85,19 +85,25 @@ class Plant:
         if not (isinstance(dt, (int, float)) and 0.0 < dt <= 1.0 and math.isfinite(dt)):
             raise ValueError(f'dt: expected 0 < dt <= 1 s, got {dt!r}')
         self.dt = float(dt)
-        self._out = np.zeros(k.N_OUT)
-        self._row = np.zeros(k.N_ROW)
+        # one work array for the compiled step; state, parameters, outputs and row are views
+        self._w = np.zeros(k.N_WORK)
+        self._s = self._w[k.W_S:k.W_P]
+        self._p = self._w[k.W_P:k.W_OUT]
+        self._out = self._w[k.W_OUT:k.W_ROW]
+        self._row = self._w[k.W_ROW:k.W_DT]
+        self._w[k.W_DT] = self.dt
         self._set(params)
         self.reset()
 
     def _set(self, params: Params):
         self.params = params
-        self._p = params.to_array(self.dt)
+        self._p[:] = params.to_array(self.dt)
         self.n_substeps = substeps(params, self.dt)
+        self._w[k.W_N] = self.n_substeps
 
     def reset(self) -> None:
         """Back to the initial state (see :func:`initial_state`), t = 0."""
-        self._s = initial_state(self.params)
+        self._s[:] = initial_state(self.params)
         self._ln = initial_lines(self.params, self.dt)
         self._spool = SpoolModel(self.params, self.dt)
         self._u = 0.0
@@ -168,20 +174,18 @@ class Plant:
         u = min(max(u, -1.0), 1.0)
         y0, y1 = self._spool.step(u)
         t = (self._k + 1) * self.dt
-        k.step_row(self._s, self._ln, self._p, y0, y1, self.dt, self.n_substeps, t, u,
-                   self._out, self._row)
+        k.plant_step(self._w, self._ln, y0, y1, t, u)
         self._u = u
         self._k += 1
         self.t = t
-        return self._sample()
+        row = self._row.tolist()      # Python floats in one call (the kernel filled it)
+        row[k.R_END] = int(row[k.R_END])
+        return Sample._make(row)
 
     def sample(self) -> Sample:
         """Outputs at the current time (no integration)."""
-        k.sample_row(self._s, self._ln, self._p, self.t, self._u, self._out, self._row)
-        return self._sample()
-
-    def _sample(self) -> Sample:
-        row = self._row.tolist()      # Python floats in one call (the kernel filled it)
+        k.plant_sample(self._w, self._ln, self.t, self._u)
+        row = self._row.tolist()
         row[k.R_END] = int(row[k.R_END])
         return Sample._make(row)
 
