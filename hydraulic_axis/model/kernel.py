@@ -120,7 +120,7 @@ CX_Y0, CX_Y1, CX_DT, CX_CA0, CX_CA1, CX_CB0, CX_CB1, CX_T0, CX_DTL = range(9)
 N_CTX = 9
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def orifice(dp, p_tr):
     """Regularised square-root law: sign(dp)*sqrt(|dp|) [sqrt(Pa)], C1 laminar blend below p_tr."""
     a = abs(dp)
@@ -131,7 +131,7 @@ def orifice(dp, p_tr):
     return dp / math.sqrt(p_tr) * (1.25 - 0.25 * z * z)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def orifice_slope(dp, p_tr):
     """d orifice / d dp [1/sqrt(Pa)]."""
     a = abs(dp)
@@ -141,7 +141,7 @@ def orifice_slope(dp, p_tr):
     return (1.25 - 0.75 * z * z) / math.sqrt(p_tr)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def opening(y, overlap):
     """Opening [-] (0..1 of full) of an edge that opens for y > 0, with land overlap [-].
 
@@ -170,7 +170,7 @@ def bulk_modulus(p_gauge, p):
     return e * (1.0 + r) / (1.0 + r * e / (KAPPA * p_abs))
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def relief_flow(p_s, p):
     """Flow through the relief valve [m^3/s]: linear above cracking, C1 knee of 10 % override."""
     g = p[Q_PUMP] / p[RELIEF_OVERRIDE]
@@ -183,7 +183,7 @@ def relief_flow(p_s, p):
     return g * (d - 0.5 * w)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def relief_slope(p_s, p):
     g = p[Q_PUMP] / p[RELIEF_OVERRIDE]
     w = 0.1 * p[RELIEF_OVERRIDE]
@@ -193,14 +193,14 @@ def relief_slope(p_s, p):
     return g * d / w if d < w else g
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def edge_gains(spool, p):
     """Edge conductances (P->A, A->T, P->B, B->T) [m^3/(s*sqrt(Pa))] at spool position y."""
     return (p[CV_PA] * opening(spool, p[OV_PA]), p[CV_AT] * opening(-spool, p[OV_AT]),
             p[CV_PB] * opening(-spool, p[OV_PB]), p[CV_BT] * opening(spool, p[OV_BT]))
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def valve_flows(spool, p_sup, p_a, p_b, p):
     """Edge flows (q1 P->A, q2 A->T, q3 P->B, q4 B->T) [m^3/s], equations (2)-(3).
 
@@ -362,32 +362,45 @@ def _chamber_fix(s, ip, iv, vol, p):
         s[ip] = liquid if abs(liquid) >= 1e-9 else 0.0   # no subnormal decay towards 0 Pa
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _rk4(s, t, h, ctx, p):
-    """Classical RK4 over [t, t + h] [s] of the continuous states, mode frozen."""
+    """Classical RK4 over [t, t + h] [s] of the continuous states, mode frozen.
+
+    The four stages run in one loop around one call of :func:`derivatives` (inlined once,
+    which keeps numba's compile time down); the sums are formed in the textbook order.
+    """
     y0, y1, y2, y3, y4, y5, y6 = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
     stuck = s[STUCK]
     direction = s[DIRECTION]
     hh = 0.5 * h
-    a0, a1, a2, a3, a4, a5, a6 = derivatives(y0, y1, y2, y3, y4, y5, y6, t, ctx, stuck,
-                                             direction, p)
-    b0, b1, b2, b3, b4, b5, b6 = derivatives(
-        y0 + hh * a0, y1 + hh * a1, y2 + hh * a2, y3 + hh * a3, y4 + hh * a4, y5 + hh * a5,
-        y6 + hh * a6, t + hh, ctx, stuck, direction, p)
-    c0, c1, c2, c3, c4, c5, c6 = derivatives(
-        y0 + hh * b0, y1 + hh * b1, y2 + hh * b2, y3 + hh * b3, y4 + hh * b4, y5 + hh * b5,
-        y6 + hh * b6, t + hh, ctx, stuck, direction, p)
-    d0, d1, d2, d3, d4, d5, d6 = derivatives(
-        y0 + h * c0, y1 + h * c1, y2 + h * c2, y3 + h * c3, y4 + h * c4, y5 + h * c5,
-        y6 + h * c6, t + h, ctx, stuck, direction, p)
+    k0 = k1 = k2 = k3 = k4 = k5 = k6 = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = 0.0
+    for stage in range(4):
+        if stage == 0:
+            c, tau = 0.0, t
+        elif stage == 3:
+            c, tau = h, t + h
+        else:
+            c, tau = hh, t + hh
+        k0, k1, k2, k3, k4, k5, k6 = derivatives(
+            y0 + c * k0, y1 + c * k1, y2 + c * k2, y3 + c * k3, y4 + c * k4, y5 + c * k5,
+            y6 + c * k6, tau, ctx, stuck, direction, p)
+        if stage == 0:
+            a0, a1, a2, a3, a4, a5, a6 = k0, k1, k2, k3, k4, k5, k6
+        elif stage == 3:
+            a0, a1, a2, a3 = a0 + k0, a1 + k1, a2 + k2, a3 + k3
+            a4, a5, a6 = a4 + k4, a5 + k5, a6 + k6
+        else:
+            a0, a1, a2, a3 = a0 + 2.0 * k0, a1 + 2.0 * k1, a2 + 2.0 * k2, a3 + 2.0 * k3
+            a4, a5, a6 = a4 + 2.0 * k4, a5 + 2.0 * k5, a6 + 2.0 * k6
     h6 = h / 6.0
-    s[0] = y0 + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-    s[1] = y1 + h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-    s[2] = y2 + h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-    s[3] = y3 + h6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
-    s[4] = y4 + h6 * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
-    s[5] = y5 + h6 * (a5 + 2.0 * b5 + 2.0 * c5 + d5)
-    s[6] = y6 + h6 * (a6 + 2.0 * b6 + 2.0 * c6 + d6)
+    s[0] = y0 + h6 * a0
+    s[1] = y1 + h6 * a1
+    s[2] = y2 + h6 * a2
+    s[3] = y3 + h6 * a3
+    s[4] = y4 + h6 * a4
+    s[5] = y5 + h6 * a5
+    s[6] = y6 + h6 * a6
     x_c = min(max(s[X], 0.0), p[STROKE])
     _chamber_fix(s, PA, VOID_A, p[V_A0] + p[AREA] * x_c, p)
     _chamber_fix(s, PB, VOID_B, p[V_B0] + p[ALPHA] * p[AREA] * (p[STROKE] - x_c), p)
