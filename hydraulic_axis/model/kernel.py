@@ -101,6 +101,20 @@ N_LFIELD = 7
 OUT_QA, OUT_QB, OUT_PS, OUT_FORCE, OUT_END, OUT_PVA, OUT_PVB = range(7)
 N_OUT = 7
 
+# fields of one plant sample (plant.Sample's order), filled by sample_row
+(R_T, R_U, R_SPOOL, R_X, R_V, R_PA, R_PB, R_QA, R_QB, R_PS, R_FORCE, R_END, R_PVA, R_PVB,
+ R_VOID_A, R_VOID_B, R_SEN_A, R_SEN_B) = range(18)
+N_ROW = 18
+
+# packed work array of plant.Plant: state, parameters, outputs, sample row, dt [s], substeps
+W_S = 0
+W_P = W_S + N_STATE
+W_OUT = W_P + N_PARAM
+W_ROW = W_OUT + N_OUT
+W_DT = W_ROW + N_ROW
+W_N = W_DT + 1
+N_WORK = W_N + 1
+
 # context of one step (spool interpolation, chamber-end characteristics over the line step)
 CX_Y0, CX_Y1, CX_DT, CX_CA0, CX_CA1, CX_CB0, CX_CB1, CX_T0, CX_DTL = range(9)
 N_CTX = 9
@@ -140,7 +154,7 @@ def opening(y, overlap):
     return a if a < 1.0 else 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def bulk_modulus(p_gauge, p):
     """Effective bulk modulus [Pa]: E' of the oil, lowered by entrained air when AIR > 0.
 
@@ -206,7 +220,9 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
     """Port pressure p [Pa] with p = c + bp*q and q = g_in*f(p_sup - p) - g_out*f(p).
 
     g(p) = p - c - bp*q(p) is strictly increasing; its root lies in [min(c, 0, p_sup),
-    max(c, 0, p_sup)]. Newton from ``guess`` with bisection as the safeguard.
+    max(c, 0, p_sup)]. Newton from ``guess`` (the port's pressure at the last line step),
+    done when the Newton step is below 1e-4 Pa (+1e-12 relative); bisection of the bracket as
+    the safeguard where a step would leave it.
     """
     if g_in == 0.0 and g_out == 0.0:
         return c
@@ -223,15 +239,17 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
             q -= g_out * orifice(x, p_tr)
             dq += g_out * orifice_slope(x, p_tr)
         g = x - c - bp * q
+        step = g / (1.0 + bp * dq)
+        if abs(step) < 1e-4 + 1e-12 * abs(x):
+            return x - step       # converged (also where the step is below x's resolution)
         if g > 0.0:
             hi = x
         else:
             lo = x
-        step = g / (1.0 + bp * dq)
         xn = x - step
         if xn <= lo or xn >= hi:
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) < 1e-4 + 1e-12 * abs(x) or hi - lo < 1e-4:
+        if hi - lo < 1e-4:
             return xn
         x = xn
     return x
@@ -245,13 +263,13 @@ def port_flow(p_port, p_sup, g_in, g_out, p_tr):
     return q_in - q_out, q_in
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def hydraulic_force(p_a, p_b, p):
     """Net driving force without friction [N]: (p_a - alpha*p_b)*A_p - F_ext."""
     return p[AREA] * (p_a - p[ALPHA] * p_b) - p[F_EXT]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _liquid_pressure(p_ch, void, vol, p):
     """Chamber pressure [Pa] that the pair (p_ch, void) stands for, below the floor if the
     void exceeds what the pressure above the floor holds (RK4 stages mix both)."""
@@ -260,26 +278,23 @@ def _liquid_pressure(p_ch, void, vol, p):
     return p_ch - void * bulk_modulus(p[P_CAV], p) / vol
 
 
-@njit(cache=True)
-def rhs(y, tau, ctx, stuck, direction, p, dy):
-    """Time derivatives of y = (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s].
+@njit(cache=True, inline='always')
+def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction, p):
+    """Time derivatives of (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s].
 
     Cavitation: the oil deficit d = void - (p - p_cav)*V/E' has d' = -(net inflow) on both
     sides of the floor; above it the pressure moves, at it the void does.
     """
-    x = y[0]
-    v = y[1]
     area = p[AREA]
     alpha = p[ALPHA]
     x_c = min(max(x, 0.0), p[STROKE])
     vol_a = p[V_A0] + area * x_c
     vol_b = p[V_B0] + alpha * area * (p[STROKE] - x_c)
     p_cav = p[P_CAV]
-    la = _liquid_pressure(y[2], y[5], vol_a, p)
-    lb = _liquid_pressure(y[3], y[6], vol_b, p)
+    la = _liquid_pressure(pa_, void_a, vol_a, p)
+    lb = _liquid_pressure(pb_, void_b, vol_b, p)
     p_a = la if la > p_cav else p_cav
     p_b = lb if lb > p_cav else p_cav
-    p_s = y[4]
     p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else p_s
     dps = 0.0
     if p[LINE_MODEL] == 0.0:
@@ -311,24 +326,30 @@ def rhs(y, tau, ctx, stuck, direction, p, dy):
     q_li = p[C_LI] * (p_a - p_b)
     net_a = qin_a - area * vel - q_li - p[C_LEA] * p_a
     net_b = qin_b + alpha * area * vel + q_li - p[C_LEB] * p_b
-    dy[0] = vel
-    dy[1] = acc
     if la < p_cav or (la == p_cav and net_a < 0.0):
-        dy[2] = 0.0
-        dy[5] = -net_a
+        dpa = 0.0
+        dva = -net_a
     else:
-        dy[2] = bulk_modulus(p_a, p) / vol_a * net_a
-        dy[5] = 0.0
+        dpa = bulk_modulus(p_a, p) / vol_a * net_a
+        dva = 0.0
     if lb < p_cav or (lb == p_cav and net_b < 0.0):
-        dy[3] = 0.0
-        dy[6] = -net_b
+        dpb = 0.0
+        dvb = -net_b
     else:
-        dy[3] = bulk_modulus(p_b, p) / vol_b * net_b
-        dy[6] = 0.0
-    dy[4] = dps
+        dpb = bulk_modulus(p_b, p) / vol_b * net_b
+        dvb = 0.0
+    return vel, acc, dpa, dpb, dps, dva, dvb
 
 
 @njit(cache=True)
+def rhs(y, tau, ctx, stuck, direction, p, dy):
+    """:func:`derivatives` of the array y = (x, v, p_a, p_b, p_s, void_a, void_b) into dy."""
+    d = derivatives(y[0], y[1], y[2], y[3], y[4], y[5], y[6], tau, ctx, stuck, direction, p)
+    for i in range(N_ODE):
+        dy[i] = d[i]
+
+
+@njit(cache=True, inline='always')
 def _chamber_fix(s, ip, iv, vol, p):
     """Normalise (pressure, void) to the oil they hold: void only at the floor."""
     p_cav = p[P_CAV]
@@ -342,28 +363,44 @@ def _chamber_fix(s, ip, iv, vol, p):
 
 
 @njit(cache=True)
-def _rk4(s, t, h, ctx, p, w):
+def _rk4(s, t, h, ctx, p):
     """Classical RK4 over [t, t + h] [s] of the continuous states, mode frozen.
 
-    w is a (6, N_ODE) scratch array.
+    The four stages run in one loop around one call of :func:`derivatives` (inlined once,
+    which keeps numba's compile time down); the sums are formed in the textbook order.
     """
-    y, k1, k2, k3, k4, tmp = w[0], w[1], w[2], w[3], w[4], w[5]
-    for i in range(N_ODE):
-        y[i] = s[i]
+    y0, y1, y2, y3, y4, y5, y6 = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
     stuck = s[STUCK]
     direction = s[DIRECTION]
-    rhs(y, t, ctx, stuck, direction, p, k1)
-    for i in range(N_ODE):
-        tmp[i] = y[i] + 0.5 * h * k1[i]
-    rhs(tmp, t + 0.5 * h, ctx, stuck, direction, p, k2)
-    for i in range(N_ODE):
-        tmp[i] = y[i] + 0.5 * h * k2[i]
-    rhs(tmp, t + 0.5 * h, ctx, stuck, direction, p, k3)
-    for i in range(N_ODE):
-        tmp[i] = y[i] + h * k3[i]
-    rhs(tmp, t + h, ctx, stuck, direction, p, k4)
-    for i in range(N_ODE):
-        s[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    hh = 0.5 * h
+    k0 = k1 = k2 = k3 = k4 = k5 = k6 = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = 0.0
+    for stage in range(4):
+        if stage == 0:
+            c, tau = 0.0, t
+        elif stage == 3:
+            c, tau = h, t + h
+        else:
+            c, tau = hh, t + hh
+        k0, k1, k2, k3, k4, k5, k6 = derivatives(
+            y0 + c * k0, y1 + c * k1, y2 + c * k2, y3 + c * k3, y4 + c * k4, y5 + c * k5,
+            y6 + c * k6, tau, ctx, stuck, direction, p)
+        if stage == 0:
+            a0, a1, a2, a3, a4, a5, a6 = k0, k1, k2, k3, k4, k5, k6
+        elif stage == 3:
+            a0, a1, a2, a3 = a0 + k0, a1 + k1, a2 + k2, a3 + k3
+            a4, a5, a6 = a4 + k4, a5 + k5, a6 + k6
+        else:
+            a0, a1, a2, a3 = a0 + 2.0 * k0, a1 + 2.0 * k1, a2 + 2.0 * k2, a3 + 2.0 * k3
+            a4, a5, a6 = a4 + 2.0 * k4, a5 + 2.0 * k5, a6 + 2.0 * k6
+    h6 = h / 6.0
+    s[0] = y0 + h6 * a0
+    s[1] = y1 + h6 * a1
+    s[2] = y2 + h6 * a2
+    s[3] = y3 + h6 * a3
+    s[4] = y4 + h6 * a4
+    s[5] = y5 + h6 * a5
+    s[6] = y6 + h6 * a6
     x_c = min(max(s[X], 0.0), p[STROKE])
     _chamber_fix(s, PA, VOID_A, p[V_A0] + p[AREA] * x_c, p)
     _chamber_fix(s, PB, VOID_B, p[V_B0] + p[ALPHA] * p[AREA] * (p[STROKE] - x_c), p)
@@ -405,7 +442,7 @@ def _settle(s, p):
 
 
 @njit(cache=True)
-def substep(s, t, h, ctx, p, w, save):
+def substep(s, t, h, ctx, p, save):
     """One RK4 substep over [t, t + h] [s] with the hybrid events located inside it.
 
     Breakaway (|F| crosses F_c0 + F_s0 while stuck), end-stop impact (x crosses 0 or the
@@ -415,7 +452,7 @@ def substep(s, t, h, ctx, p, w, save):
     """
     for i in range(N_STATE):
         save[i] = s[i]
-    _rk4(s, t, h, ctx, p, w)
+    _rk4(s, t, h, ctx, p)
     breakaway = p[F_C] + p[F_S]
     stroke = p[STROKE]
     theta = 2.0
@@ -451,7 +488,7 @@ def substep(s, t, h, ctx, p, w, save):
         start = t if piece == 0 else t + theta * h
         length = theta * h if piece == 0 else (1.0 - theta) * h
         if length > 0.0:
-            _rk4(s, start, length, ctx, p, w)
+            _rk4(s, start, length, ctx, p)
         if piece == 1:
             _settle(s, p)
         elif event == 1 or event == 2:
@@ -610,24 +647,69 @@ def _sense(s, i, u0, u1, p, base):
 
 
 @njit(cache=True)
-def _shortcut(s, ctx, p, w):
-    """True if the state is an exact equilibrium of the step (at rest, spool still, lumped)."""
-    if p[LINE_MODEL] != 0.0 or s[STUCK] == 0.0 or ctx[CX_Y0] != ctx[CX_Y1]:
+def _at_rest(s, ctx, p, w):
+    """True if the chamber and mechanics state is an exact equilibrium of the step: stuck
+    and held, no void and none forming, every rate exactly 0 (with ctx's valve flows or
+    line characteristics), transducers at their input, nothing the RK4 clean-up would move."""
+    if s[STUCK] == 0.0 or ctx[CX_Y0] != ctx[CX_Y1] or s[V] != 0.0:
         return False
     if s[VOID_A] != 0.0 or s[VOID_B] != 0.0:
         return False
+    for i in (PA, PB):
+        if s[i] != 0.0 and abs(s[i]) < 1e-9:     # _chamber_fix would flush it to 0
+            return False
     if p[SEN_MODEL] != 0.0 and (s[SEN_A] != s[PA] or s[SEN_B] != s[PB] or
                                 s[SEN_A_RATE] != 0.0 or s[SEN_B_RATE] != 0.0):
         return False
     y, d = w[0], w[1]
     for i in range(N_ODE):
         y[i] = s[i]
-    rhs(y, 0.0, ctx, 1.0, s[DIRECTION], p, d)
+    rhs(y, ctx[CX_T0], ctx, 1.0, s[DIRECTION], p, d)
     force = hydraulic_force(s[PA], s[PB], p)
     breakaway = p[F_C] + p[F_S]
     held = not ((force > breakaway and s[X] < p[STROKE]) or
                 (force < -breakaway and s[X] > 0.0))
-    return held and d[2] == 0.0 and d[3] == 0.0 and d[4] == 0.0
+    return (held and d[2] == 0.0 and d[3] == 0.0 and d[4] == 0.0 and d[5] == 0.0
+            and d[6] == 0.0)
+
+
+@njit(cache=True)
+def _shortcut(s, ctx, p, w):
+    """True if the state is an exact equilibrium of the step (at rest, spool still, lumped)."""
+    if p[LINE_MODEL] != 0.0:
+        return False
+    return _at_rest(s, ctx, p, w)
+
+
+@njit(cache=True)
+def _lines_at_rest(s, ln, p, spool):
+    """True if both transmission lines are an exact fixed point of a line step: all four
+    valve edges shut at ``spool``, and at every node the oil at rest at its chamber's
+    pressure (no flow, no cavity, no friction history), as the chamber-end characteristic."""
+    g1, g2, g3, g4 = edge_gains(spool, p)
+    if g1 != 0.0 or g2 != 0.0 or g3 != 0.0 or g4 != 0.0:
+        return False
+    for j in range(2):
+        p_ch = s[PA] if j == 0 else s[PB]
+        if s[CEND_A + j] != p_ch:
+            return False
+        for i in range(int(p[LINE0 + j * LINE_STRIDE + L_NSEG]) + 1):
+            if (ln[j, LP, i] != p_ch or ln[j, LQU, i] != 0.0 or ln[j, LQD, i] != 0.0
+                    or ln[j, LVC, i] != 0.0 or ln[j, LY1, i] != 0.0 or ln[j, LY2, i] != 0.0
+                    or ln[j, LY3, i] != 0.0):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _supply_step(s, p, dtl, q1, q3):
+    """Supply pressure (pump mode) over one line step dtl [s] with P-edge flows q1, q3
+    [m^3/s]: linearly implicit in the relief valve."""
+    ps = s[PSUP]
+    gain = bulk_modulus(ps, p) / p[V_SUPPLY]
+    f = gain * (p[Q_PUMP] - relief_flow(ps, p) - q1 - q3)
+    ps += dtl * f / (1.0 + dtl * gain * relief_slope(ps, p))
+    s[PSUP] = max(ps, p[P_CAV])
 
 
 @njit(cache=True)
@@ -653,7 +735,7 @@ def advance(s, ln, y0, y1, p, dt, n):
             for i in range(n):
                 ua = s[PA]
                 ub = s[PB]
-                substep(s, i * h, h, ctx, p, w, save)
+                substep(s, i * h, h, ctx, p, save)
                 if sensing:
                     _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
                     _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
@@ -665,6 +747,19 @@ def advance(s, ln, y0, y1, p, dt, n):
     k = max(1, n // m)
     dtl = dt / m
     h = dtl / k
+    if s[STUCK] != 0.0 and y0 == y1 and _lines_at_rest(s, ln, p, y0):
+        ctx[CX_CA0] = ctx[CX_CA1] = s[CEND_A]
+        ctx[CX_CB0] = ctx[CX_CB1] = s[CEND_B]
+        ctx[CX_T0] = 0.0
+        ctx[CX_DTL] = dtl
+        if _at_rest(s, ctx, p, w):     # an exact fixed point: only the supply moves
+            if p[MODE] == 0.0:
+                s[PSUP] = p[P_SUPPLY]
+            else:
+                for j in range(m):
+                    _supply_step(s, p, dtl, 0.0, 0.0)
+            s[SPOOL] = y1
+            return
     nodes = ln.shape[2]
     new_a = np.empty((4, nodes))
     new_b = np.empty((4, nodes))
@@ -684,7 +779,7 @@ def advance(s, ln, y0, y1, p, dt, n):
         for i in range(k):
             ua = s[PA]
             ub = s[PB]
-            substep(s, t0 + i * h, h, ctx, p, w, save)
+            substep(s, t0 + i * h, h, ctx, p, save)
             if at_chamber:
                 _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
                 _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
@@ -700,11 +795,7 @@ def advance(s, ln, y0, y1, p, dt, n):
         _line_commit(ln, 0, p, new_a, c_pa, s[PA])
         _line_commit(ln, 1, p, new_b, c_pb, s[PB])
         if p[MODE] != 0.0:
-            ps = s[PSUP]
-            gain = bulk_modulus(ps, p) / p[V_SUPPLY]
-            f = gain * (p[Q_PUMP] - relief_flow(ps, p) - q1 - q3)
-            ps += dtl * f / (1.0 + dtl * gain * relief_slope(ps, p))
-            s[PSUP] = max(ps, p[P_CAV])
+            _supply_step(s, p, dtl, q1, q3)
     s[SPOOL] = y1
 
 
@@ -757,10 +848,56 @@ def outputs(s, ln, p, out):
 
 
 @njit(cache=True)
-def step_out(s, ln, y0, y1, p, dt, n, out):
-    """advance() then outputs(): one call per plant step (keeps the Python overhead to one)."""
-    advance(s, ln, y0, y1, p, dt, n)
+def sample_row(s, ln, p, t, u, out, row):
+    """outputs() into out, then the plant's Sample fields (order of plant.Sample) into row.
+
+    row: t [s], u [-], spool, x, v, p_a, p_b, q_a, q_b, p_s, force, end stop, p_a_valve,
+    p_b_valve, void_a, void_b, p_a_sensor, p_b_sensor (the transducer states, or without a
+    transducer the pressures at sensor.location).
+    """
     outputs(s, ln, p, out)
+    row[R_T] = t
+    row[R_U] = u
+    row[R_SPOOL] = s[SPOOL]
+    row[R_X] = s[X]
+    row[R_V] = s[V]
+    row[R_PA] = s[PA]
+    row[R_PB] = s[PB]
+    row[R_QA] = out[OUT_QA]
+    row[R_QB] = out[OUT_QB]
+    row[R_PS] = out[OUT_PS]
+    row[R_FORCE] = out[OUT_FORCE]
+    row[R_END] = out[OUT_END]
+    row[R_PVA] = out[OUT_PVA]
+    row[R_PVB] = out[OUT_PVB]
+    row[R_VOID_A] = s[VOID_A]
+    row[R_VOID_B] = s[VOID_B]
+    if p[SEN_MODEL] != 0.0:
+        row[R_SEN_A] = s[SEN_A]
+        row[R_SEN_B] = s[SEN_B]
+    elif p[SEN_LOCATION] != 0.0:
+        row[R_SEN_A] = out[OUT_PVA]
+        row[R_SEN_B] = out[OUT_PVB]
+    else:
+        row[R_SEN_A] = s[PA]
+        row[R_SEN_B] = s[PB]
+
+
+@njit(cache=True)
+def plant_step(w, ln, y0, y1, t, u):
+    """One plant step on the packed work array w (layout W_*): advance() over w[W_DT] with
+    w[W_N] substeps, then sample_row() at the new time t [s] with command u [-]. The one
+    compiled call of Plant.step (two arrays and four floats to unbox)."""
+    s = w[W_S:W_P]
+    p = w[W_P:W_OUT]
+    advance(s, ln, y0, y1, p, w[W_DT], int(w[W_N]))
+    sample_row(s, ln, p, t, u, w[W_OUT:W_ROW], w[W_ROW:W_DT])
+
+
+@njit(cache=True)
+def plant_sample(w, ln, t, u):
+    """sample_row() on the packed work array w, no integration (Plant.sample)."""
+    sample_row(w[W_S:W_P], ln, w[W_P:W_OUT], t, u, w[W_OUT:W_ROW], w[W_ROW:W_DT])
 
 
 @njit(cache=True)

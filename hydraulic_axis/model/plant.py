@@ -85,18 +85,25 @@ class Plant:
         if not (isinstance(dt, (int, float)) and 0.0 < dt <= 1.0 and math.isfinite(dt)):
             raise ValueError(f'dt: expected 0 < dt <= 1 s, got {dt!r}')
         self.dt = float(dt)
-        self._out = np.zeros(k.N_OUT)
+        # one work array for the compiled step; state, parameters, outputs and row are views
+        self._w = np.zeros(k.N_WORK)
+        self._s = self._w[k.W_S:k.W_P]
+        self._p = self._w[k.W_P:k.W_OUT]
+        self._out = self._w[k.W_OUT:k.W_ROW]
+        self._row = self._w[k.W_ROW:k.W_DT]
+        self._w[k.W_DT] = self.dt
         self._set(params)
         self.reset()
 
     def _set(self, params: Params):
         self.params = params
-        self._p = params.to_array(self.dt)
+        self._p[:] = params.to_array(self.dt)
         self.n_substeps = substeps(params, self.dt)
+        self._w[k.W_N] = self.n_substeps
 
     def reset(self) -> None:
         """Back to the initial state (see :func:`initial_state`), t = 0."""
-        self._s = initial_state(self.params)
+        self._s[:] = initial_state(self.params)
         self._ln = initial_lines(self.params, self.dt)
         self._spool = SpoolModel(self.params, self.dt)
         self._u = 0.0
@@ -166,26 +173,21 @@ class Plant:
             raise ValueError(f'u: expected a finite valve command in -1..1, got {u!r}')
         u = min(max(u, -1.0), 1.0)
         y0, y1 = self._spool.step(u)
-        k.step_out(self._s, self._ln, y0, y1, self._p, self.dt, self.n_substeps, self._out)
+        t = (self._k + 1) * self.dt
+        k.plant_step(self._w, self._ln, y0, y1, t, u)
         self._u = u
         self._k += 1
-        self.t = self._k * self.dt
-        return self._sample()  # step_out has filled self._out
+        self.t = t
+        row = self._row.tolist()      # Python floats in one call (the kernel filled it)
+        row[k.R_END] = int(row[k.R_END])
+        return Sample._make(row)
 
     def sample(self) -> Sample:
         """Outputs at the current time (no integration)."""
-        k.outputs(self._s, self._ln, self._p, self._out)
-        return self._sample()
-
-    def _sample(self) -> Sample:
-        s, o = self._s, self._out
-        sa, sb = sensor_readings(self.params, s[k.SEN_A], s[k.SEN_B], s[k.PA], s[k.PB],
-                                 o[k.OUT_PVA], o[k.OUT_PVB])
-        return Sample(self.t, self._u, float(s[k.SPOOL]), float(s[k.X]), float(s[k.V]),
-                      float(s[k.PA]), float(s[k.PB]), float(o[k.OUT_QA]), float(o[k.OUT_QB]),
-                      float(o[k.OUT_PS]), float(o[k.OUT_FORCE]), int(o[k.OUT_END]),
-                      float(o[k.OUT_PVA]), float(o[k.OUT_PVB]), float(s[k.VOID_A]),
-                      float(s[k.VOID_B]), float(sa), float(sb))
+        k.plant_sample(self._w, self._ln, self.t, self._u)
+        row = self._row.tolist()
+        row[k.R_END] = int(row[k.R_END])
+        return Sample._make(row)
 
 
 def sensor_readings(params: Params, sen_a, sen_b, p_a, p_b, p_a_valve, p_b_valve):
