@@ -66,7 +66,6 @@ def step_cost(params, program, steps=3000, repeat=5):
         for u in commands:
             step(u)
 
-    times = _per_step(stepping, steps, repeat)
     y_start, y_end = spool_trajectory(params, np.array(commands), dt)
     s0, ln0 = initial_state(params), initial_lines(params, dt)
     p, n = params.to_array(dt), plant.n_substeps
@@ -95,12 +94,19 @@ def step_cost(params, program, steps=3000, repeat=5):
             make(values)
 
     compiled()
-    median = float(np.median(times))
-    kernel = float(np.median(_per_step(compiled, steps, repeat)))
-    split = {'compiled_model_us': kernel, 'python_overhead_us': median - kernel,
-             'spool_step_us': float(np.median(_per_step(spool, steps, repeat))),
-             'plant_step_call_us': float(np.median(_per_step(calls, steps, repeat))),
-             'sample_build_us': float(np.median(_per_step(sample, steps, repeat)))}
+    parts = {'stepping': stepping, 'compiled': compiled, 'calls': calls, 'spool': spool,
+             'sample': sample}
+    runs = {name: [] for name in parts}
+    for _ in range(repeat):        # interleaved, so that the split compares like with like
+        for name, fn in parts.items():
+            runs[name] += _per_step(fn, steps, 1)
+    med = {name: float(np.median(r)) for name, r in runs.items()}
+    times = runs['stepping']
+    median = med['stepping']
+    split = {'compiled_model_us': med['compiled'],
+             'python_overhead_us': median - med['compiled'],
+             'spool_step_us': med['spool'], 'plant_step_call_us': med['calls'],
+             'sample_build_us': med['sample']}
     return {'best': min(times), 'median': median, 'worst': max(times),
             'runs': len(times), 'substeps': plant.n_substeps, 'split': split}
 
