@@ -14,6 +14,13 @@ All compiled code lives in this one file on purpose: numba's on-disk cache is in
 the modification time of the file that defines a function, not by the files of functions it
 calls, so splitting the kernel over modules would let a stale cache survive an edit.
 
+Speed: the right-hand side (``derivatives``), ``_chamber_fix`` and the helpers they call are
+inlined by numba (``inline='always'``), which halves a substep's cost (calls that pass arrays
+cost tens of ns each); it is kept to those, with the four RK4 stages in one loop around one
+``derivatives`` call, because every inlined site adds numba compile time (inlining all
+helpers everywhere made a cold compile take 105 s instead of about 15 s). Plant.step makes
+one compiled call, :func:`plant_step`, on one packed work array.
+
 Spool: the kernel does not model the spool dynamics (``valve.py`` does); every step gets the
 spool position y [-] at its start and end and interpolates linearly in between.
 
