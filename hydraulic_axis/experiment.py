@@ -3,9 +3,9 @@
 Starts ``plant_with_recorder`` (the plant node and the recorder node composed into one process,
 as rosbag2 composes its recorder: the plant's outputs reach the bag in memory,
 :mod:`hydraulic_axis.composed`) and ``valve_command_node`` in the namespace
-``/hydraulic_axis`` of a private ROS domain, lets the valve program run, stops both with SIGINT
-(checking that each exits with status 0), and compares the recorded bag with the measurement
-data.
+``/hydraulic_axis`` of a private ROS domain, lets the valve program run, stops the plant with
+SIGINT once the program is over while the valve node exits by itself (checking that each exits
+with status 0), and compares the recorded bag with the measurement data.
 
 Exit status: 0 every measured feature within tolerance, 1 some outside (the comparison's verdict),
 2 bad input, 3 a node failed to start or died (the others are stopped, the bag is kept), 70 an
