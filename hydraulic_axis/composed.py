@@ -24,14 +24,13 @@ existing bag, 1 when the step loop failed or the bag could not be written.
 
 import os
 import sys
-import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.plant_node import PlantNode
-from hydraulic_axis.recorder_node import EXIT_FAILURE, RecorderFailure, RecorderNode, SPIN_PERIOD
+from hydraulic_axis.recorder_node import drain_loop, EXIT_FAILURE, RecorderFailure, RecorderNode
 from hydraulic_axis.rosutil import flush_publishers, init_with_stop_event
 
 
@@ -52,7 +51,8 @@ def main(args=None):
         executor.add_node(plant)
         executor.add_node(recorder)
         plant.start()
-        status = _loop(plant, recorder, executor, stop)
+        drain_loop(recorder, executor, stop, when_done=plant.detach_tap)
+        status = EXIT_FAILURE if plant.failed else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except UserError as exc:
@@ -84,29 +84,6 @@ def main(args=None):
                 node.destroy_node()
         rclpy.try_shutdown()
     return status
-
-
-def _loop(plant, recorder, executor, stop):
-    period = recorder.drain_period
-    next_drain = next_spin = time.monotonic()
-    while not stop.is_set() and rclpy.ok():
-        now = time.monotonic()
-        if now >= next_drain and not recorder.done:
-            recorder.drain()
-            next_drain = max(next_drain + period, now)
-        if now >= next_spin:
-            executor.spin_once(timeout_sec=0.0)
-            next_spin = now + SPIN_PERIOD
-            if recorder.done and plant.tap is not None:
-                plant.detach_tap()
-        delay = min(next_drain, next_spin) - time.monotonic()
-        if delay > 0:
-            stop.wait(delay)
-    if rclpy.ok() and not recorder.done:
-        recorder.drain()
-        for _ in range(10):   # message-lost events still queued in the executor
-            executor.spin_once(timeout_sec=0.0)
-    return EXIT_FAILURE if plant.failed else 0
 
 
 def console():

@@ -794,6 +794,35 @@ def _unused(msg):
     """Never called: the subscriptions are drained by :meth:`RecorderNode.drain`."""
 
 
+def drain_loop(node, executor, stop, when_done=None):
+    """Drain ``node`` every ``drain_period`` and turn ``executor`` every :data:`SPIN_PERIOD`
+    (steady clock) until ``stop`` is set or the context shuts down; then drain a last time.
+
+    Once the recorder is closed (``~/stop``) the loop ends too, unless ``when_done`` is given:
+    then it is called at every executor turn from then on and the executor keeps turning (a
+    recorder hosted beside other nodes, :mod:`hydraulic_axis.composed`).
+    """
+    period = node.drain_period
+    next_drain = next_spin = time.monotonic()
+    while not stop.is_set() and rclpy.ok() and (when_done is not None or not node.done):
+        now = time.monotonic()
+        if now >= next_drain and not node.done:
+            node.drain()
+            next_drain = max(next_drain + period, now)
+        if now >= next_spin:
+            executor.spin_once(timeout_sec=0.0)
+            next_spin = now + SPIN_PERIOD
+            if node.done and when_done is not None:
+                when_done()
+        delay = min(next_drain, next_spin) - time.monotonic()
+        if delay > 0:
+            stop.wait(delay)
+    if rclpy.ok() and not node.done:
+        node.drain()
+        for _ in range(10):   # message-lost events still queued in the executor
+            executor.spin_once(timeout_sec=0.0)
+
+
 def main(args=None):
     """Run the recorder until ``~/stop``, SIGINT or SIGTERM; the bag is closed in every case.
 
@@ -808,23 +837,7 @@ def main(args=None):
         node = RecorderNode(drain_timer=False)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        period = node.drain_period
-        next_drain = next_spin = time.monotonic()
-        while not node.done and not stop.is_set() and rclpy.ok():
-            now = time.monotonic()
-            if now >= next_drain:
-                node.drain()
-                next_drain = max(next_drain + period, now)
-            if now >= next_spin:
-                executor.spin_once(timeout_sec=0.0)
-                next_spin = now + SPIN_PERIOD
-            delay = min(next_drain, next_spin) - time.monotonic()
-            if delay > 0:
-                stop.wait(delay)
-        if rclpy.ok():
-            node.drain()
-            for _ in range(10):   # message-lost events still queued in the executor
-                executor.spin_once(timeout_sec=0.0)
+        drain_loop(node, executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except UserError as exc:

@@ -313,9 +313,8 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     pub_xa = pub_xb = None
     if pub_sensed is not None:
         pub_xa, pub_xb = pub_sensed[0].handle.publish_raw, pub_sensed[1].handle.publish_raw
-    now = None
+    now = [0, 0] if tap is not None else None   # the tap's log and publish time of the step
     if tap is not None or quiet:
-        now = [0, 0]
         taps = tap.topics if tap is not None else {}
         raw = {'joint_states': pub_joint, 'pressure_a': pub_pa, 'pressure_b': pub_pb,
                'supply_pressure': pub_ps, 'flow_a': pub_qa, 'flow_b': pub_qb,

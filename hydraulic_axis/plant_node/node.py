@@ -218,9 +218,10 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         return self.tap
 
     def detach_tap(self):
-        """Stop feeding the tap (its reader is gone) from the next step on."""
-        self.tap = None
-        self._dirty = True
+        """Stop feeding the tap (its reader is gone) from the next step on; idempotent."""
+        if self.tap is not None:
+            self.tap = None
+            self._dirty = True
 
     def _hold_handles(self):
         """Context holding the publisher and subscription handles for the whole step loop.
