@@ -42,7 +42,6 @@ robot_state_publisher) with the URDF of the axis (:mod:`hydraulic_axis.descripti
 """
 
 import math
-import sys
 import threading
 import time
 
@@ -50,7 +49,6 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 import rclpy
 import rclpy.exceptions
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
@@ -65,8 +63,7 @@ from hydraulic_axis.control import (full_opening_velocities, Gains, gains_for_va
 from hydraulic_axis.description import axis_urdf
 from hydraulic_axis.diagnostics import Diagnostics, histogram_percentile
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
-                                    spin_until_shutdown, SubscriptionWaiter)
+from hydraulic_axis.rosutil import ManualCallbackGroup, run_stepping_node, SubscriptionWaiter
 
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                          reliability=ReliabilityPolicy.RELIABLE,
@@ -631,44 +628,16 @@ class PositionControllerNode(Node):
 
 def main(args=None):
     """Run until SIGINT/SIGTERM; exit status 0, 1 if the loop failed, 2 for bad parameters."""
-    stop = init_with_stop_event(args)
-    sys.setswitchinterval(1e-4)
-    status = 0
-    node = None
-    executor = None
-    spinner = None
-    try:
-        node = PositionControllerNode()
-        node.on_exit = stop.set
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        spinner = threading.Thread(target=spin_until_shutdown, args=(executor, stop),
-                                   name='executor', daemon=True)
-        spinner.start()
-        node.start()
-        stop.wait()
-        if node.failed:
-            status = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UserError as exc:
-        rclpy.logging.get_logger('position_controller').error(str(exc))
-        status = 2
-    finally:
-        if node is not None:
-            node.stop()
-            if not node.sim_time and rclpy.ok():
-                node._publish(0.0)
-            node.get_logger().info('statistics: ' + ', '.join(
-                f'{k} {v}' for k, v in node.statistics().items()))
-            flush_publishers([node.pub], warn=node.get_logger().warning)
-            if executor is not None:
-                executor.shutdown()
-            if spinner is not None:
-                spinner.join(timeout=5.0)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_stepping_node(PositionControllerNode, 'position_controller', _finish, args)
+
+
+def _finish(node):
+    """Valve closed (real time) and the statistics logged; the command publisher to flush."""
+    if not node.sim_time and rclpy.ok():
+        node._publish(0.0)
+    node.get_logger().info('statistics: ' + ', '.join(
+        f'{k} {v}' for k, v in node.statistics().items()))
+    return [node.pub]
 
 
 if __name__ == '__main__':

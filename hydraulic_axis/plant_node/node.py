@@ -10,13 +10,11 @@ import ctypes
 import gc
 import json
 import math
-import sys
 import threading
 import time
 
 import rclpy
 import rclpy.exceptions
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
@@ -36,8 +34,8 @@ from hydraulic_axis.plant_node.parameters import (_TYPE_NAMES, NODE_PARAMETERS,
                                                   PRESSURE_FRAME_PARAMETERS)
 from hydraulic_axis.plant_node.realtime import RealtimeLoop
 from hydraulic_axis.plant_node.stats import StepStats
-from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
-                                    set_fifo_priority, spin_until_shutdown, SubscriptionWaiter)
+from hydraulic_axis.rosutil import (ManualCallbackGroup, run_stepping_node, set_fifo_priority,
+                                    SubscriptionWaiter)
 
 
 def _set_timer_slack(ns=1):
@@ -346,7 +344,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
 
 
 def main(args=None):
-    """Run the plant until SIGINT/SIGTERM; exit status 0, or 2 for bad parameters.
+    """Run the plant until SIGINT/SIGTERM; exit status 0, 1 if the step loop failed, 2 for bad
+    parameters.
 
     The executor spins in its own thread and wakes only for service and parameter requests
     and the once-a-second diagnostics report (a few hundred microseconds of Python);
@@ -354,41 +353,12 @@ def main(args=None):
     so no thread but the stepping thread runs Python periodically (a thread preempted while
     holding the GIL would stall the step loop).
     """
-    stop = init_with_stop_event(args)
-    sys.setswitchinterval(1e-4)
-    status = 0
-    node = None
-    executor = None
-    spinner = None
-    try:
-        node = PlantNode()
-        node.on_exit = stop.set
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        spinner = threading.Thread(target=spin_until_shutdown, args=(executor, stop),
-                                   name='executor', daemon=True)
-        spinner.start()
-        node.start()
-        stop.wait()
-        if not node._thread.is_alive() and node.failed:
-            status = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UserError as exc:
-        rclpy.logging.get_logger('plant').error(str(exc))
-        status = 2
-    finally:
-        if node is not None:
-            node.stop()
-            node.log_statistics()
-            flush_publishers(node.publishers(), warn=node.get_logger().warning)
-            if executor is not None:
-                executor.shutdown()
-            if spinner is not None:
-                spinner.join(timeout=5.0)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_stepping_node(PlantNode, 'plant', _finish, args)
+
+
+def _finish(node):
+    node.log_statistics()
+    return node.publishers()
 
 
 if __name__ == '__main__':
