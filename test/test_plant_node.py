@@ -494,6 +494,7 @@ def test_outputs_without_subscribers_are_not_sent_and_a_late_subscriber_gets_eve
     seqs = [info['publication_sequence_number'] for _, info in taken]
     assert all(b - a == 1_000_000 for a, b in zip(stamps, stamps[1:]))
     assert all(b - a == 1 for a, b in zip(seqs, seqs[1:]))
-    # more than 1000 steps ran before this subscriber appeared, but the writer had sent only
-    # the first step's messages (before its first look for subscribers)
-    assert seqs[0] < 50, seqs[0]
+    # 1500 steps ran before this subscriber appeared; the writer had sent only the first
+    # step's messages and, once it saw the subscriber, those the subscriber missed while its
+    # side of the match completed (tens of ms), far fewer than 1500
+    assert seqs[0] < 500, seqs[0]
