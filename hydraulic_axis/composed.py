@@ -29,13 +29,15 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.model.jit import without_blas
 from hydraulic_axis.plant_node import PlantNode
 from hydraulic_axis.recorder_node import drain_loop, EXIT_FAILURE, RecorderFailure, RecorderNode
-from hydraulic_axis.rosutil import flush_publishers, init_with_stop_event
+from hydraulic_axis.rosutil import exit_if_teardown_hangs, flush_publishers, init_with_stop_event
 
 
 def main(args=None):
     """Run plant and recorder until SIGINT / SIGTERM (see the module docstring)."""
+    without_blas()   # the kernel uses none: numba's check would import scipy.linalg
     stop = init_with_stop_event(args)
     sys.setswitchinterval(1e-4)
     status = 0
@@ -77,6 +79,7 @@ def main(args=None):
                 status = EXIT_FAILURE
         if plant is not None:
             flush_publishers(plant.publishers(), warn=plant.get_logger().warning)
+        exit_if_teardown_hangs(status)
         if executor is not None:
             executor.shutdown()
         for node in (recorder, plant):

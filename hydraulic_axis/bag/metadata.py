@@ -4,6 +4,7 @@ import os
 
 import yaml
 
+from hydraulic_axis import yamlutil
 from hydraulic_axis.bag.errors import BagError
 from hydraulic_axis.bag.qosyaml import dump_profiles, load_profiles
 
@@ -86,7 +87,7 @@ def read_metadata(directory):
         return None
     try:
         with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
+            data = yamlutil.safe_load(f)
         info = data['rosbag2_bagfile_information']
         for topic in info.get('topics_with_message_count') or []:
             meta = topic['topic_metadata']

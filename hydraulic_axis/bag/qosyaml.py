@@ -4,8 +4,7 @@ A profile is a dict with the keys of :data:`QOS_KEYS`; enum policies are strings
 (``keep_last``, ``reliable``, ...), durations are ``{'sec': int, 'nsec': int}``.
 """
 
-import yaml
-
+from hydraulic_axis import yamlutil
 from hydraulic_axis.bag.errors import BagError
 
 QOS_KEYS = ('history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
@@ -57,8 +56,8 @@ def load_profiles(text):
     if not text or not text.strip():
         return []
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
+        data = yamlutil.safe_load(text)
+    except yamlutil.YAMLError as exc:
         raise BagError(f'offered_qos_profiles is not YAML: {exc}'.splitlines()[0]) from None
     if data is None:
         return []

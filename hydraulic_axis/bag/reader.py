@@ -772,13 +772,14 @@ def _string_map(value):
 
 def _file_custom_data(path):
     """custom_data of the ``rosbag2`` metadata record of a complete MCAP file (or None)."""
-    import yaml
     from mcap.reader import SeekingReader
+
+    from hydraulic_axis import yamlutil
     try:
         with open(path, 'rb') as f:
             for record in SeekingReader(f).iter_metadata():
                 if record.name == 'rosbag2':
-                    info = yaml.safe_load(record.metadata.get('serialized_metadata', ''))
+                    info = yamlutil.safe_load(record.metadata.get('serialized_metadata', ''))
                     return info['rosbag2_bagfile_information'].get('custom_data')
     except Exception:  # noqa: BLE001 - no usable record: no custom data
         return None

@@ -13,8 +13,7 @@ import dataclasses
 import math
 from pathlib import Path
 
-import yaml
-
+from hydraulic_axis import yamlutil
 from hydraulic_axis.compare.features import FEATURES
 from hydraulic_axis.compare.sensor import SensorModel
 from hydraulic_axis.errors import UserError
@@ -102,10 +101,10 @@ def load_measurement(path=None) -> Measurement:
     """
     path = Path(path) if path is not None else default_path()
     try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+        data = yamlutil.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
         raise UserError(f'{path}: cannot read measurement file: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
+    except yamlutil.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' line {mark.line + 1}' if mark else ''
         raise UserError(f'{path}:{where} not valid YAML: '

@@ -261,6 +261,14 @@ class SensorModel:
         return Trace(t=grid, signals=signals, source=trace.source, notes=notes).check()
 
 
+def preload():
+    """Import and load what :meth:`SensorModel.filter` needs (scipy.linalg, the compiled loop).
+
+    0.2-0.4 s in a fresh process; ``hydraulic-axis run`` calls this while its nodes run.
+    """
+    _filter_uniform(np.array([[-1.0]]), np.array([1.0]), np.array([1.0]), 1e-3, np.zeros(4))
+
+
 def _augmented(a, b, h):
     """(Phi, G0, G1) with x(t+h) = Phi x(t) + G0 u(t) + G1 u(t+h) for u linear over [t, t+h]."""
     from scipy.linalg import expm
@@ -292,7 +300,7 @@ def _recursion():
     Compiled with numba on first use (cached on disk, like the model's kernel).
     """
     if not _RECURSION:
-        from numba import njit
+        from hydraulic_axis.model.jit import njit
 
         @njit(cache=True)
         def recur(phi, g0, g1, c, x0, u):

@@ -31,8 +31,8 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-import yaml
 
+from hydraulic_axis import yamlutil
 from hydraulic_axis.errors import UserError
 
 TRACE_SIGNALS = ('p_a', 'p_b', 'x', 'v', 'q_a', 'q_b')
@@ -366,10 +366,10 @@ def load_problem(path) -> Problem:
     """Read a problem file (see the module docstring); ProblemError names the key at fault."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+        data = yamlutil.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
         raise ProblemError(f'{path}: cannot read problem file ({exc.strerror})') from None
-    except yaml.YAMLError as exc:
+    except yamlutil.YAMLError as exc:
         raise ProblemError(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
     if not isinstance(data, dict):
         raise ProblemError(f'{path}: expected a mapping with parameters and experiments')

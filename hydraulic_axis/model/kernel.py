@@ -69,8 +69,9 @@ Parameter vector ``p`` (float64[N_PARAM]): built by ``params.Params.to_array``; 
 
 import math
 
-from numba import njit
 import numpy as np
+
+from hydraulic_axis.model.jit import njit
 
 # state indices
 (X, V, PA, PB, PSUP, VOID_A, VOID_B, SPOOL, STUCK, DIRECTION, CEND_A, CEND_B,

@@ -723,15 +723,15 @@ def load_params(path, base: Optional[Params] = None, ignore_unknown: bool = Fals
     ``ignore_unknown``: skip names that are not model parameters (e.g. the plant node's own
     parameters in the same section) instead of raising ParamError.
     """
-    import yaml
+    from hydraulic_axis import yamlutil
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as exc:
         raise ParamError(f'{path}: cannot read parameter file ({exc.strerror})') from None
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
+        data = yamlutil.safe_load(text)
+    except yamlutil.YAMLError as exc:
         raise ParamError(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
     flat = params_from_ros_yaml(data, str(path))
     if ignore_unknown:

@@ -42,9 +42,9 @@ All compiled code of the valve is in this file (numba's cache is per defining fi
 
 import math
 
-from numba import njit
 import numpy as np
 
+from hydraulic_axis.model.jit import njit
 from hydraulic_axis.model.params import ParamError, Params
 
 MODELS = ('ideal', 'lag', 'solenoid', 'proportional')

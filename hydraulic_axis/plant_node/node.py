@@ -23,6 +23,7 @@ from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
+from hydraulic_axis.model.jit import without_blas
 from hydraulic_axis.plant_node.commands import CommandInput
 from hydraulic_axis.plant_node.constants import STEP, WARN_PERIOD
 from hydraulic_axis.plant_node.frames import (CLOCK_QOS, COMMAND_QOS, OUTPUT_DEPTH, output_qos,
@@ -90,6 +91,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._sync_min_subs = p['sync_min_subscribers']
         self._spin_margin_ns = int(p['spin_margin'] * 1e9)
         self.stats_file = p['stats_file']
+        # steps to publish before the loop ends by itself (stop_after; 0: no end)
+        self._end_steps = (int(round(p['stop_after'] / STEP)) + 1 if p['stop_after'] > 0
+                           else 2 ** 62)
         self._priority = p['thread_priority']
 
         Plant(params, STEP).step(0.0)  # load or compile the model kernel before timing starts
@@ -284,8 +288,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         if not self.simulated:
             set_fifo_priority(self._priority, self.get_logger())
         # Everything allocated so far (rclpy, numpy, numba, ...) is moved out of the collector's
-        # reach: a full collection would otherwise stall a step for ~20 ms.
-        gc.collect()
+        # reach: a full collection would otherwise stall a step for ~20 ms. (No collection
+        # first: it found nothing to free after the start-up and took 0.08-0.1 s.)
         gc.freeze()
         try:
             with self._hold_handles():
@@ -300,6 +304,10 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
                 raise
         finally:
             self.on_exit()
+
+    def _ended(self):
+        self.get_logger().info(f'stop_after: the step at {(self._end_steps - 1) * STEP:g} s '
+                               f'is published; stopping')
 
     def _bad_output(self):
         self.get_logger().error('model produced a non-finite output: not published, '
@@ -353,6 +361,7 @@ def main(args=None):
     so no thread but the stepping thread runs Python periodically (a thread preempted while
     holding the GIL would stall the step loop).
     """
+    without_blas()   # the kernel uses none: numba's check would import scipy.linalg
     return run_stepping_node(PlantNode, 'plant', _finish, args)
 
 
