@@ -314,15 +314,27 @@ def test_the_finite_check_finds_a_nan():
 
 
 def test_pump_preset_file_publishes_supply_pressure():
+    """lab_rig: supply_pressure from the plant's first step on (the simulated clock holds time
+    at 0 until every output has a subscriber: in real time the pump may have filled the supply
+    before this test's subscriptions are matched)."""
     preset = Path(__file__).resolve().parents[1] / 'config' / 'lab_rig.yaml'
     topics = plant_topics(pump=True)
     with isolated_domain() as env, Observer(namespace=NS) as obs:
-        for topic, msg_type in topics.items():
+        from sensor_msgs.msg import FluidPressure
+        for topic, msg_type in {**topics, 'valve_state': JointState,   # every output
+                                'pressure_a_sensor': FluidPressure,
+                                'pressure_b_sensor': FluidPressure}.items():
             obs.subscribe(topic, msg_type)
-        with plant(env, '--params-file', str(preset)) as node:
-            obs.wait_for_count('supply_pressure', 300, timeout=START)
-            assert obs.get_parameters('plant', ['supply.mode']) == {'supply.mode': 'pump'}
-            status = node.stop()
+        valve = NodeProcess('valve_command_node', env=env, ros_args=[
+            '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true'])
+        try:
+            with plant(env, '--params-file', str(preset), '-p', 'clock_mode:=simulated',
+                       '-p', 'sync_min_subscribers:=1', '-p', 'real_time_factor:=1.0') as node:
+                obs.wait_for_count('supply_pressure', 300, timeout=START)
+                assert obs.get_parameters('plant', ['supply.mode']) == {'supply.mode': 'pump'}
+                status = node.stop()
+        finally:
+            valve.stop()
         assert status == 0, node.output()
         obs.drain()
         supply = obs.values('supply_pressure')
@@ -498,3 +510,45 @@ def test_outputs_without_subscribers_are_not_sent_and_a_late_subscriber_gets_eve
     # step's messages and, once it saw the subscriber, those the subscriber missed while its
     # side of the match completed (tens of ms), far fewer than 1500
     assert seqs[0] < 500, seqs[0]
+
+
+@pytest.mark.parametrize('clock_mode', ['simulated', 'realtime'])
+def test_stop_after_publishes_up_to_its_step_and_exits_0(tmp_path, clock_mode):
+    """stop_after 0.25 s: steps 0 ... 250 ms are published (251), then the process exits 0."""
+    import json
+    from rclpy.serialization import deserialize_message
+
+    stats_file = tmp_path / 'stats.json'
+    simulated = clock_mode == 'simulated'
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        subs = [obs.subscribe(topic, msg_type, raw=True)   # every output (sync_min_subscribers)
+                for topic, msg_type in {**plant_topics(), 'valve_state': JointState}.items()]
+        args = ['-p', f'clock_mode:={clock_mode}', '-p', 'stop_after:=0.25',
+                '-p', f'stats_file:={stats_file}']
+        valve = None
+        if simulated:   # time held at 0 until the observer is matched: it gets every step
+            args += ['-p', 'sync_min_subscribers:=1']
+            valve = NodeProcess('valve_command_node', env=env, ros_args=[
+                '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true'])
+        node = plant(env, *args, log_dir=tmp_path)
+        try:
+            if simulated:
+                for sub in subs:
+                    obs.wait_for_matched(sub, timeout=START)
+            assert node.wait(timeout=2 * START) == 0, node.output()
+            assert 'stop_after: the step at 0.25 s is published' in node.output()
+            if valve is not None:   # still answering /clock: it is stopped, not ended
+                assert valve.alive()
+                assert valve.stop() == 0, valve.output()
+        finally:
+            for process in (node, valve):
+                if process is not None and process.returncode is None:
+                    process.stop()
+        obs.drain()
+        stamps = [stamp_ns(deserialize_message(r.msg, JointState))
+                  for r in obs.messages('joint_states')]
+    assert json.loads(stats_file.read_text())['steps'] == 251
+    if simulated:
+        assert stamps == [k * 1_000_000 for k in range(251)]
+    else:   # real time: the steps may be over before the observer is matched
+        assert all(b - a == 1_000_000 for a, b in zip(stamps, stamps[1:]))

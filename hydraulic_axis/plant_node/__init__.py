@@ -92,13 +92,27 @@ the outputs, for the recorder composed into the plant's process: ``plant_with_re
 
 from hydraulic_axis.plant_node.constants import (CLOCK_MODES, HIST_NS, HIST_US, STEP, STEP_NS,
                                                  WARN_PERIOD)
-from hydraulic_axis.plant_node.frames import (CLOCK_QOS, COMMAND_DEPTH, COMMAND_QOS,
-                                              command_value, OUTPUT_DEPTH, output_qos,
-                                              OutputFrames, step_publisher)
-from hydraulic_axis.plant_node.node import main, PlantNode
-from hydraulic_axis.plant_node.parameters import (NODE_PARAMETERS, parameter_descriptors,
-                                                  parameter_table_markdown, SPECS)
-from hydraulic_axis.plant_node.stats import StepStats
+
+# The rest is imported on first use, so that ``hydraulic_axis.plant_node.constants`` costs
+# nothing to import (``hydraulic-axis run`` reads it; the node modules load rclpy and numba).
+_LAZY = {
+    'frames': ('CLOCK_QOS', 'COMMAND_DEPTH', 'COMMAND_QOS', 'command_value', 'OUTPUT_DEPTH',
+               'output_qos', 'OutputFrames', 'step_publisher'),
+    'node': ('main', 'PlantNode'),
+    'parameters': ('NODE_PARAMETERS', 'parameter_descriptors', 'parameter_table_markdown',
+                   'SPECS'),
+    'stats': ('StepStats',),
+}
+_MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
+
+
+def __getattr__(name):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    import importlib
+    return getattr(importlib.import_module(f'{__name__}.{module}'), name)
+
 
 __all__ = [
     'CLOCK_MODES', 'CLOCK_QOS', 'COMMAND_DEPTH', 'COMMAND_QOS', 'HIST_NS', 'HIST_US',

@@ -28,7 +28,7 @@ import time
 from rclpy.duration import Duration
 
 from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
-                                                 SUBSCRIBER_CHECK_STEPS)
+                                                 SUBSCRIBER_CHECK_STEPS, TIME_RUNS)
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
 
@@ -84,6 +84,7 @@ class LockstepLoop:
         ack_every = self.ack_steps
         owner = self.clock_owner
         steps = max_dev = sync_wait = 0
+        end_steps = self._end_steps
         sample = self.plant.sample()
         self._start_ns = 0
         k = 0
@@ -147,6 +148,9 @@ class LockstepLoop:
                 steps += 1
                 if not publish(sample, sec, nanosec):
                     self._bad_output()
+                if steps >= end_steps:
+                    self._ended()
+                    break
                 u = command_now(t_ns)
                 if self._dirty:
                     self._between_steps()
@@ -258,10 +262,10 @@ class LockstepLoop:
             enough = matched >= self._sync_min and (not first or (
                 f_matched >= self._followers and self._subscribed()))
             if enough and answered >= matched and reported >= f_matched:
-                if held:
+                if held or first:
                     self.get_logger().info(
                         f'{matched} valve_command publisher(s), {f_matched} follower plant(s): '
-                        f'simulated time runs from {t_ns * 1e-9:.3f} s')
+                        f'{TIME_RUNS} {t_ns * 1e-9:.3f} s')
                 return True
             if not enough or first:
                 if not held:

@@ -87,6 +87,9 @@ NODE_PARAMETERS = (
     ('thread_priority', int, 0, '', 0, 99, None, True,
      'realtime mode: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling '
      '(needs CAP_SYS_NICE or an rtprio limit) [-]'),
+    ('stop_after', float, 0.0, 's', 0.0, 1e9, None, True,
+     'stop stepping once the step at this plant time (time since the first step) is '
+     'published, and exit with status 0 (a batch run); 0 = run until stopped [s]'),
     ('stats_file', str, '', '', None, None, None, True,
      'write the step-loop statistics as JSON to this file at shutdown ("" = none)'),
 )

@@ -33,6 +33,7 @@ class RealtimeLoop:
         live = self.health.live
         hist, period_hist = stats.hist, stats.period_hist
         steps = overruns = max_late = max_dev = 0
+        end_steps = self._end_steps
         epoch = self.get_clock().now().nanoseconds
         sec, nanosec = divmod(epoch, 1_000_000_000)
         t0 = clock() + STEP_NS
@@ -71,6 +72,9 @@ class RealtimeLoop:
                                f'catching up ({overruns} overruns so far)')
                 if not publish(sample, sec, nanosec):
                     self._bad_output()
+                if steps >= end_steps:
+                    self._ended()
+                    break
                 taken = take(Float64, True)
                 while taken is not None:
                     accept(command_value(taken[0]), now)
