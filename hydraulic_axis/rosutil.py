@@ -11,6 +11,8 @@
   itself makes (:class:`SubscriptionWaiter` blocks until one is there).
 """
 
+import threading
+
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException
 
@@ -93,7 +95,6 @@ def init_with_stop_event(args=None):
     close files and log their statistics with a valid context, then exit with status 0.
     """
     import signal
-    import threading
 
     from rclpy.signals import SignalHandlerOptions
 
@@ -138,6 +139,35 @@ def flush_publishers(publishers, warn=None, timeout=FLUSH_TIMEOUT):
     return unacked
 
 
+TEARDOWN_TIMEOUT = 5.0  # [s] for destroying the nodes and the DDS participant at exit
+
+
+def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT):
+    """End the process with ``status`` if the rest of its shutdown takes over ``timeout`` [s].
+
+    Call it once everything of value is done (bag closed, publishers flushed), before the
+    nodes are destroyed. Fast DDS 2.14 can deadlock deleting a participant while one of its
+    discovery threads handles the removal of a remote endpoint: seen when the two processes of
+    ``hydraulic-axis run`` exited at the same moment, the deleting thread spun in
+    ``DomainParticipant::set_listener`` waiting for a listener call that waited for a mutex,
+    for minutes. A daemon timer ends the process instead (the others drop its participant when
+    its lease expires).
+    """
+    import os
+    import sys
+
+    def expire():
+        sys.stderr.write(f'shutdown: the nodes and the DDS participant were not destroyed '
+                         f'within {timeout:g} s; exiting with status {status} without them\n')
+        sys.stderr.flush()
+        os._exit(status)
+
+    timer = threading.Timer(timeout, expire)
+    timer.daemon = True
+    timer.start()
+    return timer
+
+
 def set_fifo_priority(priority, logger):
     """SCHED_FIFO ``priority`` for the calling thread when > 0; False (warned) if refused.
 
@@ -178,7 +208,6 @@ def run_stepping_node(make_node, logger_name, finish, args=None):
     Exit status 0, 1 when the stepping loop failed, 2 for bad parameters (one error line).
     """
     import sys
-    import threading
 
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -210,6 +239,7 @@ def run_stepping_node(make_node, logger_name, finish, args=None):
         if node is not None:
             node.stop()
             flush_publishers(finish(node), warn=node.get_logger().warning)
+            exit_if_teardown_hangs(status)
             if executor is not None:
                 executor.shutdown()
             if spinner is not None:

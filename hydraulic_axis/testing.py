@@ -16,6 +16,7 @@ Every test gets its own ``ROS_DOMAIN_ID`` (reserved across processes on this mac
 import contextlib
 import os
 from pathlib import Path
+import select
 import shutil
 import signal
 import subprocess
@@ -23,7 +24,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Any, List, NamedTuple
+from typing import Any, List, NamedTuple, Optional
 
 
 @contextlib.contextmanager
@@ -90,6 +91,7 @@ class NodeProcess:
             command, env=env, stdout=self._log, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL)
         self.returncode = None
+        self._pidfd = None
 
     @property
     def pid(self) -> int:
@@ -101,18 +103,43 @@ class NodeProcess:
     def stop(self, sig=signal.SIGINT, timeout=10.0) -> int:
         if self.process.poll() is None:
             self.process.send_signal(sig)
-            try:
-                self.process.wait(timeout)
-            except subprocess.TimeoutExpired:
+            if self.wait_exit(timeout) is None:
                 self.process.kill()
                 self.process.wait()
         self.returncode = self.process.returncode
         self._log.close()
+        if self._pidfd is not None:
+            os.close(self._pidfd)
+            self._pidfd = None
         return self.returncode
 
     def wait(self, timeout=None) -> int:
-        self.returncode = self.process.wait(timeout)
+        """The exit status; raises ``subprocess.TimeoutExpired`` after ``timeout`` [s]."""
+        if timeout is not None and self.wait_exit(timeout) is None:
+            raise subprocess.TimeoutExpired(self.command, timeout)
+        self.returncode = self.process.wait()
         return self.returncode
+
+    def wait_exit(self, timeout) -> Optional[int]:
+        """The exit status if the process ends within ``timeout`` [s], else None.
+
+        Returns as soon as the process has ended: it waits on a pidfd (Linux), where
+        ``Popen.wait(timeout)`` polls at intervals growing to 50 ms.
+        """
+        if self.process.poll() is not None:
+            return self.process.returncode
+        if self._pidfd is None and hasattr(os, 'pidfd_open'):
+            try:
+                self._pidfd = os.pidfd_open(self.process.pid)
+            except OSError:   # no pidfd on this kernel: poll
+                pass
+        if self._pidfd is None:
+            try:
+                return self.process.wait(timeout)
+            except subprocess.TimeoutExpired:
+                return None
+        select.select([self._pidfd], [], [], timeout)
+        return self.process.poll()
 
     def output(self) -> str:
         if not self._log.closed:

@@ -39,8 +39,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import (flush_publishers, init_with_stop_event, ManualCallbackGroup,
-                                    set_fifo_priority, SubscriptionWaiter)
+from hydraulic_axis.rosutil import (exit_if_teardown_hangs, flush_publishers, init_with_stop_event,
+                                    ManualCallbackGroup, set_fifo_priority, SubscriptionWaiter)
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -276,6 +276,7 @@ def main(args=None):
         if node is not None:
             node.stop()
             flush_publishers([node.pub], warn=node.get_logger().warning)
+            exit_if_teardown_hangs(status)
             node.destroy_node()
         rclpy.try_shutdown()
     return status
