@@ -3,9 +3,11 @@
 Starts ``plant_with_recorder`` (the plant node and the recorder node composed into one process,
 as rosbag2 composes its recorder: the plant's outputs reach the bag in memory,
 :mod:`hydraulic_axis.composed`) and ``valve_command_node`` in the namespace
-``/hydraulic_axis`` of a private ROS domain, lets the valve program run, stops the plant with
-SIGINT once the program is over while the valve node exits by itself (checking that each exits
-with status 0), and compares the recorded bag with the measurement data.
+``/hydraulic_axis`` of a private ROS domain and lets the valve program run. Under the simulated
+clock the plant ends the experiment itself (``stop_after``) and the valve node is stopped after
+it; in real time the valve node exits after its program and the plant is stopped (SIGINT). Each
+must exit with status 0. The recorded bag is then compared with the measurement data, beside
+offline simulations of the other presets (cached, :mod:`hydraulic_axis.compare.cache`).
 
 Exit status: 0 every measured feature within tolerance, 1 some outside (the comparison's verdict),
 2 bad input, 3 a node failed to start or died (the others are stopped, the bag is kept), 70 an
@@ -18,7 +20,6 @@ import datetime
 import json
 import os
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import threading
@@ -40,7 +41,7 @@ SIMULATED_SPEED = 0.0
 # which under load was most of its wall time (bench_plant: sync_wait_total_s).
 SIMULATED_SYNC_PERIOD = 0.1
 # nice value of the thread that prepares the comparison while the nodes start and run
-BACKGROUND_NICE = 10
+BACKGROUND_NICE = 0
 # SCHED_FIFO, where permitted (else a warning only), for the plant's 1 kHz step loop and the
 # valve node's edges in real time
 RT_PRIORITY = 50
@@ -65,6 +66,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('--out', type=Path, default=None,
                         help='output directory (default: runs/<UTC date-time>/, with runs/latest '
                              'pointing at it); must not hold a bag already')
+    parser.add_argument('--no-cache', action='store_true',
+                        help='simulate the offline columns of the report even if they are in '
+                             'the cache (~/.cache/hydraulic_axis, $HYDRAULIC_AXIS_CACHE_DIR)')
     parser.add_argument('--measurement', type=Path, default=None,
                         help="measurement data for the comparison (default: the paper's, "
                              'config/measurements/gregov2010.yaml)')
@@ -100,7 +104,9 @@ def run(args) -> int:
 
     started = time.monotonic()
     # the offline columns and the plotting library do not depend on the run: prepared meanwhile
-    prepared = _Background(_prepare_comparison, params_file, args.measurement)
+    # (a pump's supply pressure is the one channel of the run's that the comparison filters)
+    prepared = _Background(_prepare_comparison, params_file, args.measurement,
+                           own.supply.mode == 'pump', not args.no_cache)
     try:
         codes = _run_nodes(args.clock, params_file, bag_dir, log_dir, duration - program.end_time,
                            sensor_args, duration)
@@ -116,8 +122,14 @@ def run(args) -> int:
     from hydraulic_axis.bag import open_bag
     from hydraulic_axis.compare import compare_run
     print('recording losses: ' + '; '.join(open_bag(bag_dir).losses().describe()), flush=True)
+    offline, cached = prepared.result()
+    if offline:
+        from hydraulic_axis.compare.cache import cache_dir
+        print(f'offline simulations: {", ".join(column.preset for column in offline)} '
+              + (f'(cached in {cache_dir()}; --no-cache simulates them again)' if cached
+                 else '(simulated now)'), flush=True)
     report = compare_run(bag_dir, params_file, args.measurement, out, run_sensor=run_sensor,
-                         offline=prepared.result())
+                         offline=offline)
     print(report.table())
     print(report.summary_line())
     for name in ('bag', 'report.md', 'report.json', 'comparison.png'):
@@ -160,14 +172,17 @@ def _set_nice(tid, value):
         pass
 
 
-def _prepare_comparison(params_file, measurement):
-    """The offline columns of the report, and the plotting library imported."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot  # noqa: F401 - imported here to be ready for the report
+def _prepare_comparison(params_file, measurement, filtered, use_cache):
+    """What the comparison needs whatever the run records: the offline columns (and whether
+    they came from the cache), the plotting library with its fonts loaded and, for a run whose
+    channels are filtered, the transducer filter."""
+    from hydraulic_axis.compare import plot, sensor
+    from hydraulic_axis.compare.cache import cached_offline_columns
 
-    from hydraulic_axis.compare import offline_columns
-    return offline_columns(params_file, measurement)
+    plot.warm_up()
+    if filtered:
+        sensor.preload()
+    return cached_offline_columns(params_file, measurement, use=use_cache)
 
 
 def _params_file(args, config_dir: Path) -> Path:
@@ -226,10 +241,6 @@ def _prepare_out_dir(out):
 
 
 def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), end_s=None):
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    from hydraulic_axis.rosutil import rclpy_init
     from hydraulic_axis.testing import isolated_domain, NodeProcess
 
     simulated = clock == 'simulated'
@@ -237,7 +248,6 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), e
     common = ['-r', f'__ns:={NAMESPACE}']
     processes = {}
     with isolated_domain() as env:
-        context = observer = executor = None
         try:
             def start(name, executable, ros_args):
                 processes[name] = NodeProcess(executable, ros_args=common + ros_args, env=env,
@@ -262,38 +272,34 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), e
                 '--params-file', str(params_file), '-p', f'clock_mode:={clock}',
                 '-p', f'real_time_factor:={SIMULATED_SPEED}',
                 '-p', f'sync_min_subscribers:={1 if simulated else 0}',
+                # simulated: the plant ends the experiment itself, at its last step
+                '-p', f'stop_after:={end_s if simulated and end_s else 0.0}',
                 '-p', f'thread_priority:={RT_PRIORITY}', *plant_args])
+            # One process ends at a time: Fast DDS 2.14 can deadlock deleting a participant while
+            # it handles the removal of a remote one (rosutil.exit_if_teardown_hangs).
+            # Simulated clock: the plant ends itself at stop_after, then the valve node (which
+            # holds the valve closed after its program) is stopped. Real time: the valve node
+            # exits once its program and hold time are over, then the plant is stopped.
             start('valve_command', 'valve_command_node', sim_time + [
-                '-p', 'shutdown_when_done:=true', '-p', f'hold_time:={hold_time}',
-                '-p', f'thread_priority:={RT_PRIORITY}',
+                '-p', f'shutdown_when_done:={"false" if simulated else "true"}',
+                '-p', f'hold_time:={hold_time}', '-p', f'thread_priority:={RT_PRIORITY}',
                 '-p', 'wait_for_subscribers:=2'])  # the plant and the recorder
-            context = rclpy.Context()
-            rclpy_init(context=context)
-            observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
-            executor = SingleThreadedExecutor(context=context)
-            executor.add_node(observer)
-            _follow_program(observer, executor, processes,
-                            int(round(end_s * 1e9)) if simulated and end_s else None)
-            # the plant stops now; the valve node, whose program has ended, exits by itself
-            # meanwhile (a signal during its interpreter's teardown would kill it)
             plant = processes['plant_with_recorder']
-            plant.process.send_signal(signal.SIGINT)
             valve = processes['valve_command']
-            try:
-                valve.wait(timeout=VALVE_EXIT_TIMEOUT)
-            except subprocess.TimeoutExpired:
-                pass
-            codes = {'valve_command': valve.stop(), 'plant_with_recorder': plant.stop()}
+            if simulated:
+                _wait_simulated(plant, processes)
+                codes = {'plant_with_recorder': plant.stop(), 'valve_command': valve.stop()}
+            else:
+                _follow_realtime(processes)
+                try:
+                    valve.wait(timeout=VALVE_EXIT_TIMEOUT)
+                except subprocess.TimeoutExpired:
+                    pass
+                codes = {'valve_command': valve.stop(), 'plant_with_recorder': plant.stop()}
         finally:
             for process in processes.values():
                 if process.returncode is None:
                     process.stop()
-            if executor is not None:
-                executor.shutdown()
-            if observer is not None:
-                observer.destroy_node()
-            if context is not None:
-                rclpy.try_shutdown(context=context)
     bad = {name: code for name, code in codes.items() if code != 0}
     if bad:
         raise NodeFailure('; '.join(f'{name} exited with status {code}'
@@ -301,15 +307,62 @@ def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), e
     return codes
 
 
-def _follow_program(observer, executor, processes, end_ns=None):
-    """Wait until the valve node has ended its program; show a progress line meanwhile.
+def _wait_simulated(plant, processes):
+    """Simulated clock: wait until the plant has stepped to its ``stop_after`` and exited.
 
-    ``end_ns`` (simulated clock): the experiment's end on the plant's clock [ns]; the wait ends
-    as well once a joint state stamped there or later is seen (the valve node's program ends
-    there too, and the plant can be stopped while it exits). The progress subscription keeps
-    only the newest joint state and is read by hand every 20 ms, so watching costs nothing at
-    1 kHz (no executor callback per message).
+    Nothing in this process joins the ROS graph (the plant's outputs go to the recorder in its
+    own process and to no subscriber). The plant's log says when its time starts to run; a plant
+    that has not started within :data:`START_TIMEOUT` (its command source never matched) ends
+    the run with a node failure.
     """
+    from hydraulic_axis.plant_node.constants import TIME_RUNS
+
+    deadline = time.monotonic() + START_TIMEOUT
+    started = False
+    while True:
+        code = plant.wait_exit(0.02)
+        if code is not None:
+            if code != 0:
+                raise NodeFailure(f'plant_with_recorder died (exit status {code})'
+                                  + _tails(processes, {'plant_with_recorder': code}))
+            return
+        _check_alive(processes, expected_exit={'plant_with_recorder'})
+        if not started:
+            started = TIME_RUNS in plant.output()
+            if not started and time.monotonic() > deadline:
+                raise NodeFailure(f'timed out after {START_TIMEOUT:g} s waiting for the '
+                                  "plant's simulated time to start" + _tails(processes))
+
+
+def _follow_realtime(processes):
+    """Real time: wait until the valve node has ended its program; show a progress line meanwhile.
+
+    The progress subscription keeps only the newest joint state and is read by hand every
+    20 ms, so watching costs nothing at 1 kHz (no executor callback per message).
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from hydraulic_axis.rosutil import rclpy_init
+
+    context = rclpy.Context()
+    rclpy_init(context=context)
+    observer = executor = None
+    try:
+        observer = rclpy.create_node('run_observer', namespace=NAMESPACE, context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(observer)
+        _show_progress(observer, executor, processes)
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if observer is not None:
+            observer.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def _show_progress(observer, executor, processes):
+    """The loop of :func:`_follow_realtime`."""
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
@@ -338,8 +391,6 @@ def _follow_program(observer, executor, processes, end_ns=None):
             stamp = taken[0].header.stamp
             stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
             t0 = stamp_ns if t0 is None else t0
-            if end_ns is not None and stamp_ns >= end_ns:
-                break
             if not tty and time.monotonic() < next_line:
                 continue
             next_line = time.monotonic() + 1.0  # a line a second into a log file

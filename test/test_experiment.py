@@ -41,6 +41,7 @@ def test_simulated_run_writes_bag_and_complete_report(simulated_run):
     for name in ('report.md', 'report.json', 'comparison.png'):
         assert f'wrote {out / name}' in result.stdout
     assert '| feature |' in result.stdout
+    assert 'offline simulations: lab_rig' in result.stdout
 
 
 def test_simulated_run_records_the_whole_experiment(simulated_run):
@@ -60,7 +61,8 @@ def test_simulated_run_records_the_whole_experiment(simulated_run):
     from std_msgs.msg import Float64
     values = [deserialize_message(m.data, Float64).data for m in commands]
     assert values[0] == 0.0 and 1.0 in values and values[-1] == 0.0
-    assert 'valve_command exit 0, plant_with_recorder exit 0' in result.stdout
+    stopped = next(line for line in result.stdout.splitlines() if 'nodes stopped' in line)
+    assert 'valve_command exit 0' in stopped and 'plant_with_recorder exit 0' in stopped
 
 
 def test_run_refuses_an_existing_bag(simulated_run):

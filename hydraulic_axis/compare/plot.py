@@ -9,6 +9,34 @@ from hydraulic_axis.compare.features import BAR
 OTHER_COLORS = ('tab:purple', 'tab:olive', 'tab:cyan', 'tab:brown')
 
 
+def warm_up():
+    """Draw a small figure with the report's kinds of artists and encode it as PNG, in memory.
+
+    The first figure of a process pays for finding and loading the fonts, the glyph caches and
+    the PNG encoder (about a third of :func:`plot_report`'s 0.5-0.8 s); ``hydraulic-axis run``
+    calls this while its nodes run.
+    """
+    import io
+
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot([0.0, 1.0], [0.0, 1.0], lw=1.4, label='0123456789 abc')
+    ax.axvline(0.5, color='0.6', ls=':', lw=1)
+    ax.errorbar([0.5], [0.5], yerr=[0.1], xerr=[0.1], fmt='s', ms=5, capsize=4)
+    ax.axhspan(0.2, 0.3, alpha=0.12, lw=0)
+    ax.set_xlabel('t [s]')
+    ax.set_ylabel('p [bar]')
+    ax.set_title('p_A')
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    fig.suptitle('warm-up', fontsize=10)
+    fig.savefig(io.BytesIO(), format='png', dpi=110)
+    plt.close(fig)
+
+
 def plot_report(report, path, dpi=110):
     """Draw the whole experiment (0-3 s) and the opening detail (0.9-1.2 s) for p_A and p_B.
 
