@@ -41,7 +41,7 @@ SIMULATED_SPEED = 0.0
 # which under load was most of its wall time (bench_plant: sync_wait_total_s).
 SIMULATED_SYNC_PERIOD = 0.1
 # nice value of the thread that prepares the comparison while the nodes start and run
-BACKGROUND_NICE = 0
+BACKGROUND_NICE = 10
 # SCHED_FIFO, where permitted (else a warning only), for the plant's 1 kHz step loop and the
 # valve node's edges in real time
 RT_PRIORITY = 50
