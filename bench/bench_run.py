@@ -6,7 +6,10 @@ plant ready to step <= 1 s after its process starts (warm numba cache).
 Each repetition of ``run`` is the whole command as a user types it, in a subprocess: domain
 reservation, the two node processes (``plant_with_recorder`` and ``valve_command_node``; numba
 cache warm after the first), discovery, the program, clean shutdown, the comparison with report
-and figure. The plant start-up is timed from the process start to its ``plant ready`` log line
+and figure. The report's offline columns come from the cache (:mod:`hydraulic_axis.compare.cache`,
+filled by a first run that is not counted); one more simulated run with ``--no-cache`` shows the
+cost of simulating them (the first run after a change of the package, a preset or the
+measurement). The plant start-up is timed from the process start to its ``plant ready`` log line
 (parameters declared, model loaded, publishers created), alone in an isolated domain, for
 ``plant_node`` and for ``plant_with_recorder`` (what ``run`` starts; its recorder is created
 after that line).
@@ -29,12 +32,12 @@ HERE = Path(__file__).resolve().parent
 CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
 TARGET_S = 3.0
 TARGET_READY_S = 1.0
-REPEATS = 3
+REPEATS = 5
 
 
-def one_run(clock, out):
+def one_run(clock, out, *extra):
     start = time.monotonic()
-    result = subprocess.run([CLI, 'run', '--clock', clock, '--out', str(out)],
+    result = subprocess.run([CLI, 'run', '--clock', clock, '--out', str(out), *extra],
                             capture_output=True, text=True, stdin=subprocess.DEVNULL)
     wall = time.monotonic() - start
     if result.returncode not in (0, 1):
@@ -80,6 +83,7 @@ def main(argv=None):
         print(f'{executable} ready after {", ".join(f"{r:.2f}" for r in ready)} s '
               f'(target <= {TARGET_READY_S:g} s); load {os.getloadavg()[0]:.1f}', flush=True)
     with tempfile.TemporaryDirectory(prefix='bench_run_') as tmp:
+        one_run('simulated', Path(tmp) / 'fill_cache')   # the offline columns into the cache
         for clock in ('simulated',) if args.quick else ('simulated', 'realtime'):
             runs = [one_run(clock, Path(tmp) / f'{clock}_{i}') for i in range(repeats)]
             walls = [w for w, _ in runs]
@@ -91,6 +95,12 @@ def main(argv=None):
             print(f'run --clock {clock:9s}: wall {", ".join(f"{w:.2f}" for w in walls)} s '
                   f'(nodes up to stopped: {", ".join(f"{n:.2f}" for _, n in runs)} s); '
                   f'load {os.getloadavg()[0]:.1f}', flush=True)
+        if not args.quick:
+            wall, nodes = one_run('simulated', Path(tmp) / 'no_cache', '--no-cache')
+            figures['simulated_no_cache'] = {'wall_s': wall, 'node_phase_s': nodes}
+            print(f'run --clock simulated --no-cache (offline columns simulated): wall '
+                  f'{wall:.2f} s (nodes {nodes:.2f} s); load {os.getloadavg()[0]:.1f}',
+                  flush=True)
     best = figures['simulated']['median_wall_s']
     print(f'simulated 3 s experiment: median {best:.2f} s wall incl. start-up '
           f'(target <= {TARGET_S:g} s): {"met" if best <= TARGET_S else "MISSED"}')

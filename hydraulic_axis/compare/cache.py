@@ -28,12 +28,17 @@ import tempfile
 KEEP = 8   # entries kept (each ~1-2 MB)
 
 
-def cache_dir() -> Path:
-    """Where the package caches results (see the module docstring)."""
+def cache_dir():
+    """Where the package caches results (see the module docstring); None without a home."""
     explicit = os.environ.get('HYDRAULIC_AXIS_CACHE_DIR')
     if explicit:
         return Path(explicit)
-    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    base = os.environ.get('XDG_CACHE_HOME')
+    if not base:
+        home = os.path.expanduser('~')
+        if home.startswith('~'):   # no HOME and no passwd entry: no cache
+            return None
+        base = os.path.join(home, '.cache')
     return Path(base) / 'hydraulic_axis'
 
 
@@ -91,11 +96,12 @@ def cached_offline_columns(params_file, measurement=None, presets=None, dt=1e-3,
     """
     from hydraulic_axis.compare import offline_columns
 
+    root = cache_dir()
     try:
-        key = offline_key(params_file, measurement, presets, dt)
+        key = offline_key(params_file, measurement, presets, dt) if root else None
     except OSError:
         key = None
-    directory = cache_dir() / 'offline'
+    directory = root / 'offline' if root else None
     entry = directory / f'{key}.pickle' if key else None
     if use and entry is not None:
         try:
