@@ -10,7 +10,8 @@ what ``hydraulic-axis run`` uses; refused without CAP_SYS_NICE, which the result
 ``plant_with_recorder`` as ``hydraulic-axis run`` starts it (every output recorded in memory, no
 DDS subscriber, so lazy publishing hands nothing to the middleware), normal scheduling.
 
-Simulated-clock mode (``--sim-duration`` s of simulated time, sync period 20 ms,
+Simulated-clock mode (``--sim-duration`` s of simulated time, sync periods 100 ms as ``run``
+uses and 20 ms, the node's default,
 ``real_time_factor`` 0): plant + valve_command_node (use_sim_time) + a consumer of every
 output, real-time factor, CPU and the flow control's waits for acknowledgements:
 
@@ -339,8 +340,9 @@ def main(argv=None):
     parser.add_argument('--only', choices=('realtime', 'simulated', 'floor'), default=None)
     parser.add_argument('--spin-margin', type=float, default=None,
                         help="plant spin_margin [s] (default: the node's)")
-    parser.add_argument('--sync-periods', type=float, nargs='+', default=[0.02],
-                        help="simulated mode sync periods [s] (default 0.02, the node's)")
+    parser.add_argument('--sync-periods', type=float, nargs='+', default=[0.1, 0.02],
+                        help='simulated mode sync periods [s] (default 0.1, as hydraulic-axis '
+                             "run uses, and 0.02, the node's default)")
     parser.add_argument('--consumers', nargs='+', choices=CONSUMERS, default=list(CONSUMERS),
                         help='simulated mode consumers (default: all)')
     parser.add_argument('--runs', type=int, default=3,

@@ -1,7 +1,8 @@
 """The transducer + logger model: features against the plant's output rate, and its cost.
 
 For each preset of ``hydraulic_axis.compare.report_presets()`` the paper's experiment is
-simulated offline with outputs every 10 us (skipped with BENCH_QUICK=1), 0.1 ms and 1 ms; the
+simulated offline with outputs every 10 us (skipped with BENCH_QUICK=1, and for a preset whose
+fixed line grid is coarser), 0.1 ms and 1 ms; the
 p_A / p_B peaks are reported raw (no transducer) and through the measurement file's sensor
 model, and every feature's difference between 1 ms and 0.1 ms outputs through the sensor (issue
 8 item 3 asks for <= 0.3 bar). Also timed: applying the sensor model to a 3 s trace at 1 ms and
@@ -21,7 +22,7 @@ def main():
     from hydraulic_axis.compare.features import extract
     from hydraulic_axis.compare.measurements import load_measurement
     from hydraulic_axis.compare.traces import from_model
-    from hydraulic_axis.model import load_preset, simulate
+    from hydraulic_axis.model import load_preset, ParamError, simulate
     from hydraulic_axis.signals import ValveProgram
 
     meas = load_measurement()
@@ -33,6 +34,11 @@ def main():
         params = load_preset(preset)
         rows = {}
         for dt in rates:
+            try:
+                params.line_grid(dt)
+            except ParamError as exc:   # a fixed line grid coarser than dt (lab_rig: 0.1 ms)
+                print(f'{preset:16s} output every {dt * 1e3:5g} ms: skipped ({exc})')
+                continue
             trace = from_model(simulate(params, program, 3.0, dt=dt))
             raw = extract(trace).values
             best = float('inf')

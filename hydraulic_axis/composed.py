@@ -35,15 +35,22 @@ from hydraulic_axis.recorder_node import drain_loop, EXIT_FAILURE, RecorderFailu
 from hydraulic_axis.rosutil import exit_if_teardown_hangs, flush_publishers, init_with_stop_event
 
 
+SIMULATED_SWITCH_INTERVAL = 0.005  # [s] sys.setswitchinterval under the simulated clock
+
+
 def main(args=None):
     """Run plant and recorder until SIGINT / SIGTERM (see the module docstring)."""
     without_blas()   # the kernel uses none: numba's check would import scipy.linalg
     stop = init_with_stop_event(args)
-    sys.setswitchinterval(1e-4)
     status = 0
     plant = recorder = executor = None
     try:
         plant = PlantNode()
+        # The stepping thread and the recorder's drain share the GIL. In real time the step
+        # must not wait long for it (hand it over every 0.1 ms); under the simulated clock only
+        # throughput counts, and Python's default 5 ms spares a handover every 0.1 ms
+        # (bench_plant, composed, sync 100 ms: 22.8-28.3x real time against 16.5-24.2x).
+        sys.setswitchinterval(SIMULATED_SWITCH_INTERVAL if plant.simulated else 1e-4)
         plant.on_exit = stop.set
         tap = plant.attach_tap()
         recorder = RecorderNode(drain_timer=False, taps=tap.by_full_name())

@@ -27,8 +27,7 @@ import time
 
 from rclpy.duration import Duration
 
-from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
-                                                 SUBSCRIBER_CHECK_STEPS, TIME_RUNS)
+from hydraulic_axis.plant_node.constants import HIST_NS, HIST_US, STEP_NS, TIME_RUNS
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
 
@@ -120,6 +119,8 @@ class LockstepLoop:
                         # while the acknowledgements are waited for and this interval is
                         # stepped and published
                         self._publish_clock(t_ns + n_sync * STEP_NS)
+                    if self._check_subscribers():   # lazy publishing, once a sync period
+                        publish = self._publisher()
                     if not first and k - acked >= ack_every:
                         self._wait_acked(t_ns)
                         acked = k
@@ -154,8 +155,6 @@ class LockstepLoop:
                 u = command_now(t_ns)
                 if self._dirty:
                     self._between_steps()
-                    publish = self._publisher()
-                if steps % SUBSCRIBER_CHECK_STEPS == 1 and self._check_subscribers():
                     publish = self._publisher()
                 sample = step(u)
                 if sample.void_a or sample.void_b:
