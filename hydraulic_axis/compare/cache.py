@@ -2,9 +2,10 @@
 
 The offline columns of a run's report (the other presets simulated offline and compared with the
 measurement) do not depend on the run, only on their inputs; computing them costs a process
-numba's start-up and the simulations (about 1 s of CPU on the 2-vCPU test machine, a third of
-``run --clock simulated``). They are kept like numba keeps its compiled code: under a key that
-changes with anything they depend on, so a stale entry is never found.
+numba's and scipy's start-up and the simulations (1.0 s of CPU on the 2-vCPU test machine,
+against 0.2 s to load them; ``run`` shares those 2 cores with its nodes). They are kept like
+numba keeps its compiled code: under a key that changes with anything they depend on, so a
+stale entry is never found.
 
 - Key: SHA-256 of the package's version and every Python source file of ``hydraulic_axis``;
   the versions of Python, numpy, scipy and numba; the parameter file, the measurement file and
