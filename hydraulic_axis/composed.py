@@ -31,7 +31,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model.jit import without_blas
 from hydraulic_axis.plant_node import PlantNode
-from hydraulic_axis.recorder_node import drain_loop, EXIT_FAILURE, RecorderFailure, RecorderNode
+from hydraulic_axis.recorder_node import (close_reporting, drain_loop, EXIT_FAILURE,
+                                          RecorderFailure, RecorderNode)
 from hydraulic_axis.rosutil import exit_if_teardown_hangs, flush_publishers, init_with_stop_event
 
 
@@ -78,12 +79,9 @@ def main(args=None):
                 status = status or EXIT_FAILURE
             if started:
                 plant.log_statistics()
-        if recorder is not None:
-            try:
-                recorder.close()   # takes what the plant left in the tap
-            except RecorderFailure as exc:
-                recorder.get_logger().error(str(exc))
-                status = EXIT_FAILURE
+        # the recorder takes what the plant left in the tap, then closes the bag
+        if recorder is not None and not close_reporting(recorder):
+            status = EXIT_FAILURE
         if plant is not None:
             flush_publishers(plant.publishers(), warn=plant.get_logger().warning)
         exit_if_teardown_hangs(status)

@@ -823,6 +823,16 @@ def drain_loop(node, executor, stop, when_done=None):
             executor.spin_once(timeout_sec=0.0)
 
 
+def close_reporting(node) -> bool:
+    """``node.close()``; a bag that cannot be finished is logged as an error (False)."""
+    try:
+        node.close()
+    except RecorderFailure as exc:
+        node.get_logger().error(str(exc))
+        return False
+    return True
+
+
 def main(args=None):
     """Run the recorder until ``~/stop``, SIGINT or SIGTERM; the bag is closed in every case.
 
@@ -848,10 +858,7 @@ def main(args=None):
         status = EXIT_FAILURE
     finally:
         if node is not None:
-            try:
-                node.close()
-            except RecorderFailure as exc:
-                node.get_logger().error(str(exc))
+            if not close_reporting(node):
                 status = EXIT_FAILURE
             node.destroy_node()
         rclpy.try_shutdown()

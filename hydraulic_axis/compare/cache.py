@@ -27,6 +27,7 @@ import sys
 import tempfile
 
 KEEP = 8   # entries kept (each ~1-2 MB)
+PACKAGE = Path(__file__).resolve().parent.parent   # hydraulic_axis/, whose sources are keyed
 
 
 def cache_dir():
@@ -57,11 +58,6 @@ def _versions():
     return out
 
 
-def _package_sources():
-    root = Path(__file__).resolve().parent.parent
-    return sorted(root.rglob('*.py'))
-
-
 def offline_key(params_file, measurement, presets, dt) -> str:
     """The cache key of ``offline_columns(params_file, measurement, presets, dt)``."""
     from hydraulic_axis.compare import report_presets
@@ -76,9 +72,8 @@ def offline_key(params_file, measurement, presets, dt) -> str:
 
     for line in _versions():
         add(line)
-    root = Path(__file__).resolve().parent.parent
-    for path in _package_sources():
-        add(str(path.relative_to(root)), path.read_bytes())
+    for path in sorted(PACKAGE.rglob('*.py')):
+        add(str(path.relative_to(PACKAGE)), path.read_bytes())
     names = tuple(report_presets() if presets is None else presets)
     files = [Path(params_file), Path(measurement) if measurement else default_path()]
     files += [preset_path(name) for name in names]

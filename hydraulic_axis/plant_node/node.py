@@ -191,10 +191,11 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
     def _check_subscribers(self):
         """Update the outputs without a subscriber (``_quiet``); True when the set changed.
 
-        Called by the step loops every :data:`SUBSCRIBER_CHECK_STEPS` steps: an output nobody
-        subscribes to is not handed to the middleware (the lazy publishing of ROS drivers), so
-        a subscriber that appears gets its first message at most that many steps after it
-        matched, as if discovery had taken that much longer.
+        Called by the real-time loop every :data:`SUBSCRIBER_CHECK_STEPS` steps and by the
+        simulated-clock loop at every sync point: an output nobody subscribes to is not handed
+        to the middleware (the lazy publishing of ROS drivers), so a subscriber that appears
+        gets its first message at most that many steps after it matched, as if discovery had
+        taken that much longer.
         """
         quiet = frozenset(pub.topic_name.rsplit('/', 1)[-1] for pub in self._acked_publishers
                           if pub.get_subscription_count() == 0)
