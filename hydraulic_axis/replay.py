@@ -3,8 +3,16 @@
 Messages go out as the CDR bytes stored in the bag (never deserialised), paced on their log time
 (as ``ros2 bag play`` does), on publishers with the QoS the original publishers offered. With
 ``--clock`` the bag's time is published on ``/clock`` so nodes with ``use_sim_time`` follow it.
-Ctrl-C (or SIGTERM) stops the replay cleanly with exit status 0: ending a replay by hand is the
+Ctrl-C (or SIGTERM) stops the replay cleanly with exit status 0 within a second, in every phase
+(opening the bag, waiting for subscribers, playing, flushing): ending a replay by hand is the
 normal way to end it (always so with ``--loop``), not a failure.
+
+Nothing is lost at the start. A publisher that counts a subscription has matched it on its own
+side only; the subscriber's side of the match may come later (a loaded machine: hundreds of
+ms), and what the writer sent meanwhile reaches the reader only while it is still in the
+writer's history. So the first message of every reliable topic is published and then held until
+every subscriber has acknowledged it, which a reader can only do once it has matched the
+writer; the bag's time stands still meanwhile (and ``/clock`` with it).
 """
 
 import importlib
@@ -15,6 +23,9 @@ from hydraulic_axis.errors import UserError
 
 DEFAULT_CLOCK_HZ = 40.0
 DEFAULT_DEPTH = 1000
+ACK_POLL = 0.05        # [s] a wait for acknowledgements is cut into these, so Ctrl-C gets through
+INTERRUPTED_FLUSH = 0.5  # [s] the flush after Ctrl-C, with the teardown below: exit within 1 s
+INTERRUPTED_TEARDOWN = 0.4  # [s]
 
 
 def parse_remaps(items):
@@ -153,10 +164,30 @@ class Player:
     def _wait_for_subscribers(self):
         deadline = time.monotonic() + self.wait_subscribers
         pubs = list(self.publishers.values())
+        if self.clock_publisher is not None:
+            pubs.append(self.clock_publisher)
+        self.log(f'waiting up to {self.wait_subscribers:g} s for a subscriber on every topic')
         while time.monotonic() < deadline:
             if all(p.get_subscription_count() > 0 for p in pubs):
                 return
             time.sleep(0.01)
+
+    def _confirm(self, publisher):
+        """Wait (up to ``wait_subscribers``) until every subscriber acknowledged what was sent.
+
+        Returns the time waited [ns].
+        """
+        from rclpy.duration import Duration
+
+        started = time.monotonic_ns()
+        deadline = started + int(self.wait_subscribers * 1e9)
+        poll = Duration(nanoseconds=int(ACK_POLL * 1e9))
+        while not publisher.wait_for_all_acked(poll):
+            if time.monotonic_ns() >= deadline:
+                self.log(f'{publisher.topic_name}: the first message was not acknowledged by '
+                         f'every subscriber within {self.wait_subscribers:g} s; going on')
+                break
+        return time.monotonic_ns() - started
 
     def _publish_clock(self, bag_ns):
         stamp = self._clock_msg.clock
@@ -164,22 +195,34 @@ class Player:
         self.clock_publisher.publish(self._clock_msg)
 
     def play(self):
-        """Replay (all loops); returns the message count per bag topic."""
+        """Replay (all loops); returns the message count per bag topic.
+
+        A KeyboardInterrupt (Ctrl-C) propagates after a flush of at most ``INTERRUPTED_FLUSH``.
+        """
+        from rclpy.qos import ReliabilityPolicy
+
+        self._unconfirmed = set()
         if self.wait_subscribers > 0:
             self._wait_for_subscribers()
+            self._unconfirmed = {
+                topic for topic, pub in self.publishers.items()
+                if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE}
         span = max(0, self.bag.end_time - self.start_ns) * 1e-9 if self.bag.message_count else 0
         self.log(f'replaying {self.bag.path}: {len(self.publishers)} topics, {span:.3f} s '
                  f'at rate {self.rate:g}' + (' (looping)' if self.loop else '')
                  + (f', /clock at {self.clock_hz:g} Hz' if self.clock_publisher else ''))
+        from hydraulic_axis.rosutil import FLUSH_TIMEOUT, flush_publishers
+
         started = time.monotonic()
+        flush = INTERRUPTED_FLUSH
         try:
             while True:
                 self._play_once()
                 if not self.loop:
                     break
+            flush = FLUSH_TIMEOUT
         finally:
-            from hydraulic_axis.rosutil import flush_publishers
-            flush_publishers(self.publishers.values(), warn=self.log)
+            flush_publishers(self.publishers.values(), warn=self.log, timeout=flush)
             total = sum(self.counts.values())
             self.log(f'replayed {total} messages in {time.monotonic() - started:.3f} s')
         return dict(self.counts)
@@ -213,6 +256,11 @@ class Player:
                     sleep((wake - now) * 1e-9)
             publishers[msg.topic].publish(msg.data)
             counts[msg.topic] += 1
+            if msg.topic in self._unconfirmed:
+                self._unconfirmed.discard(msg.topic)
+                waited = self._confirm(publishers[msg.topic])
+                wall0 += waited
+                next_clock += waited
         if clock:
             self._publish_clock(start + (monotonic_ns() - wall0) * self.rate)
 
@@ -258,6 +306,19 @@ def _interrupt(signum, frame):
 
 
 def run(args):
+    """The command; 0 also when stopped by Ctrl-C / SIGTERM (in any phase, within 1 s)."""
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _run(args)
+    except KeyboardInterrupt:
+        print('replay stopped (interrupted)', flush=True)
+        return 0
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _run(args):
     from hydraulic_axis.bag import open_bag
 
     remap = parse_remaps(args.remap)
@@ -266,25 +327,30 @@ def run(args):
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from hydraulic_axis.rosutil import rclpy_init
+    from hydraulic_axis.rosutil import exit_if_teardown_hangs, rclpy_init, TEARDOWN_TIMEOUT
 
-    previous = signal.signal(signal.SIGTERM, _interrupt)
     context = rclpy.Context()
     rclpy_init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    ended = None   # 'done' or 'interrupted'; None while an exception propagates
     try:
         node = rclpy.create_node('replay', context=context)
         player = Player(bag, node, rate=args.rate, loop=args.loop, topics=args.topics,
                         start_offset=args.start_offset, clock_hz=args.clock, remap=remap,
                         wait_subscribers=args.wait_subscribers,
                         log=lambda line: print(line, flush=True))
-        try:
-            player.play()
-        except KeyboardInterrupt:
-            print('replay stopped (interrupted)', flush=True)
+        player.play()
+        ended = 'done'
+    except KeyboardInterrupt:
+        print('replay stopped (interrupted)', flush=True)
+        ended = 'interrupted'
     finally:
+        # the participant's teardown can hang in Fast DDS (rosutil explains); interrupted, it
+        # gets a short while, so that the replay ends within 1 s of Ctrl-C
+        if ended is not None:
+            exit_if_teardown_hangs(0, timeout=INTERRUPTED_TEARDOWN if ended == 'interrupted'
+                                   else TEARDOWN_TIMEOUT)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
-        signal.signal(signal.SIGTERM, previous)
     return 0

@@ -213,6 +213,22 @@ def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
     assert 'Traceback' not in err
 
 
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_while_waiting_for_subscribers_status_0(bag, signum):
+    with isolated_domain() as env:
+        proc = replay(env, bag, '--wait-subscribers', 60)
+        lines = []
+        for line in proc.stdout:
+            lines.append(line)
+            if 'waiting up to 60 s' in line:
+                break
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=15)
+    assert proc.returncode == 0, err
+    assert 'replay stopped (interrupted)' in out, ''.join(lines) + out
+    assert 'Traceback' not in err
+
+
 @pytest.mark.parametrize('rate', [1, 3])
 def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path, rate):
     """Log times in sim time equal the source's, also when sim time runs 3x faster."""
