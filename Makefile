@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # Isolated discovery by default; tests reserve their own domain IDs on top of this.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test lint bench simulate clean venv
+.PHONY: run test lint bench simulate clean venv soak
 
 venv: $(STAMP)
 
@@ -47,6 +47,12 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py
+
+# the suite's own soak check (not part of `make test`): fresh clones of HEAD, `make test` in each,
+# N quiet runs and some with one core kept busy; every failure with its test id (tools/soak.py)
+SOAK_ARGS ?= -n 3 --load 1
+soak:
+	$(PYTHON) tools/soak.py $(SOAK_ARGS)
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info
