@@ -47,11 +47,13 @@ def test_step_holds_after_commands_stop_then_watchdog_in_diagnostics():
             durability=DurabilityPolicy.TRANSIENT_LOCAL))
         pub = obs.publisher('joint_commands', JointState, qos=COMMAND_QOS)
         # late_threshold 0.1 ms: every update is late (a plant stamp precedes its publication
-        # by about one step), so the loop reports overruns. state_timeout 0.5 s instead of
-        # 0.1 s: the one trip counted must be the plant's stop, not a 0.1 s stall of a loaded
-        # 2-core machine (seen in two full test runs: a second trip early in the run)
+        # by about one step), so the loop reports overruns. state_timeout 2 s instead of the
+        # default 0.1 s: the one trip counted must be the plant's stop, not a stall of the
+        # joint_states stream on a loaded 2-core machine (trips at 0.1 s seen in two full runs;
+        # the longest stall reported on this machine is a 0.41 s late first step of a cold
+        # plant, issue 17), and the test's only cost is waiting 2 s for the trip
         with start_plant(env) as plant, controller(env, '-p', 'late_threshold:=0.0001',
-                                                   '-p', 'state_timeout:=0.5') as ctl:
+                                                   '-p', 'state_timeout:=2.0') as ctl:
             obs.wait_for_count('joint_states', 100, timeout=START)
             obs.wait_for_matched(pub, timeout=START)
             obs.wait_for_subscribers('valve_command', 1, timeout=START)
