@@ -14,7 +14,9 @@ import datetime
 import importlib
 import os
 from pathlib import Path
+import signal
 import sys
+import threading
 import traceback
 
 from hydraulic_axis.errors import EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED, EXIT_USAGE, UserError
@@ -91,6 +93,11 @@ def write_crash_log(args, argv, text) -> Path:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    # Ctrl-C is KeyboardInterrupt even when the process inherited SIGINT ignored (a background
+    # job of a non-interactive shell, e.g. a test suite run with `make test &`): Python then
+    # installs no handler and a `kill -INT` from a test or a supervisor would be lost
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     args = parse_args(argv)
     try:
         return int(args._module.run(args) or 0)

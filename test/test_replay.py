@@ -51,10 +51,16 @@ def bag(tmp_path_factory):
     return path
 
 
-def replay(env, bag_path, *args):
+def replay(env, bag_path, *args, sigint_ignored=False):
+    """``hydraulic-axis replay``; ``sigint_ignored``: started as a background job of a
+    non-interactive shell is (SIGINT inherited ignored)."""
+    def ignore_sigint():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
     return subprocess.Popen([sys.executable, '-m', 'hydraulic_axis.cli', 'replay',
                              str(bag_path), *map(str, args)], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=ignore_sigint if sigint_ignored else None)
 
 
 class Listener:
@@ -196,11 +202,12 @@ def test_start_offset_skips_the_beginning(bag):
 
 
 def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
+    """Also when SIGINT was inherited ignored (the replay installs its own handler)."""
     with isolated_domain() as env:
         listener = Listener(TOPICS[:1])
         try:
             proc = replay(env, bag, '--loop', '--rate', 4, '--topics', TOPICS[0][0],
-                          '--wait-subscribers', 15)
+                          '--wait-subscribers', 15, sigint_ignored=True)
             wait_for(lambda: (listener.spin_for(0.05) or
                               len(listener.received) > STEPS * 1.5), 60,
                      what='the second pass of the loop')
@@ -213,10 +220,11 @@ def test_ctrl_c_stops_a_looping_replay_with_status_0(bag):
     assert 'Traceback' not in err
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_while_waiting_for_subscribers_status_0(bag, signum):
+@pytest.mark.parametrize('signum, ignored', [(signal.SIGINT, False), (signal.SIGTERM, False),
+                                             (signal.SIGINT, True)])
+def test_interrupted_while_waiting_for_subscribers_status_0(bag, signum, ignored):
     with isolated_domain() as env:
-        proc = replay(env, bag, '--wait-subscribers', 60)
+        proc = replay(env, bag, '--wait-subscribers', 60, sigint_ignored=ignored)
         lines = []
         for line in proc.stdout:
             lines.append(line)
