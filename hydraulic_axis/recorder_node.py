@@ -268,7 +268,10 @@ class RecorderNode(Node):
         self._paused = p['start_paused']
         self._grid_topics = {self.resolve_topic_name(t) for t in p['grid_topics'] if t}
         self._grid_period = int(round(p['grid_period'] * 1e9))
-        self.losses = Losses(self._grid_period)
+        # under the simulated clock the plant's first step is stamped 0: a grid topic that
+        # starts later lost its first steps (bag.losses, leading losses)
+        self.losses = Losses(self._grid_period,
+                             origin=0 if self.get_parameter('use_sim_time').value else None)
         self._reported = {}
         self._lost_events = {}
         self._events = MutuallyExclusiveCallbackGroup()
@@ -499,6 +502,8 @@ class RecorderNode(Node):
             detail.append(f'sequence {t.sequence_lost}')
         if t.grid:
             detail.append(f'stamp grid {t.grid_lost} in {len(t.gaps)} gap(s)')
+        if t.leading:
+            detail.append(f'the first {t.leading} before the first received')
         self.get_logger().warning(f'{topic}: {lost} messages lost so far ({", ".join(detail)})')
 
     def _register(self, topic, infos):
@@ -515,6 +520,10 @@ class RecorderNode(Node):
             self._destroy_subscription(topic)
             return
         self._registered.add(topic)
+        if any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos):
+            # a state (/clock, robot_description): a late subscriber gets the last values by
+            # design, so what was sent before is not counted as a leading loss
+            self.losses.topic(topic).joined_late()
         qos = self._offered[topic]
         how = ('in memory from the publisher in this process' if topic in self._taps else
                f'{qos.reliability.name.lower()}, {qos.durability.name.lower()}')

@@ -17,6 +17,10 @@ Arguments (``ros2 launch hydraulic_axis lab_bench.launch.py -s`` lists them):
   the time of the launch), so that launches one after another in one directory record one
   bag each. An existing bag is refused (the recorder exits, and so does the launch).
 
+Under the simulated clock the plant holds time at 0 until the recorder has subscribed to every
+output (``sync_min_subscribers: 1``; in two_axes.launch.py each follower axis holds the owner's
+first sync point alike), so the bag holds every step of every output from step 0.
+
 The valve program runs once; the valve node then exits, and the launch ends (the recorder
 closes its bag on the shutdown's SIGINT). Any node that exits, with any status, ends the whole
 launch: none of the three is of use without the others.
@@ -62,6 +66,9 @@ def generate_launch_description():
     plant = Node(package=PACKAGE, executable='plant_node', name='plant', namespace=namespace,
                  output='screen', parameters=[preset_file, {
                      'clock_mode': clock_mode,
+                     # simulated clock: time is held at 0 until the recorder subscribes to
+                     # every output, so its bag holds every step from step 0
+                     'sync_min_subscribers': 1,
                      'clock_owner': LaunchConfiguration('clock_owner'),
                      'clock_followers': LaunchConfiguration('clock_followers')}])
     valve = Node(package=PACKAGE, executable='valve_command_node', name='valve_command',

@@ -161,3 +161,41 @@ def test_compare_refuses_a_bag_with_gaps(tmp_path):
     assert out.returncode == 2, out.stderr
     assert 'refusing to judge' in out.stderr and 'Traceback' not in out.stderr
     assert os.path.isdir(tmp_path / 'gappy')
+
+
+def test_a_first_sequence_number_above_one_counts_the_ones_before_as_lost():
+    t = TopicLosses()
+    t.observe_sequence([41, 42, 43])      # a volatile writer's first is 1: 40 missed
+    t.observe_sequence([44, 46])
+    assert (t.leading_sequence, t.sequence_lost, t.lost, t.first_sequence) == (40, 41, 41, 41)
+    whole = TopicLosses()
+    whole.observe_sequence([1, 2, 3])
+    assert (whole.leading, whole.lost) == (0, 0)
+    paused = TopicLosses()
+    paused.interrupt()                    # started paused: what came before is not missing
+    paused.observe_sequence([500, 501])
+    state = TopicLosses()
+    state.joined_late()                   # transient local (/clock): by design
+    state.observe_sequence([7])
+    assert paused.lost == state.lost == 0
+
+
+def test_a_first_stamp_after_the_plants_first_counts_the_steps_before_as_lost():
+    account = Losses(MS, origin=0)        # simulated clock: the plant's first step is at 0
+    late = account.topic('/ns/pressure_a', grid=True)
+    late.observe_stamps([k * MS for k in range(40, 300)], MS)
+    whole = account.topic('/ns/joint_states', grid=True)
+    whole.observe_stamps([k * MS for k in range(0, 300)], MS)
+    flows = account.topic('/ns/flow_a')   # no header: the grid does not apply
+    flows.observe_sequence([1, 2])
+    assert (late.leading_grid, late.grid_lost, late.lost) == (40, 40, 40)
+    assert (whole.lost, flows.lost, account.total) == (0, 0, 40)
+    lines = account.describe()
+    assert lines[0].startswith('40 messages LOST on 1 topic(s)')
+    assert "the first 40 missing (first stamp 0.040 s after the plant's first)" in lines[1]
+    back = Losses.from_json(account.to_json())
+    assert back.origin == 0 and back.total == 40 and back.describe() == lines
+    realtime = Losses(MS)                 # real time: the plant's first stamp is not known
+    t = realtime.topic('/ns/pressure_a', grid=True)
+    t.observe_stamps([T0 + k * MS for k in range(40, 50)], MS)
+    assert realtime.total == 0

@@ -11,8 +11,16 @@ Three independent detectors, per topic:
   missing. A stamp that goes backwards (plant reset) starts a new segment.
 
 The detectors see the same loss from different sides, so a topic's ``lost`` is the largest of
-the three, not their sum. Messages lost before the first or after the last one received are
-invisible to ``sequence`` and ``grid``.
+the three, not their sum.
+
+Leading losses (messages missed before the first one received) are counted too, where the first
+message that should have come is known: a volatile writer's sequence numbers start at 1, so a
+first received sequence number n > 1 means n - 1 missed (``sequence``; not for transient-local
+topics such as ``/clock``, whose late subscribers get the last values by design, nor after a
+pause); and where the plant's first stamp is known (``origin``: 0 under the simulated clock,
+where the plant starts at t = 0), a grid topic whose first stamp lies m periods after it missed
+m (``grid``). Both are part of the detectors' counts and are shown as ``leading``. Messages
+lost after the last one received are invisible to ``sequence`` and ``grid``.
 
 The account is stored in ``metadata.yaml`` under ``custom_data`` (rosbag2 Jazzy: a map of
 strings) as JSON text under :data:`LOSSES_KEY`, and :data:`LOST_KEY` holds the total alone. A bag
@@ -71,9 +79,10 @@ class TopicLosses:
     """The loss account of one topic (see the module docstring)."""
 
     __slots__ = ('received', 'middleware_lost', 'sequence_lost', 'grid_lost', 'gaps',
-                 'grid', 'sequence', 'restarts', '_stamp', '_seq')
+                 'grid', 'sequence', 'restarts', 'origin', 'leading_sequence', 'leading_grid',
+                 'first_stamp', 'first_sequence', '_stamp', '_seq')
 
-    def __init__(self, grid=False, sequence=True):
+    def __init__(self, grid=False, sequence=True, origin=None):
         self.received = 0
         self.middleware_lost = 0
         self.sequence_lost = 0
@@ -82,8 +91,18 @@ class TopicLosses:
         self.grid = grid      # header stamps checked against the grid
         self.sequence = sequence  # publisher sequence numbers checked
         self.restarts = 0     # stamps that went backwards (new segment)
+        self.origin = origin  # the publisher's first stamp when known [ns] (leading grid loss)
+        self.leading_sequence = 0  # of sequence_lost: before the first received (n - 1)
+        self.leading_grid = 0      # of grid_lost: between origin and the first stamp
+        self.first_stamp = None    # first header stamp received [ns]
+        self.first_sequence = None  # first sequence number received
         self._stamp = None
         self._seq = None
+
+    @property
+    def leading(self):
+        """Messages missed before the first one received (the larger of the two counts)."""
+        return max(self.leading_sequence, self.leading_grid)
 
     @property
     def lost(self):
@@ -91,11 +110,15 @@ class TopicLosses:
         return max(self.middleware_lost, self.sequence_lost, self.grid_lost)
 
     def interrupt(self):
-        """Forget the last stamp and sequence number (pause: what follows is no gap)."""
+        """Forget the last stamp and sequence number (pause: what follows is no gap, and a
+        topic with nothing received yet counts no leading loss)."""
         self._stamp = self._seq = None
+        self.joined_late()
 
     def observe_stamps(self, stamps, period):
         """Check header stamps [ns] (in arrival order) against a grid of ``period`` [ns]."""
+        if self.first_stamp is None and len(stamps):
+            self._first_stamp(int(stamps[0]), period)
         if len(stamps) < SMALL_BATCH:
             self._observe_few(stamps, period)
             return
@@ -112,6 +135,17 @@ class TopicLosses:
             self.grid_lost += missing
             if len(self.gaps) < MAX_GAPS:
                 self.gaps.append((int(chain[k]), int(chain[k + 1]), missing))
+
+    def _first_stamp(self, stamp, period):
+        """The first stamp ever received: steps missing since ``origin`` (leading loss)."""
+        self.first_stamp = stamp
+        if self.origin is None or period <= 0:
+            return
+        half = period // 2
+        missing = (stamp - self.origin + half) // period
+        if missing > 0:
+            self.leading_grid = missing
+            self.grid_lost += missing
 
     def _observe_few(self, stamps, period):
         last = self._stamp
@@ -131,9 +165,18 @@ class TopicLosses:
         self._stamp = last
 
     def observe_sequence(self, seqs):
-        """Check publication sequence numbers (one publisher, arrival order)."""
+        """Check publication sequence numbers (one publisher, arrival order).
+
+        The first number ever received counts the ``n - 1`` before it as lost (a volatile
+        writer's first is 1); call :meth:`joined_late` first where that does not hold.
+        """
         if not seqs:
             return
+        if self.first_sequence is None:
+            self.first_sequence = int(seqs[0])
+            if self.first_sequence > 1:
+                self.leading_sequence = self.first_sequence - 1
+                self.sequence_lost += self.leading_sequence
         chain = seqs if self._seq is None else [self._seq, *seqs]
         self._seq = seqs[-1]
         if chain[-1] - chain[0] == len(chain) - 1:
@@ -141,11 +184,22 @@ class TopicLosses:
         steps = np.diff(np.asarray(chain, dtype=np.uint64).astype(np.int64))
         self.sequence_lost += int(steps[steps > 1].sum() - np.count_nonzero(steps > 1))
 
+    def joined_late(self):
+        """What was sent before the first message received is none of this account's business
+        (a transient-local topic, a subscription after a pause): no leading loss from here on."""
+        if self.first_sequence is None:
+            self.first_sequence = 0
+        if self.first_stamp is None:
+            self.first_stamp = 0 if self.origin is None else self.origin
+            self.origin = None
+
     def to_dict(self):
         return {'received': self.received, 'lost': self.lost,
                 'middleware_lost': self.middleware_lost,
                 'sequence_lost': self.sequence_lost if self.sequence else None,
                 'grid_lost': self.grid_lost if self.grid else None,
+                'leading_sequence': self.leading_sequence, 'leading_grid': self.leading_grid,
+                'first_stamp': self.first_stamp, 'origin': self.origin,
                 'gaps': [list(g) for g in self.gaps], 'restarts': self.restarts}
 
     @classmethod
@@ -157,6 +211,11 @@ class TopicLosses:
         t.grid_lost = int(d.get('grid_lost') or 0)
         t.gaps = [tuple(int(v) for v in g) for g in d.get('gaps') or []]
         t.restarts = int(d.get('restarts') or 0)
+        t.leading_sequence = int(d.get('leading_sequence') or 0)
+        t.leading_grid = int(d.get('leading_grid') or 0)
+        for name in ('first_stamp', 'origin'):
+            if d.get(name) is not None:
+                setattr(t, name, int(d[name]))
         return t
 
 
@@ -170,17 +229,21 @@ class Losses:
         from the header stamps in the bag) or ``'none'`` (nothing could be checked).
     grid_period : int
         Grid period [ns] (``'stamps'``: 0, each topic's median step is used).
+    origin : int or None
+        The plant's first stamp [ns] where known (0 under the simulated clock): grid topics
+        whose first stamp comes later lost the steps in between (leading loss).
     """
 
-    def __init__(self, grid_period=1_000_000, source='recorder'):
+    def __init__(self, grid_period=1_000_000, source='recorder', origin=None):
         self.grid_period = int(grid_period)
         self.source = source
+        self.origin = origin
         self.topics = {}
 
     def topic(self, name, grid=False, sequence=True):
         t = self.topics.get(name)
         if t is None:
-            t = self.topics[name] = TopicLosses(grid, sequence)
+            t = self.topics[name] = TopicLosses(grid, sequence, self.origin if grid else None)
         return t
 
     @property
@@ -190,7 +253,7 @@ class Losses:
 
     def subset(self, names):
         """The account of some topics only (e.g. the ones a comparison reads)."""
-        out = Losses(self.grid_period, self.source)
+        out = Losses(self.grid_period, self.source, self.origin)
         out.topics = {n: t for n, t in self.topics.items() if n in set(names)}
         return out
 
@@ -232,6 +295,13 @@ class Losses:
                 parts.append(f'grid {t.grid_lost} in {len(t.gaps)}'
                              f'{"+" if len(t.gaps) >= MAX_GAPS else ""} gap(s)')
             text = f'{name}: {t.lost} lost ({", ".join(parts)})'
+            if t.leading:
+                text += f'; the first {t.leading} missing'
+                if t.leading_grid and t.first_stamp is not None and t.origin is not None:
+                    text += (f' (first stamp {(t.first_stamp - t.origin) * 1e-9:.3f} s after '
+                             f'the plant\'s first)')
+                elif t.leading_sequence:
+                    text += f' (first sequence number {t.first_sequence})'
             if t.gaps:
                 if abs(t.gaps[0][0] - origin) > 10**15:   # stamps on another clock
                     origin = 0
@@ -243,7 +313,7 @@ class Losses:
 
     def to_json(self):
         return json.dumps({'version': 1, 'grid_period_ns': self.grid_period,
-                           'total_lost': self.total,
+                           'origin_ns': self.origin, 'total_lost': self.total,
                            'topics': {n: t.to_dict() for n, t in sorted(self.topics.items())}},
                           separators=(',', ':'))
 
@@ -254,7 +324,9 @@ class Losses:
     @classmethod
     def from_json(cls, text):
         d = json.loads(text)
-        out = cls(int(d.get('grid_period_ns', 0)), 'recorder')
+        origin = d.get('origin_ns')
+        out = cls(int(d.get('grid_period_ns', 0)), 'recorder',
+                  None if origin is None else int(origin))
         out.topics = {n: TopicLosses.from_dict(t) for n, t in (d.get('topics') or {}).items()}
         return out
 
