@@ -299,7 +299,7 @@ class Losses:
                 text += f'; the first {t.leading} missing'
                 if t.leading_grid and t.first_stamp is not None and t.origin is not None:
                     text += (f' (first stamp {(t.first_stamp - t.origin) * 1e-9:.3f} s after '
-                             f'the plant\'s first)')
+                             "the plant's first)")
                 elif t.leading_sequence:
                     text += f' (first sequence number {t.first_sequence})'
             if t.gaps:
