@@ -199,7 +199,8 @@ class TopicLosses:
                 'sequence_lost': self.sequence_lost if self.sequence else None,
                 'grid_lost': self.grid_lost if self.grid else None,
                 'leading_sequence': self.leading_sequence, 'leading_grid': self.leading_grid,
-                'first_stamp': self.first_stamp, 'origin': self.origin,
+                'first_stamp': self.first_stamp, 'first_sequence': self.first_sequence,
+                'origin': self.origin,
                 'gaps': [list(g) for g in self.gaps], 'restarts': self.restarts}
 
     @classmethod
@@ -213,7 +214,7 @@ class TopicLosses:
         t.restarts = int(d.get('restarts') or 0)
         t.leading_sequence = int(d.get('leading_sequence') or 0)
         t.leading_grid = int(d.get('leading_grid') or 0)
-        for name in ('first_stamp', 'origin'):
+        for name in ('first_stamp', 'first_sequence', 'origin'):
             if d.get(name) is not None:
                 setattr(t, name, int(d[name]))
         return t
