@@ -1,8 +1,74 @@
 from glob import glob
+import os
+import subprocess
+import sys
 
-from setuptools import find_packages, setup
+from setuptools import Command, find_packages, setup
+from setuptools.command.develop import develop
+from setuptools.command.install import install
 
 package_name = 'hydraulic_axis'
+
+
+def compile_kernels(site, announce):
+    """Fill numba's cache for the copy of the package under ``site`` (a fresh process).
+
+    colcon installs a fresh copy of the files; numba's cache is per copy, so without this the
+    first start of the plant after every build compiled its kernels (~40 s). See
+    hydraulic_axis/model/warm.py. A build where that fails (numba missing) still succeeds:
+    the first start compiles instead, and says so.
+    """
+    if os.environ.get('HYDRAULIC_AXIS_NO_PRECOMPILE'):
+        return
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join([site, *filter(None, [env.get('PYTHONPATH')])])
+    announce(f'compiling the model kernels for {site} (numba cache; ~40 s, once per build)')
+    result = subprocess.run([sys.executable, '-m', 'hydraulic_axis.model.warm'], env=env,
+                            cwd=site, capture_output=True, text=True)
+    text = (result.stdout + result.stderr).strip()
+    if result.returncode:
+        announce(f'warning: the model kernels were not compiled ({text.splitlines()[-1:]}); '
+                 'the first start of the plant compiles them', 3)
+    else:
+        announce(text)
+
+
+class install_kernels(Command):
+    """``install`` sub-command: compile the kernels of the installed files."""
+
+    description = "fill numba's cache for the installed package"
+    user_options = []
+
+    def initialize_options(self):
+        self.install_dir = None
+        self.outputs = []
+
+    def finalize_options(self):
+        self.set_undefined_options('install_lib', ('install_dir', 'install_dir'))
+
+    def run(self):
+        compile_kernels(self.install_dir, self.announce)
+        cache = os.path.join(self.install_dir, package_name, 'model', '__pycache__')
+        if os.path.isdir(cache):   # recorded (install --record), so that an uninstall removes them
+            self.outputs = [os.path.join(cache, name) for name in sorted(os.listdir(cache))
+                            if name.endswith(('.nbi', '.nbc'))]
+
+    def get_outputs(self):
+        return self.outputs
+
+
+class install_with_kernels(install):
+    sub_commands = install.sub_commands + [('install_kernels', None)]
+
+
+class develop_with_kernels(develop):
+    """``develop`` (colcon build --symlink-install): compile the kernels of the linked files."""
+
+    def run(self):
+        super().run()
+        if not getattr(self, 'uninstall', False):
+            compile_kernels(os.path.dirname(os.path.abspath(__file__)), self.announce)
+
 
 setup(
     name=package_name,
@@ -17,6 +83,8 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
+    cmdclass={'install': install_with_kernels, 'install_kernels': install_kernels,
+              'develop': develop_with_kernels},
     zip_safe=True,
     maintainer='hydraulic_axis maintainers',
     maintainer_email='hydraulic-axis@example.com',
@@ -25,11 +93,12 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'plant_node = hydraulic_axis.plant_node:main',
-            'valve_command_node = hydraulic_axis.valve_command_node:main',
-            'recorder_node = hydraulic_axis.recorder_node:main',
-            'plant_with_recorder = hydraulic_axis.composed:console',
-            'position_controller_node = hydraulic_axis.position_controller_node:main',
+            # hydraulic_axis.startup: SIGINT / SIGTERM honoured and a word said from the start
+            'plant_node = hydraulic_axis.startup:plant_node',
+            'valve_command_node = hydraulic_axis.startup:valve_command_node',
+            'recorder_node = hydraulic_axis.startup:recorder_node',
+            'plant_with_recorder = hydraulic_axis.startup:plant_with_recorder',
+            'position_controller_node = hydraulic_axis.startup:position_controller_node',
             'hydraulic-axis = hydraulic_axis.cli:console',
         ],
     },

@@ -1,5 +1,5 @@
 """``python -m hydraulic_axis.plant_node``: the same as the ``plant_node`` executable."""
 
-from hydraulic_axis.plant_node.node import main
+from hydraulic_axis.startup import plant_node
 
-raise SystemExit(main())
+raise SystemExit(plant_node())
