@@ -87,7 +87,7 @@ def main(argv=None):
         print(f'hydraulic_axis.model.warm: {exc}', file=sys.stderr)
         return 2
     where = dispatchers()[0].stats.cache_path if dispatchers() else '?'
-    print(f'hydraulic_axis: model kernels ready in numba\'s cache {where} ('
+    print(f"hydraulic_axis: model kernels ready in numba's cache {where} ("
           + ', '.join(f'{k} {v:.1f} s' for k, v in taken.items())
           + f'; {time.monotonic() - t0:.1f} s)')
     return 0

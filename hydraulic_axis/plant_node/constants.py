@@ -10,3 +10,7 @@ SUBSCRIBER_CHECK_STEPS = 10  # the real-time loop looks for outputs without subs
 # in the simulated-clock plant's log line once its time starts to advance (at the first sync
 # point; ``hydraulic-axis run`` waits for it)
 TIME_RUNS = 'simulated time runs from'
+# "plant ready" means the loop is hot: the statistics report the lateness of the first second
+READY_STEPS = 1000      # steps of the first second after "plant ready"
+READY_LATE_NS = 5_000_000  # a step of the first second starting later than this counts as late
+WARM_STEPS = 200        # steps of a scratch copy of the model before "plant ready"

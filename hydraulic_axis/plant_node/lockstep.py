@@ -85,6 +85,7 @@ class LockstepLoop:
         steps = max_dev = sync_wait = 0
         end_steps = self._end_steps
         sample = self.plant.sample()
+        self._ready()
         self._start_ns = 0
         k = 0
         if owner:

@@ -24,8 +24,9 @@ from std_srvs.srv import Trigger
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 from hydraulic_axis.model.jit import without_blas
+from hydraulic_axis.model.warm import loaded_overloads
 from hydraulic_axis.plant_node.commands import CommandInput
-from hydraulic_axis.plant_node.constants import STEP, WARN_PERIOD
+from hydraulic_axis.plant_node.constants import STEP, WARM_STEPS, WARN_PERIOD
 from hydraulic_axis.plant_node.frames import (CLOCK_QOS, COMMAND_QOS, OUTPUT_DEPTH, output_qos,
                                               OutputFrames, SENSOR_TOPICS, step_publisher)
 from hydraulic_axis.plant_node.health import PlantHealth
@@ -161,6 +162,23 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._last_warn = {}
         self._thread = threading.Thread(target=self._run, name='plant_step', daemon=True)
         self.health = PlantHealth(self)   # /diagnostics, 1 Hz steady clock
+        self._ready_overloads = None
+
+    def _ready(self):
+        """In the stepping thread, before its first step: warm the step path, say "plant ready".
+
+        "Ready" means the loop is hot: the model's kernels are compiled or loaded (a scratch
+        copy of the plant steps :data:`WARM_STEPS` times, so that no kernel is compiled or
+        loaded, and no code or data is touched for the first time, in the first steps; the
+        statistics count kernels compiled or loaded afterwards as ``jit_after_ready``) and
+        the real-time loop's first deadline is set after this line.
+        """
+        scratch = Plant(self.plant.params, STEP)
+        for k in range(WARM_STEPS):
+            scratch.step(1.0 if k % 50 < 25 else -1.0)
+        scratch.sample()
+        self._ready_overloads = loaded_overloads()
+        params = self.plant.params
         role = '' if self.clock_owner else ', following the /clock of another plant'
         mode = (f'simulated clock (sync every {self.sync_steps} steps, real_time_factor '
                 f'{self._rtf:g}{role})' if self.simulated else 'real time')
@@ -316,6 +334,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self.plant.reset()
 
     def statistics(self) -> dict:
+        if self._ready_overloads is not None:
+            self.stats.jit_after_ready = loaded_overloads() - self._ready_overloads
         out = self.stats.summary()
         out.update(self.counts)
         out['clock_mode'] = 'simulated' if self.simulated else 'realtime'
@@ -344,6 +364,12 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
             text += (f'lateness p50 {s["lateness_p50_us"]:.0f} us, p99 '
                      f'{s["lateness_p99_us"]:.0f} us, max {s["lateness_max_us"]:.0f} us, '
                      f'{s["overruns"]} overruns; ')
+            if s['first_second_late_steps'] is not None:
+                text += (f'first second after ready: lateness max '
+                         f'{s["first_second_lateness_max_us"]:.0f} us, '
+                         f'{s["first_second_late_steps"]} steps >= 5 ms late; ')
+        if s['jit_after_ready']:
+            text += f'{s["jit_after_ready"]} kernels compiled or loaded after ready; '
         text += (f'commands {s["commands"]} accepted, {s["ignored"]} ignored, '
                  f'{s["clamped"]} clamped, watchdog {s["watchdog"]}x')
         self.get_logger().info('statistics: ' + text)

@@ -11,8 +11,8 @@ import time
 
 from std_msgs.msg import Float64
 
-from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
-                                                 SUBSCRIBER_CHECK_STEPS)
+from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, READY_LATE_NS, READY_STEPS,
+                                                 STEP_NS, SUBSCRIBER_CHECK_STEPS)
 from hydraulic_axis.plant_node.frames import command_value
 from hydraulic_axis.plant_node.health import CAVITATING
 
@@ -34,13 +34,14 @@ class RealtimeLoop:
         hist, period_hist = stats.hist, stats.period_hist
         steps = overruns = max_late = max_dev = 0
         end_steps = self._end_steps
+        sample = self.plant.sample()
+        self._ready()
         epoch = self.get_clock().now().nanoseconds
         sec, nanosec = divmod(epoch, 1_000_000_000)
         t0 = clock() + STEP_NS
         self._start_ns = t0
         last = 0
         deadline = t0
-        sample = self.plant.sample()
         try:
             while not stop():
                 now = clock()
@@ -66,6 +67,9 @@ class RealtimeLoop:
                     stats.first_ns = now
                 last = now
                 steps += 1
+                if steps == READY_STEPS:   # the first second after "plant ready"
+                    stats.ready_max_late_ns = max_late
+                    stats.ready_late_steps = sum(hist[READY_LATE_NS // 1000:])
                 if late > STEP_NS:
                     overruns += 1
                     self._warn('overrun', f'step loop {late * 1e-6:.1f} ms behind schedule, '

@@ -20,6 +20,11 @@ class StepStats:
         self.max_period_dev_ns = 0
         self.first_ns = None
         self.last_ns = None
+        # real time: of the first READY_STEPS steps, the latest start and how many started more
+        # than READY_LATE_NS late (None until the loop got that far)
+        self.ready_max_late_ns = None
+        self.ready_late_steps = None
+        self.jit_after_ready = None   # kernels compiled or loaded after "plant ready"
 
     def add(self, late_ns, start_ns):
         """Count one step that started ``late_ns`` after its deadline, at ``start_ns``."""
@@ -55,4 +60,8 @@ class StepStats:
             'period_jitter_p99_us': self._percentile(self.period_hist, 0.99),
             'period_jitter_max_us': self.max_period_dev_ns / 1000.0,
             'overruns': self.overruns,
+            'first_second_lateness_max_us': (None if self.ready_max_late_ns is None
+                                             else self.ready_max_late_ns / 1000.0),
+            'first_second_late_steps': self.ready_late_steps,
+            'jit_after_ready': self.jit_after_ready,
         }
