@@ -529,11 +529,15 @@ def test_an_overflowing_queue_is_counted_by_sequence_numbers_and_stamps(tmp_path
     stamps = [header_stamp(d) // 1_000_000 for d in data]   # message index [ms]
     assert stamps == sorted(stamps) and len(stamps) < 20000
     missing = stamps[-1] - stamps[0] + 1 - len(stamps)
+    leading = stamps[0]   # message i is stamped i ms and has sequence number i + 1
     t = opened.losses().topics[f'{NS}/joint_states_0']
     assert missing > 0
-    assert t.grid_lost == missing and t.sequence_lost == missing and t.lost == missing
+    # the grid sees the gaps between messages received, the sequence numbers also the ones
+    # lost before the first (the real-time stamps' origin is not known to the recorder)
+    assert t.grid_lost == missing and t.sequence_lost == missing + leading
+    assert t.leading_sequence == leading and t.lost == missing + leading
     assert t.received == len(stamps)
-    check_metadata(bag, lost=missing)
+    check_metadata(bag, lost=missing + leading)
     assert 'messages lost so far' in log_text(rec)
 
 

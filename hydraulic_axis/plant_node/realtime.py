@@ -28,6 +28,9 @@ class RealtimeLoop:
         accept = self._accept
         command_now = self._command_now
         step = self.plant.step
+        # outputs nobody subscribes to are not published from the first step on (their first
+        # subscriber gets sequence number 1: nothing it missed was ever sent)
+        self._check_subscribers()
         publish = self._publisher()
         stats = self.stats
         live = self.health.live
