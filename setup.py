@@ -1,5 +1,6 @@
 from glob import glob
 import os
+import shutil
 import subprocess
 import sys
 
@@ -8,6 +9,7 @@ from setuptools.command.develop import develop
 from setuptools.command.install import install
 
 package_name = 'hydraulic_axis'
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def compile_kernels(site, announce):
@@ -47,8 +49,16 @@ class install_kernels(Command):
         self.set_undefined_options('install_lib', ('install_dir', 'install_dir'))
 
     def run(self):
-        compile_kernels(self.install_dir, self.announce)
         cache = os.path.join(self.install_dir, package_name, 'model', '__pycache__')
+        # numba's entries of the source tree, if any, are valid for the installed copy when
+        # the files are the same (numba checks their content hash): loaded, not compiled
+        source = os.path.join(HERE, package_name, 'model', '__pycache__')
+        if os.path.isdir(source) and os.path.realpath(source) != os.path.realpath(cache):
+            os.makedirs(cache, exist_ok=True)
+            for name in os.listdir(source):
+                if name.endswith(('.nbi', '.nbc')):
+                    shutil.copy2(os.path.join(source, name), os.path.join(cache, name))
+        compile_kernels(self.install_dir, self.announce)
         if os.path.isdir(cache):   # recorded (install --record), so that an uninstall removes them
             self.outputs = [os.path.join(cache, name) for name in sorted(os.listdir(cache))
                             if name.endswith(('.nbi', '.nbc'))]
@@ -67,7 +77,7 @@ class develop_with_kernels(develop):
     def run(self):
         super().run()
         if not getattr(self, 'uninstall', False):
-            compile_kernels(os.path.dirname(os.path.abspath(__file__)), self.announce)
+            compile_kernels(HERE, self.announce)
 
 
 setup(
