@@ -65,3 +65,28 @@ def test_installed_package_finds_its_share_directory(colcon_install):
     module_file, config = out.stdout.split()
     assert module_file.startswith(str(site))
     assert Path(config) == colcon_install / 'share' / 'hydraulic_axis' / 'config'
+
+
+def test_the_build_compiles_the_kernels_of_the_installed_files(colcon_install, tmp_path):
+    """The first start after ``colcon build`` loads the model's kernels from numba's cache of
+    the installed copy (filled by setup.py's install step), as every later start does."""
+    site = next(colcon_install.glob('lib/python3*/site-packages'))
+    cache = site / 'hydraulic_axis' / 'model' / '__pycache__'
+    names = {p.name.split('-')[0] for p in cache.glob('*.nbi')}
+    assert {'kernel.plant_step', 'kernel.plant_sample', 'kernel.run', 'valve._step',
+            'valve._trajectory'} <= names, sorted(names)
+    record = (colcon_install.parent.parent / 'build' / 'hydraulic_axis' / 'install.log')
+    recorded = record.read_text().splitlines()
+    assert all(str(p) in recorded for p in cache.glob('*.nb[ic]'))   # uninstalled alike
+    from hydraulic_axis.testing import isolated_domain
+    with isolated_domain() as env:
+        env = {k: v for k, v in env.items() if k != 'NUMBA_CACHE_DIR'}
+        env.update(PYTHONPATH=str(site),
+                   AMENT_PREFIX_PATH=f'{colcon_install}{os.pathsep}{sys.prefix}')
+        out = subprocess.run([str(colcon_install / 'lib' / 'hydraulic_axis' / 'plant_node'),
+                              '--ros-args', '-p', 'stop_after:=0.5'], env=env, cwd=tmp_path,
+                             capture_output=True, text=True, timeout=120)
+    log = out.stdout + out.stderr
+    assert out.returncode == 0, log
+    assert 'loading the model kernels' in log and 'plant ready' in log, log
+    assert 'compiling' not in log, log
