@@ -195,6 +195,9 @@ def test_a_first_stamp_after_the_plants_first_counts_the_steps_before_as_lost():
     assert "the first 40 missing (first stamp 0.040 s after the plant's first)" in lines[1]
     back = Losses.from_json(account.to_json())
     assert back.origin == 0 and back.total == 40 and back.describe() == lines
+    replayed = account.topic('/ns/pressure_b', grid=True)   # stamps on another clock
+    replayed.observe_stamps([T0 + k * MS for k in range(40, 50)], MS)
+    assert replayed.lost == 0 and account.total == 40
     realtime = Losses(MS)                 # real time: the plant's first stamp is not known
     t = realtime.topic('/ns/pressure_a', grid=True)
     t.observe_stamps([T0 + k * MS for k in range(40, 50)], MS)

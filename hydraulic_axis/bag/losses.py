@@ -41,6 +41,7 @@ SMALL_BATCH = 64  # below this many messages the checks loop in Python
 _STAMP_LE = struct.Struct('<iI')
 _STAMP_BE = struct.Struct('>iI')
 SEQUENCE_UNSUPPORTED = (0, (1 << 64) - 1)
+OTHER_CLOCK_NS = 10**15  # stamps this far from the origin are on another clock (~11.6 days)
 
 
 def header_stamp(data):
@@ -139,8 +140,8 @@ class TopicLosses:
     def _first_stamp(self, stamp, period):
         """The first stamp ever received: steps missing since ``origin`` (leading loss)."""
         self.first_stamp = stamp
-        if self.origin is None or period <= 0:
-            return
+        if self.origin is None or period <= 0 or abs(stamp - self.origin) > OTHER_CLOCK_NS:
+            return   # unknown, or stamps on another clock (a replayed real-time recording)
         half = period // 2
         missing = (stamp - self.origin + half) // period
         if missing > 0:
@@ -304,7 +305,7 @@ class Losses:
                 elif t.leading_sequence:
                     text += f' (first sequence number {t.first_sequence})'
             if t.gaps:
-                if abs(t.gaps[0][0] - origin) > 10**15:   # stamps on another clock
+                if abs(t.gaps[0][0] - origin) > OTHER_CLOCK_NS:   # stamps on another clock
                     origin = 0
                 shown = ', '.join(f'{(a - origin) * 1e-9:.3f}-{(b - origin) * 1e-9:.3f} s'
                                   for a, b, _ in t.gaps[:3])
