@@ -1,4 +1,5 @@
 from glob import glob
+import logging
 import os
 import shutil
 import subprocess
@@ -24,15 +25,16 @@ def compile_kernels(site, announce):
         return
     env = dict(os.environ)
     env['PYTHONPATH'] = os.pathsep.join([site, *filter(None, [env.get('PYTHONPATH')])])
-    announce(f'compiling the model kernels for {site} (numba cache; ~40 s, once per build)')
+    announce(f'compiling the model kernels for {site} (numba cache; ~40 s where it has none)',
+             logging.INFO)
     result = subprocess.run([sys.executable, '-m', 'hydraulic_axis.model.warm'], env=env,
                             cwd=site, capture_output=True, text=True)
     text = (result.stdout + result.stderr).strip()
     if result.returncode:
         announce(f'warning: the model kernels were not compiled ({text.splitlines()[-1:]}); '
-                 'the first start of the plant compiles them', 3)
+                 'the first start of the plant compiles them', logging.WARNING)
     else:
-        announce(text)
+        announce(text, logging.INFO)
 
 
 class install_kernels(Command):
