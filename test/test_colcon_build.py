@@ -90,3 +90,43 @@ def test_the_build_compiles_the_kernels_of_the_installed_files(colcon_install, t
     assert out.returncode == 0, log
     assert 'loading the model kernels' in log and 'plant ready' in log, log
     assert 'compiling' not in log, log
+
+
+def test_a_symlink_install_fills_the_cache_of_the_linked_files(colcon_install, tmp_path):
+    """``colcon build --symlink-install`` runs ``setup.py develop``: its kernel step fills the
+    cache beside the linked source files. (Seeded with the entries of the plain build, valid
+    for the same files, so that this test does not compile a second time: the step then loads
+    them, and says so.)"""
+    ws = tmp_path / 'ws'
+    src = ws / 'src' / 'hydraulic_axis'
+    for rel in tracked_files():
+        target = src / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes((ROOT / rel).read_bytes())
+    site = next(colcon_install.glob('lib/python3*/site-packages'))
+    seeded = src / 'hydraulic_axis' / 'model' / '__pycache__'
+    seeded.mkdir()
+    for entry in (site / 'hydraulic_axis' / 'model' / '__pycache__').glob('*.nb[ic]'):
+        (seeded / entry.name).write_bytes(entry.read_bytes())
+    env = {k: v for k, v in os.environ.items() if k != 'NUMBA_CACHE_DIR'}
+    env['AMENT_PREFIX_PATH'] = sys.prefix
+    result = subprocess.run(
+        [str(VENV_BIN / 'colcon'), 'build', '--symlink-install', '--base-paths', 'src',
+         '--event-handlers', 'console_direct+'],
+        cwd=ws, env=env, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    build = ws / 'build' / 'hydraulic_axis'
+    assert f'compiling the model kernels for {build}' in result.stdout, result.stdout
+    assert "model kernels ready in numba's cache" in result.stdout
+    assert (build / 'hydraulic_axis').is_symlink()
+    install = ws / 'install' / 'hydraulic_axis'
+    from hydraulic_axis.testing import isolated_domain
+    with isolated_domain() as domain:
+        env.update(domain, PYTHONPATH=str(build),
+                   AMENT_PREFIX_PATH=f'{install}{os.pathsep}{sys.prefix}')
+        env.pop('NUMBA_CACHE_DIR', None)
+        out = subprocess.run([str(install / 'lib' / 'hydraulic_axis' / 'plant_node'),
+                              '--ros-args', '-p', 'stop_after:=0.3'], env=env, cwd=tmp_path,
+                             capture_output=True, text=True, timeout=120)
+    log = out.stdout + out.stderr
+    assert out.returncode == 0 and 'plant ready' in log and 'compiling' not in log, log
