@@ -81,7 +81,7 @@ class TopicLosses:
 
     __slots__ = ('received', 'middleware_lost', 'sequence_lost', 'grid_lost', 'gaps',
                  'grid', 'sequence', 'restarts', 'origin', 'leading_sequence', 'leading_grid',
-                 'first_stamp', 'first_sequence', '_stamp', '_seq')
+                 'first_stamp', 'first_sequence', '_leading', '_stamp', '_seq')
 
     def __init__(self, grid=False, sequence=True, origin=None):
         self.received = 0
@@ -97,6 +97,7 @@ class TopicLosses:
         self.leading_grid = 0      # of grid_lost: between origin and the first stamp
         self.first_stamp = None    # first header stamp received [ns]
         self.first_sequence = None  # first sequence number received
+        self._leading = True  # leading losses are counted (joined_late)
         self._stamp = None
         self._seq = None
 
@@ -140,7 +141,8 @@ class TopicLosses:
     def _first_stamp(self, stamp, period):
         """The first stamp ever received: steps missing since ``origin`` (leading loss)."""
         self.first_stamp = stamp
-        if self.origin is None or period <= 0 or abs(stamp - self.origin) > OTHER_CLOCK_NS:
+        if (not self._leading or self.origin is None or period <= 0
+                or abs(stamp - self.origin) > OTHER_CLOCK_NS):
             return   # unknown, or stamps on another clock (a replayed real-time recording)
         half = period // 2
         missing = (stamp - self.origin + half) // period
@@ -175,7 +177,7 @@ class TopicLosses:
             return
         if self.first_sequence is None:
             self.first_sequence = int(seqs[0])
-            if self.first_sequence > 1:
+            if self._leading and self.first_sequence > 1:
                 self.leading_sequence = self.first_sequence - 1
                 self.sequence_lost += self.leading_sequence
         chain = seqs if self._seq is None else [self._seq, *seqs]
@@ -188,11 +190,8 @@ class TopicLosses:
     def joined_late(self):
         """What was sent before the first message received is none of this account's business
         (a transient-local topic, a subscription after a pause): no leading loss from here on."""
-        if self.first_sequence is None:
-            self.first_sequence = 0
-        if self.first_stamp is None:
-            self.first_stamp = 0 if self.origin is None else self.origin
-            self.origin = None
+        if self.first_sequence is None and self.first_stamp is None:
+            self._leading = False
 
     def to_dict(self):
         return {'received': self.received, 'lost': self.lost,
