@@ -24,9 +24,14 @@ and the values overwritten in place, through the publishers' raw handles (held f
 loop); the loops keep their state and statistics in local variables, take commands raw, and
 allocate no container objects, and the garbage collector's view of everything allocated before
 the loop is frozen (``gc.freeze``), so no collection stalls a step. Every
-``SUBSCRIBER_CHECK_STEPS`` (10) steps in real time, at every sync point under the simulated
-clock, the loop looks which outputs have no subscriber and stops handing those to the
-middleware (lazy publishing) until one appears.
+``SUBSCRIBER_CHECK_STEPS`` (10) steps in real time (and before the first), at every sync point
+under the simulated clock, the loop looks which outputs have no subscriber and stops handing
+those to the middleware (lazy publishing) until one appears.
+
+Start-up: the executable (:mod:`hydraulic_axis.startup`) loads or compiles the model's kernels
+before the node exists, saying so; the stepping thread steps a scratch copy of the model and
+takes the first sample before it logs ``plant ready`` and sets its first deadline, so the loop
+is hot from its first step (``jit_after_ready``, ``first_second_*`` in the statistics).
 
 Real-time mode (``clock_mode: realtime``, default)
 --------------------------------------------------
