@@ -191,7 +191,8 @@ def run(args) -> int:
     if not result.interrupted and result.jac_unit.size and \
             bool((result.jac_unit == result.jac_unit).all()):
         jac = result.jac_unit / problem.spans
-        unc = uncertainty(jac, result.residuals, result.x, problem.names)
+        unc = uncertainty(jac, result.residuals, result.x, problem.names, result.offsets,
+                          problem.spans)
     base = Params.from_flat(problem.experiments[0].base_flat)
     command = 'hydraulic-axis ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
         if sys.argv and sys.argv[0].endswith('hydraulic-axis') else ''

@@ -5,9 +5,13 @@ For experiment e with parameter values theta:
 - feature residuals ``(f_model(theta) - f_measured) / u_f`` for the chosen features, ``u_f``
   the uncertainty the features file states (for a measured trace: the tolerances file);
 - trace residuals ``(y_model(t_i; theta) - y_measured(t_i)) / sigma_y`` at the measured
-  samples ``t_i`` from 50 ms before the valve-opening edge to the end of the simulated time,
-  both traces aligned on that edge (the command's edge when both record it, else the
-  pressure-rise edge of each), the model's signal interpolated linearly.
+  samples ``t_i`` from 50 ms before the valve-opening edge to the end of the simulated time.
+  How the clocks are aligned is the experiment's ``align`` (problem.py): ``valve`` - the
+  measured command edge on the model's, the model interpolated linearly; ``offset`` (no valve
+  column) - the lag ``L`` of the measurement's pressure rise after the command is profiled:
+  for each theta, ``L`` minimises the trace residuals with the model's transducer output (at
+  the simulation's own samples, no logger resampling) read off a cubic spline at
+  ``L + t_i - t_rise``; ``pressure`` - each trace's pressure rise on the other's.
 
 Before features and residuals, the model's trace passes through the measurement's
 instruments, exactly as ``compare`` does: :func:`hydraulic_axis.compare.sense`, the
@@ -24,6 +28,7 @@ import math
 
 import numpy as np
 
+from hydraulic_axis.compare.features import find_opening
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.fit.problem import PENALTY
 
@@ -53,22 +58,104 @@ def _command(exp):
     return cached
 
 
-def simulate_experiment(exp, values):
-    """Run the model for ``exp`` with the flat overrides ``values``; return a compare Trace.
+def simulate_raw(exp, values):
+    """The model's own trace (compare Trace, transducer integrated inside the model).
 
     Raises UserError (ParamError) when the parameter combination is invalid.
     """
-    from hydraulic_axis.compare import sense
     from hydraulic_axis.compare.traces import from_model
     from hydraulic_axis.model import Params, simulate
     params = Params.from_flat(dict(exp.base_flat, **values))
     sensor = getattr(exp.measurement, 'sensor', None)
     if sensor is not None:
         params = sensor.in_model(params)   # the transducer in the model: exact at any dt
-    trace = simulate(params, _command(exp), exp.duration, exp.dt)
+    return from_model(simulate(params, _command(exp), exp.duration, exp.dt), source=exp.name)
+
+
+def sense_model(exp, raw):
+    """``raw`` as the measurement's instruments record it (transducer + logger)."""
+    from hydraulic_axis.compare import sense
     edge = exp.edge if exp.has_trace else 'valve'
-    return sense(from_model(trace, source=exp.name), exp.measurement, edge,
-                 exp.program.on_time)
+    return sense(raw, exp.measurement, edge, exp.program.on_time)
+
+
+def simulate_experiment(exp, values):
+    """Run the model for ``exp`` with the flat overrides ``values``; return a compare Trace
+    as the measurement's instruments record it.
+
+    Raises UserError (ParamError) when the parameter combination is invalid.
+    """
+    return sense_model(exp, simulate_raw(exp, values))
+
+
+#: align offset: coarse grid step of the lag search [s]
+OFFSET_GRID_S = 2.5e-4
+
+
+def profile_offset(exp, raw, lag0):
+    """Trace residuals with the lag L profiled out (``align: offset``).
+
+    ``raw``: the model's own trace; ``lag0``: the model's lag from its command edge to the
+    reference edge (the start of the search). Returns (residuals, L, c, t_command) with
+    c = sum (dr/dL)^2 at the optimum (for the lag's interval) and t_command the model's
+    command edge on its clock.
+    """
+    import dataclasses
+
+    from scipy.interpolate import CubicSpline
+
+    from hydraulic_axis.compare.features import find_opening
+    from hydraulic_axis.fit.problem import OFFSET_SEARCH_S
+    t_cmd = find_opening(raw, 'valve', exp.program.on_time)[0]
+    sensor = dataclasses.replace(exp.measurement.sensor, sample_rate=0.0)
+    fine = sensor.apply(raw, t_cmd)
+    t = fine.t - t_cmd
+    splines = [(CubicSpline(t, fine[s]), exp.trace_values[s], exp.sigma[s])
+               for s in exp.signals]
+    rel = exp.trace_times
+    lo_limit = float(t[0] - rel[0])
+    hi_limit = float(t[-1] - rel[-1])
+
+    def resid(lag, deriv=False):
+        r = [(spl(lag + rel) - y) / sd for spl, y, sd in splines]
+        if not deriv:
+            return np.concatenate(r)
+        d = [spl(lag + rel, 1) / sd for spl, _, sd in splines]
+        return np.concatenate(r), np.concatenate(d)
+
+    def cost(lag):
+        r = resid(lag)
+        return float(r @ r)
+
+    lo = max(lag0 - OFFSET_SEARCH_S, lo_limit)
+    hi = min(lag0 + OFFSET_SEARCH_S, hi_limit)
+    if not lo < hi:
+        raise ValueError(f'{exp.name}: the lag search leaves the simulated time')
+    grid = np.linspace(lo, hi, int(round((hi - lo) / OFFSET_GRID_S)) + 1)
+    costs = [cost(g) for g in grid]
+    k = int(np.argmin(costs))
+    lag, best = float(grid[k]), costs[k]
+    a, b = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, grid.size - 1)])
+    for _ in range(30):             # Gauss-Newton in the bracket, step halved if uphill
+        r, d = resid(lag, True)
+        dd = float(d @ d)
+        if not dd > 0:
+            break
+        step = -float(d @ r) / dd
+        for _ in range(20):
+            trial = min(max(lag + step, a), b)
+            c_trial = cost(trial)
+            if c_trial <= best:
+                break
+            step *= 0.5
+        else:
+            break
+        moved = abs(trial - lag)
+        lag, best = trial, c_trial
+        if moved < 1e-12:
+            break
+    r, d = resid(lag, True)
+    return r, lag, float(d @ d), t_cmd
 
 
 def model_features(exp, trace):
@@ -87,10 +174,27 @@ def evaluate(exp, values, keep_trace=False):
     """
     n_feat = len(exp.features) if exp.uses_features else 0
     n_trace = sum(len(exp.trace_times) for _ in exp.signals) if exp.uses_trace else 0
-    result = {'ok': True, 'error': '', 'features': {}, 'residuals': None}
+    result = {'ok': True, 'error': '', 'features': {}, 'residuals': None, 'offset': None}
     try:
-        trace = simulate_experiment(exp, values)
+        raw = simulate_raw(exp, values)
+        trace = sense_model(exp, raw)
         feats = model_features(exp, trace)
+        trace_parts = []
+        if exp.profiles_offset:
+            t_ref = feats.events.t_open
+            lag0 = t_ref - find_opening(raw, 'valve', exp.program.on_time)[0]
+            r, lag, curvature, t_cmd = profile_offset(exp, raw, lag0)
+            trace_parts.append(r)
+            result['offset'] = {'name': exp.name, 'lag_s': lag, 'curvature': curvature,
+                                'reference_time_s': exp.reference_time}
+            shift = t_cmd + lag
+        elif exp.uses_trace:
+            shift = feats.events.t_open if exp.reference_edge == exp.edge else \
+                find_opening(trace, exp.reference_edge, exp.program.on_time)[0]
+            t_model = trace.t - shift
+            for name in exp.signals:
+                y = np.interp(exp.trace_times, t_model, trace[name])
+                trace_parts.append((y - exp.trace_values[name]) / exp.sigma[name])
     except (UserError, ValueError) as exc:
         result.update(ok=False, error=str(exc).splitlines()[0],
                       residuals=np.full(n_feat + n_trace, PENALTY))
@@ -103,15 +207,13 @@ def evaluate(exp, values, keep_trace=False):
             sim = feats.values.get(name, math.nan)
             r[i] = (sim - measured) / tol if math.isfinite(sim) else PENALTY
         parts.append(r)
-    if exp.uses_trace:
-        t_model = trace.t - feats.events.t_open
-        for name in exp.signals:
-            y = np.interp(exp.trace_times, t_model, trace[name])
-            parts.append((y - exp.trace_values[name]) / exp.sigma[name])
+    parts += trace_parts
     result['residuals'] = np.concatenate(parts) if parts else np.zeros(0)
     if keep_trace:
         result['trace'] = trace
         result['events'] = feats.events
+        if exp.uses_trace:
+            result['time_shift'] = shift
     return result
 
 
@@ -136,10 +238,14 @@ def problem_residuals(problem, x):
 
 
 def unit_residuals(z, problem):
-    """Residuals at the point ``z`` of the unit cube (the optimisers' coordinates)."""
+    """Residuals at the point ``z`` of the unit cube (the optimisers' coordinates); the
+    profiled lags (``offsets``: one per experiment with ``align: offset``, NaN where the model
+    failed)."""
     r, results = problem_residuals(problem, problem.from_unit(np.clip(z, 0.0, 1.0)))
+    offsets = [res['offset'] for res, exp in zip(results, problem.experiments)
+               if exp.profiles_offset]
     return {'r': r, 'failed': sum(not res['ok'] for res in results),
-            'features': [res['features'] for res in results]}
+            'features': [res['features'] for res in results], 'offsets': offsets}
 
 
 def unit_cost(z, problem):

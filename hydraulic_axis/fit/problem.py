@@ -18,9 +18,23 @@ A problem file (YAML) holds both; the command line can give the same for one exp
         sigma: {p_a: 20000.0}           # trace noise per signal [SI units]
         tolerances: FILE                # features file judging a trace (uncertainties, sensor)
         use: features                   # features | trace | both (CSV / bag)
+        align: offset                   # trace only: offset | valve | pressure (below)
     options: {method: trf, starts: 8, seed: 1}   # also fd_step, max_evals, generations, popsize
 
 Relative paths are taken from the problem file's directory (measurements and params files).
+
+How a measured trace's clock is put on the model's (``align``, trace residuals only):
+
+- ``offset`` (default without a valve column, e.g. the logger format
+  ``time [ms],p_A [bar],p_B [bar]``): the time of the valve command on the measurement's clock
+  is unknown; it is a profiled parameter of the fit. For every parameter set the lag
+  ``L`` between the model's command and the measurement's reference edge (its pressure rise) is
+  the one that minimises the trace residuals (a 1-D search on a cubic spline of the model
+  trace, refined by Gauss-Newton), and its interval is reported. A time shift of the data then
+  costs the fit nothing, whatever the noise on the measured rise;
+- ``valve`` (default with a valve column): the measured command edge is put on the model's;
+- ``pressure``: each trace's own pressure rise (p_A 2 bar above its initial level) on the
+  other's; biased by the noise on the measured rise, kept for comparison with ``compare``.
 Each experiment keeps the model parameters as a flat dict (``Params`` classes are built per
 process from it, so experiments travel to Dask workers as plain data).
 """
@@ -42,6 +56,12 @@ DEFAULT_SIGMA = {'x': 1e-3, 'v': 0.01, 'q_a': 0.5e-3 / 60.0, 'q_b': 0.5e-3 / 60.
 PRE_EDGE_S = 0.05
 PENALTY = 30.0
 USES = ('features', 'trace', 'both')
+ALIGNS = ('offset', 'valve', 'pressure')
+#: align offset: the lag is searched within this distance of the model's own rise lag [s]
+OFFSET_SEARCH_S = 5e-3
+#: align offset: the trace window ends this much before the simulated time, so that every
+#: lag searched stays within the simulation [s]
+OFFSET_MARGIN_S = 0.1
 
 
 class ProblemError(UserError):
@@ -151,6 +171,9 @@ class Experiment:
     signals: tuple = ()
     sigma: dict = dataclasses.field(default_factory=dict)
     edge: str = 'valve'
+    align: str = 'valve'
+    reference_edge: str = 'valve'
+    reference_time: float = math.nan
     trace_times: Optional[np.ndarray] = None
     trace_values: dict = dataclasses.field(default_factory=dict)
     measured_features: dict = dataclasses.field(default_factory=dict)
@@ -166,6 +189,11 @@ class Experiment:
     @property
     def uses_trace(self) -> bool:
         return self.has_trace and self.use in ('trace', 'both')
+
+    @property
+    def profiles_offset(self) -> bool:
+        """True when the command time on the measurement's clock is a profiled parameter."""
+        return self.uses_trace and self.align == 'offset'
 
     def feature_targets(self):
         """[(name, measured value, uncertainty)] of the features this experiment fits."""
@@ -235,7 +263,7 @@ def default_sigma(signal, tolerances):
 def make_experiment(name, measurement_path=None, preset=None, params_file=None, overrides=None,
                     program=None, duration=None, dt=1e-3, features=None, signals=None,
                     sigma=None, tolerances=None, use=None,
-                    bag_signals=None, where='experiment') -> Experiment:
+                    bag_signals=None, where='experiment', align=None) -> Experiment:
     """Load the measurement and the base parameters; check everything a user can get wrong."""
     from hydraulic_axis.compare import extract, load_measurement, load_trace
     from hydraulic_axis.compare.features import FEATURES
@@ -255,6 +283,8 @@ def make_experiment(name, measurement_path=None, preset=None, params_file=None, 
     use = use or ('trace' if is_trace else 'features')
     if use not in USES:
         raise ProblemError(f'{where}: use: expected one of {", ".join(USES)}, got {use!r}')
+    if not is_trace and align is not None:
+        raise ProblemError(f'{where}: align: {align!r} needs a measured trace (CSV or bag)')
     if not is_trace and use != 'features':
         raise ProblemError(f'{where}: use: {use!r} needs a measured trace (CSV or bag), '
                            f'{measurement_path or "the features file"} has only features')
@@ -263,6 +293,15 @@ def make_experiment(name, measurement_path=None, preset=None, params_file=None, 
         trace = load_trace(measurement_path, bag_signals)
         exp.trace = trace
         exp.edge = 'valve' if trace.has('valve') else 'pressure'
+        if align is None:
+            align = 'valve' if trace.has('valve') else 'offset'
+        if align not in ALIGNS:
+            raise ProblemError(f'{where}: align: expected one of {", ".join(ALIGNS)}, '
+                               f'got {align!r}')
+        if align == 'valve' and not trace.has('valve'):
+            raise ProblemError(f'{where}: align: valve needs a valve column in '
+                               f'{measurement_path}; it has none (use offset)')
+        exp.align = align
         end = 'position' if trace.has('x') else 'pressure'
         feats = extract(trace, edge=exp.edge, end=end, valve_open_s=cond['valve_open_s'],
                         on_time_s=prog.on_time)
@@ -286,9 +325,16 @@ def make_experiment(name, measurement_path=None, preset=None, params_file=None, 
                                    f'got {value!r}')
         exp.sigma = {s: float(stated.get(s, default_sigma(s, meas))) for s in signals}
         t_open = feats.events.t_open
+        exp.reference_edge = exp.edge
+        if align == 'pressure' and exp.edge != 'pressure':
+            from hydraulic_axis.compare.features import find_opening
+            t_open = find_opening(trace, 'pressure', prog.on_time)[0]
+            exp.reference_edge = 'pressure'
+        exp.reference_time = float(t_open)
         rel = trace.t - t_open
+        margin = OFFSET_MARGIN_S if align == 'offset' else 2 * dt
         keep = (rel >= -min(PRE_EDGE_S, prog.start_delay)) & \
-            (rel <= duration - prog.start_delay - 2 * dt)
+            (rel <= duration - prog.start_delay - margin)
         if np.count_nonzero(keep) < 10:
             raise ProblemError(f'{where}: {measurement_path}: fewer than 10 samples overlap '
                                f'the simulated {duration:g} s around the valve opening')
@@ -384,7 +430,7 @@ def load_problem(path) -> Problem:
     experiments = []
     keys = {'name', 'measurement', 'preset', 'params', 'set', 'program', 'duration', 'dt',
             'features', 'signals', 'sigma', 'tolerances', 'use',
-            'bag_signals'}
+            'bag_signals', 'align'}
     for i, entry in enumerate(raw_exps):
         where = f'{path}: experiments[{i}]'
         if not isinstance(entry, dict):
@@ -399,7 +445,7 @@ def load_problem(path) -> Problem:
             entry.get('duration'), entry.get('dt', 1e-3), entry.get('features'),
             entry.get('signals'), entry.get('sigma'), _resolve(entry.get('tolerances'), root),
             entry.get('use'), entry.get('bag_signals'),
-            where))
+            where, entry.get('align')))
     raw_params = data.get('parameters') or {}
     if not isinstance(raw_params, dict):
         raise ProblemError(f'{path}: parameters: expected a mapping NAME: {{start, lower, '

@@ -43,6 +43,10 @@ class FitResult:
     starts: list
     interrupted: bool = False
     failed_runs: int = 0
+    #: the profiled lags at the optimum (experiments with ``align: offset``): dicts with
+    #: name, lag_s, curvature (sum (dr/dL)^2), reference_time_s and lag_gradient_unit
+    #: (dL/dz by the Jacobian's finite differences)
+    offsets: list = dataclasses.field(default_factory=list)
 
 
 class Evaluator:
@@ -56,6 +60,7 @@ class Evaluator:
         self.failed = 0
         self.best = None
         self._cache = {}
+        self._offsets = {}
         self.bar = engine.progress_bar('fit') if engine is not None else None
 
     def _note(self, z, res):
@@ -81,7 +86,27 @@ class Evaluator:
         for z, res in zip(zs, out):
             self._note(z, res)
             self._cache[z.tobytes()] = res['r']
+            self._offsets[z.tobytes()] = res.get('offsets') or []
         return [res['r'] for res in out]
+
+    def offsets_at(self, z, step):
+        """The profiled lags at ``z`` with their gradient dL/dz over the Jacobian's points
+        (call after :meth:`jacobian` at the same ``z`` and ``step``)."""
+        z = np.asarray(z, dtype=float)
+        base = self._offsets.get(z.tobytes()) or []
+        h = np.where(z + step <= 1.0, step, -step)
+        out = []
+        for k, entry in enumerate(base):
+            if entry is None:
+                continue
+            grad = []
+            for i in range(z.size):
+                p = z.copy()
+                p[i] += h[i]
+                other = (self._offsets.get(p.tobytes()) or [None] * (k + 1))[k]
+                grad.append((other['lag_s'] - entry['lag_s']) / h[i] if other else math.nan)
+            out.append(dict(entry, lag_gradient_unit=grad))
+        return out
 
     def residuals(self, z):
         z = np.asarray(z, dtype=float)
@@ -147,6 +172,7 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
     z_start = np.clip(problem.to_unit(problem.start), 0.0, 1.0)
     ev = Evaluator(problem, engine)
     starts_out = []
+    offsets = []
     message, converged, interrupted = '', False, False
     z_best = z_start
     try:
@@ -181,6 +207,7 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
             raise ValueError(f'unknown method {method!r}')
         r = ev.residuals(z_best)
         jac = ev.jacobian(z_best, fd_step)
+        offsets = ev.offsets_at(z_best, fd_step)
     except (FitInterrupted, KeyboardInterrupt):
         interrupted = True
         if ev.best is None:
@@ -194,4 +221,4 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
         ev.bar.close('(interrupted)' if interrupted else '')
     return FitResult(z_best, problem.from_unit(z_best), r, jac, 0.5 * float(r @ r),
                      bool(converged), message, ev.nfev, method, starts_out, interrupted,
-                     ev.failed)
+                     ev.failed, offsets)

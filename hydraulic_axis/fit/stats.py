@@ -13,6 +13,14 @@ they are), and the report says so. Beside them the report gives the intervals wi
 stated uncertainties and the scaled intervals are the narrower ones. 95 % intervals use
 Student's t with m - n degrees of freedom (the normal quantile 1.96 without them).
 
+Profiled time offsets (trace experiments with ``align: offset``): the residuals the optimiser
+sees are those with the lag L minimised out, r_p(theta) = r(theta, L*(theta)); the Jacobian of
+r_p by finite differences is then (I - P_L) J_theta (P_L the projection on dr/dL), whose
+(J_p^T J_p)^-1 is the theta block of the full (theta, L) inverse: the intervals of theta
+include the uncertainty of the unknown command time. The lag's own variance is
+s^2 / c + g C g^T, c = sum (dr/dL)^2 and g = dL*/dtheta (the other block of the same
+inverse); each profiled lag takes one degree of freedom.
+
 Identifiability: a pair with |correlation| > 0.95 cannot be separated by the data; the
 condition number of J with its columns scaled to unit length (Belsley's collinearity
 diagnostic, independent of the parameters' units) above 30 marks a near-singular J, and the
@@ -30,7 +38,7 @@ CONDITION_LIMIT = 30.0
 WEAK_DIRECTION_SHARE = 0.3
 
 
-def uncertainty(jac, residuals, x, names):
+def uncertainty(jac, residuals, x, names, offsets=(), spans=None):
     """Standard errors, 95 % intervals, correlations and warnings (JSON-ready dict).
 
     Parameters
@@ -42,12 +50,16 @@ def uncertainty(jac, residuals, x, names):
     x : ndarray, shape (n,)
         Estimate [physical units].
     names : list of str
+    offsets : list of dict, optional
+        Profiled lags (:attr:`~hydraulic_axis.fit.solve.FitResult.offsets`); ``spans``: the
+        parameters' bound spans, to turn their unit-cube gradients into physical ones.
     """
     from scipy import stats
     jac = np.asarray(jac, dtype=float)
     r = np.asarray(residuals, dtype=float)
     m, n = jac.shape
-    dof = m - n
+    offsets = list(offsets or [])
+    dof = m - n - len(offsets)
     notes = []
     if dof > 0:
         s2 = float(r @ r) / dof
@@ -101,7 +113,31 @@ def uncertainty(jac, residuals, x, names):
                      'relative_std_error': e / abs(x[i]) if x[i] != 0 else math.inf,
                      'std_error_stated': e1, 'ci95_stated_low': float(x[i] - q * e1),
                      'ci95_stated_high': float(x[i] + q * e1)})
+    lag_rows = []
+    for entry in offsets:
+        grad = np.asarray(entry.get('lag_gradient_unit', [math.nan] * n), dtype=float)
+        if spans is not None:
+            grad = grad / np.asarray(spans, dtype=float)
+        c = float(entry.get('curvature', 0.0))
+        var = s2 / c if c > 0 else math.inf
+        used = np.abs(grad) > 0
+        if np.any(used):
+            sub = cov[np.ix_(used, used)]
+            extra = float(grad[used] @ sub @ grad[used]) if np.all(np.isfinite(sub)) \
+                and np.all(np.isfinite(grad[used])) else math.inf
+            var += extra
+        if not np.all(np.isfinite(grad)):
+            var = math.inf
+        e = math.sqrt(var) if math.isfinite(var) else math.inf
+        lag = float(entry['lag_s'])
+        lag_rows.append({'experiment': entry.get('name', ''), 'lag_s': lag, 'std_error_s': e,
+                         'ci95_low_s': lag - q * e, 'ci95_high_s': lag + q * e,
+                         'reference_time_s': entry.get('reference_time_s'),
+                         'command_time_s': (entry['reference_time_s'] - lag
+                                            if entry.get('reference_time_s') is not None
+                                            else None)})
     return {'parameters': rows, 'correlation': corr.tolist(), 'names': list(names),
+            'offsets': lag_rows,
             'condition_number': condition, 'residual_variance': s2, 'dof': dof,
             't_quantile': q, 'unseparable_pairs': pairs, 'weak_direction': weak,
             'warnings': warnings, 'notes': notes}
