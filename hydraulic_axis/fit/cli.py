@@ -57,6 +57,11 @@ def add_arguments(parser):
                         help='what to fit for a measured trace (default trace)')
     parser.add_argument('--signals', metavar='A,B', help='trace signals to fit (default '
                         'p_a,p_b)')
+    parser.add_argument('--align', choices=('offset', 'valve', 'pressure'),
+                        help="how a measured trace is put on the model's clock: offset (the "
+                        'command time fitted; default without a valve column), valve (the '
+                        'measured command edge; default with one), pressure (each pressure '
+                        'rise; biased)')
     parser.add_argument('--sigma', metavar='SIGNAL=VALUE', action='append', default=[],
                         help='1-sigma noise of a measured trace signal [SI: Pa, m, m/s]')
     parser.add_argument('--tolerances', metavar='FILE', help='features YAML whose '
@@ -151,7 +156,7 @@ def build_problem(args):
                           parse_pairs(args.overrides, '--set'), program_arguments(args.program),
                           args.duration, args.dt, _split(args.features), _split(args.signals),
                           sigma, args.tolerances, args.use,
-                          where='command line')
+                          where='command line', align=args.align)
     params = [parse_parameter(text, exp.base_flat) for text in args.param]
     return Problem(params, [exp]).check()
 
@@ -202,6 +207,14 @@ def run(args) -> int:
               if p.get('std_error') is not None and math.isfinite(p['std_error']) else '')
         print(f'{p["name"]:<28} {p["start"]:>12.5g} -> {p["value"]:>12.5g}{ci}'
               f'{"  (at bound)" if p["at_bound"] else ""}')
+    for o in rep.get('time_offsets', []):
+        half = o['lag_s'] - o['ci95_low_s']
+        print(f'{"command time (" + o["experiment"] + ")":<28} {"":>12}    '
+              f'{o["command_time_s"]:>12.7g}  95 % +- {half:.3g} s (lag {o["lag_s"] * 1e3:.4g} '
+              f'ms)')
+    if rep.get('residual_variance') is not None:
+        print(f'residual variance s^2 = {rep["residual_variance"]:.4g} ({rep["dof"]} degrees of '
+              f'freedom)')
     for w in rep['warnings']:
         print(f'warning: {w}')
     print(f'{result.method}: {result.message}; {result.nfev} simulations in {elapsed:.1f} s '

@@ -11,6 +11,8 @@ from hydraulic_axis.fit.paramsfile import params_yaml
 
 BAR = 1e5
 AT_BOUND = 1e-3
+#: residual variance above which the model is taken not to fit the data (exit status 1)
+S2_LIMIT = 2.0
 
 
 def _experiment_rows(exp, before, after):
@@ -51,7 +53,8 @@ def build(problem, result, unc, elapsed, workers):
         within_all &= all(r['within_after'] for r in rows) and after['ok']
         exps.append({'name': exp.name, 'source': exp.source, 'measurement':
                      str(exp.trace.source) if exp.has_trace else exp.measurement.path,
-                     'use': exp.use, 'duration_s': exp.duration, 'dt_s': exp.dt,
+                     'use': exp.use, 'align': exp.align if exp.uses_trace else None,
+                     'duration_s': exp.duration, 'dt_s': exp.dt,
                      'program': repr(exp.program),
                      'sensor': exp.measurement.sensor.describe(),
                      'features': rows, 'trace_rms_before': _trace_rms(exp, before),
@@ -70,11 +73,22 @@ def build(problem, result, unc, elapsed, workers):
         if row['at_bound']:
             warnings.append(f'{row["name"]} ended at a bound ({row["value"]:g}); its interval '
                             f'assumes an interior optimum and is not valid there')
-    exit_code = 0 if (result.converged and within_all and not result.interrupted) else 1
+    s2 = unc['residual_variance'] if unc else None
+    fits_data = None
+    if unc and unc['dof'] > 0:
+        fits_data = bool(s2 <= S2_LIMIT)
+        if not fits_data:
+            warnings.insert(0, f'the model does not fit the data: residual variance s^2 = '
+                               f'{s2:.3g} > {S2_LIMIT:g} (the residuals are {math.sqrt(s2):.2g} '
+                               f'times the stated uncertainties); the intervals are not to be '
+                               f'trusted')
+    exit_code = 0 if (result.converged and within_all and not result.interrupted
+                      and fits_data is not False) else 1
     return {'format': 'hydraulic_axis.fit_report', 'version': 1,
             'method': result.method, 'message': result.message,
             'converged': result.converged, 'interrupted': result.interrupted,
-            'within_tolerance': bool(within_all), 'exit_code': exit_code,
+            'within_tolerance': bool(within_all), 'model_fits_data': fits_data,
+            'residual_variance_limit': S2_LIMIT, 'exit_code': exit_code,
             'cost': result.cost, 'simulations': result.nfev,
             'failed_simulations': result.failed_runs, 'wall_time_s': elapsed,
             'workers': workers, 'parameters': params,
@@ -82,6 +96,7 @@ def build(problem, result, unc, elapsed, workers):
             'condition_number': unc['condition_number'] if unc else None,
             'residual_variance': unc['residual_variance'] if unc else None,
             'dof': unc['dof'] if unc else None, 'warnings': warnings,
+            'time_offsets': unc['offsets'] if unc else [],
             'notes': (unc['notes'] if unc else []),
             'starts': result.starts, 'experiments': exps}, evaluated
 
@@ -110,6 +125,9 @@ def markdown(report) -> str:
                if report['exit_code'] == 0 else
                'interrupted' if report['interrupted'] else
                'not converged' if not report['converged'] else
+               'the model does not fit the data (s^2 > '
+               f'{report["residual_variance_limit"]:g}): the intervals are not to be trusted'
+               if report.get('model_fits_data') is False else
                'converged, but some features stay outside their uncertainty')
     lines = ['# Fit report', '',
              f'Method {report["method"]}: {report["message"]}', '',
@@ -135,6 +153,19 @@ def markdown(report) -> str:
                      f's^2 = {_g(report["residual_variance"])} ({report["dof"]} degrees of '
                      f'freedom); condition number of the column-scaled Jacobian '
                      f'{_g(report["condition_number"])}.')
+        lines.append('')
+    if report.get('time_offsets'):
+        lines += ["Time offsets (align offset: the valve command time on the measurement's "
+                  'clock, a profiled parameter):', '',
+                  '| experiment | command at [s] | 95 % [s] | lag of the reference edge [ms] |',
+                  '|---|---|---|---|']
+        for o in report['time_offsets']:
+            half = o['lag_s'] - o['ci95_low_s']
+            cmd = o.get('command_time_s')
+            lines.append(f'| {o["experiment"]} | {_g(cmd, 7)} | '
+                         f'{_g(cmd - half, 7) if cmd is not None else "n/a"} .. '
+                         f'{_g(cmd + half, 7) if cmd is not None else "n/a"} | '
+                         f'{_g(o["lag_s"] * 1e3, 5)} +- {_g(half * 1e3, 3)} |')
         lines.append('')
     for note in report['notes']:
         lines += [f'Note: {note}', '']
@@ -208,11 +239,13 @@ def plot(evaluated, path) -> None:
                         alpha=0.6, label=f'{s} measured')
                 for res, ls, lab in ((before, ':', 'start'), (after, '-', 'fitted')):
                     if 'trace' in res:
-                        t = res['trace'].t - res['events'].t_open
+                        t = res['trace'].t - res.get('time_shift', res['events'].t_open)
                         ax.plot(t, res['trace'][s] / scale, color=colour, ls=ls, lw=1.0,
                                 label=f'{s} {lab}')
-            ax.set(xlabel='t - t_open [s]', ylabel='bar (pressures) / SI',
-                   title=f'{exp.name}: traces aligned on the valve-opening edge')
+            how = {'offset': 'on the fitted time offset', 'valve': 'on the valve command edge',
+                   'pressure': 'on the pressure rise'}[exp.align]
+            ax.set(xlabel='t - t_ref [s] (measured reference edge)',
+                   ylabel='bar (pressures) / SI', title=f'{exp.name}: traces aligned {how}')
             ax.legend(fontsize=7, ncol=2)
             ax.grid(True, alpha=0.3)
         elif 'trace' in after:
