@@ -11,6 +11,15 @@ the :class:`~hydraulic_axis.fit.engine.Engine`:
 - ``global``: ``scipy.optimize.differential_evolution`` with its population evaluated as Dask
   tasks (``workers=``), polished by trf.
 
+After the search, the cost is **probed at the interval's scale**: at the optimum plus and minus
+two standard errors of each parameter (2n simulations), the cost actually found is compared
+with the rise the linearisation predicts (0.5 |J dz|^2, the same J that gives the intervals).
+A probe below the optimum's cost means the search did not end at a minimum; a rise outside
+a factor :data:`PROBE_RATIO` of the prediction means the cost is not quadratic there (a
+non-smooth objective, e.g. stick-slip, whose narrow valleys are not what a finite-difference
+Jacobian over 1 % of the bounds sees): either way the intervals are not valid and the fit is
+reported as not converged.
+
 Interruption (Ctrl-C) stops the search; the best point evaluated so far is returned with
 ``interrupted = True``.
 """
@@ -23,6 +32,10 @@ import numpy as np
 from hydraulic_axis.fit.objective import unit_cost, unit_residuals
 
 METHODS = ('trf', 'multistart', 'global')
+#: probes of the interval: the actual cost rise must be within this factor of the predicted
+PROBE_RATIO = 3.0
+#: probes at this many standard errors
+PROBE_SE = 2.0
 
 
 class FitInterrupted(Exception):
@@ -47,6 +60,11 @@ class FitResult:
     #: name, lag_s, curvature (sum (dr/dL)^2), reference_time_s and lag_gradient_unit
     #: (dL/dz by the Jacobian's finite differences)
     offsets: list = dataclasses.field(default_factory=list)
+    #: the interval probes (see the module docstring): dicts with parameter, side, dz,
+    #: predicted and actual cost rise; ``probes_ok`` False when one fails
+    probes: list = dataclasses.field(default_factory=list)
+    probes_ok: bool = True
+    probe_message: str = ''
 
 
 class Evaluator:
@@ -173,6 +191,7 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
     ev = Evaluator(problem, engine)
     starts_out = []
     offsets = []
+    probes = []
     message, converged, interrupted = '', False, False
     z_best = z_start
     try:
@@ -208,6 +227,7 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
         r = ev.residuals(z_best)
         jac = ev.jacobian(z_best, fd_step)
         offsets = ev.offsets_at(z_best, fd_step)
+        probes = probe_intervals(ev, problem, z_best, r, jac, len(offsets))
     except (FitInterrupted, KeyboardInterrupt):
         interrupted = True
         if ev.best is None:
@@ -219,6 +239,70 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
         converged = False
     if ev.bar is not None:
         ev.bar.close('(interrupted)' if interrupted else '')
+    probes_ok, probe_message = judge_probes(probes, problem.names)
+    if not probes_ok:
+        converged = False
     return FitResult(z_best, problem.from_unit(z_best), r, jac, 0.5 * float(r @ r),
                      bool(converged), message, ev.nfev, method, starts_out, interrupted,
-                     ev.failed, offsets)
+                     ev.failed, offsets, probes, probes_ok, probe_message)
+
+
+def probe_intervals(ev, problem, z, r, jac, profiled=0):
+    """Cost at z +- PROBE_SE standard errors per parameter against the linear prediction."""
+    m, n = jac.shape
+    dof = m - n - profiled
+    if dof <= 0 or not np.all(np.isfinite(jac)):
+        return []
+    s2 = float(r @ r) / dof
+    jtj = jac.T @ jac
+    try:
+        cov = s2 * np.linalg.pinv(jtj)
+    except np.linalg.LinAlgError:
+        return []
+    cost0 = 0.5 * float(r @ r)
+    points, meta = [], []
+    for i in range(n):
+        se = math.sqrt(max(cov[i, i], 0.0))
+        if not (se > 0 and math.isfinite(se)):
+            continue
+        for side in (-1.0, 1.0):
+            dz = side * PROBE_SE * se
+            p = np.array(z, dtype=float)
+            p[i] = min(max(p[i] + dz, 0.0), 1.0)
+            step = p[i] - z[i]
+            if step == 0.0:
+                continue
+            d = np.zeros(n)
+            d[i] = step
+            points.append(p)
+            meta.append((i, side, step, 0.5 * float(np.sum((jac @ d) ** 2))))
+    if not points:
+        return []
+    out = []
+    for (i, side, step, predicted), res in zip(meta, ev.many(points)):
+        actual = 0.5 * float(res @ res) - cost0
+        out.append({'parameter': problem.names[i], 'side': '+' if side > 0 else '-',
+                    'dz': float(step), 'step': float(step * problem.spans[i]),
+                    'predicted_rise': predicted, 'actual_rise': actual})
+    return out
+
+
+def judge_probes(probes, names):
+    """(ok, message) of the interval probes."""
+    lower = [p for p in probes if p['actual_rise'] < -1e-9 * max(1.0, abs(p['predicted_rise']))]
+    if lower:
+        p = min(lower, key=lambda q: q['actual_rise'])
+        return False, (f'not at a minimum: {p["step"]:+.4g} in {p["parameter"]} (two standard '
+                       f'errors) lowers the cost by {-p["actual_rise"]:.4g}; the search stopped '
+                       f'early or in a non-smooth valley, and the intervals are not valid')
+    bad = [p for p in probes if p['predicted_rise'] > 0 and not (
+        1.0 / PROBE_RATIO <= p['actual_rise'] / p['predicted_rise'] <= PROBE_RATIO)]
+    if bad:
+        p = max(bad, key=lambda q: abs(math.log(max(q['actual_rise'], 1e-300)
+                                                / q['predicted_rise'])))
+        return False, ("the cost is not quadratic at the intervals' scale: "
+                       f'{p["step"]:+.4g} in {p["parameter"]} (two standard errors) raises it by '
+                       f'{p["actual_rise"]:.4g} where the linearisation predicts '
+                       f'{p["predicted_rise"]:.4g} (a non-smooth objective, e.g. stick-slip); '
+                       f'the intervals are not valid')
+    return True, ''
