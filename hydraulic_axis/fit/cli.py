@@ -206,7 +206,8 @@ def run(args) -> int:
         ci = (f'  95 % {p["ci95_low"]:.5g} .. {p["ci95_high"]:.5g}'
               if p.get('std_error') is not None and math.isfinite(p['std_error']) else '')
         print(f'{p["name"]:<28} {p["start"]:>12.5g} -> {p["value"]:>12.5g}{ci}'
-              f'{"  (at bound)" if p["at_bound"] else ""}')
+              f'{"  (at bound)" if p["at_bound"] else ""}'
+              f'{"  (not valid: see the warnings)" if ci and not rep["intervals_valid"] else ""}')
     for o in rep.get('time_offsets', []):
         half = o['lag_s'] - o['ci95_low_s']
         print(f'{"command time (" + o["experiment"] + ")":<28} {"":>12}    '

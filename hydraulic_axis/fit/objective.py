@@ -173,7 +173,8 @@ def evaluate(exp, values, keep_trace=False):
     failure; UserError from the model becomes ``ok=False`` and penalty residuals).
     """
     n_feat = len(exp.features) if exp.uses_features else 0
-    n_trace = sum(len(exp.trace_times) for _ in exp.signals) if exp.uses_trace else 0
+    block = int(exp.smooth_block or 1)
+    n_trace = len(exp.signals) * (len(exp.trace_times) // block) if exp.uses_trace else 0
     result = {'ok': True, 'error': '', 'features': {}, 'residuals': None, 'offset': None}
     try:
         raw = simulate_raw(exp, values)
@@ -207,6 +208,8 @@ def evaluate(exp, values, keep_trace=False):
             sim = feats.values.get(name, math.nan)
             r[i] = (sim - measured) / tol if math.isfinite(sim) else PENALTY
         parts.append(r)
+    if block > 1:
+        trace_parts = [_block_mean(r, len(exp.trace_times), block) for r in trace_parts]
     parts += trace_parts
     result['residuals'] = np.concatenate(parts) if parts else np.zeros(0)
     if keep_trace:
@@ -215,6 +218,16 @@ def evaluate(exp, values, keep_trace=False):
         if exp.uses_trace:
             result['time_shift'] = shift
     return result
+
+
+def _block_mean(r, k, block):
+    """Per signal (k residuals each), means over ``block`` samples times sqrt(block)."""
+    out = []
+    for i in range(r.size // k):
+        part = r[i * k:(i + 1) * k]
+        n = part.size // block
+        out.append(part[:n * block].reshape(n, block).mean(axis=1) * math.sqrt(block))
+    return np.concatenate(out)
 
 
 def residual_labels(exp):

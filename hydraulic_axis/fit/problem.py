@@ -177,6 +177,9 @@ class Experiment:
     trace_times: Optional[np.ndarray] = None
     trace_values: dict = dataclasses.field(default_factory=dict)
     measured_features: dict = dataclasses.field(default_factory=dict)
+    #: trace residuals as means over this many samples (times sqrt of it); the coarse
+    #: stages of a fit (solve.fit), 1 for the samples themselves
+    smooth_block: int = 1
 
     @property
     def has_trace(self) -> bool:

@@ -28,6 +28,30 @@ def _experiment_rows(exp, before, after):
     return rows
 
 
+def stick_phases(trace, events):
+    """How often the model's piston stops again after moving during the stroke (stick-slip):
+    0 for a smooth stroke. Stopped: |v| below 2 % of its 90th percentile over the stroke;
+    moving: above half of it."""
+    if trace is None or events is None or not trace.has('v'):
+        return 0
+    t, v = trace.t, np.abs(np.asarray(trace['v'], dtype=float))
+    sel = (t >= events.t_open) & (t <= events.stroke_end - 5e-3)
+    vs = v[sel]
+    if vs.size < 10:
+        return 0
+    top = float(np.percentile(vs, 90))
+    if not top > 0:
+        return 0
+    count, moved = 0, False
+    for value in vs:
+        if value > 0.5 * top:
+            moved = True
+        elif moved and value < 0.02 * top:
+            count += 1
+            moved = False
+    return count
+
+
 def _trace_rms(exp, res):
     if not exp.uses_trace or res['residuals'] is None:
         return {}
@@ -45,10 +69,14 @@ def build(problem, result, unc, elapsed, workers):
     exps = []
     within_all = True
     evaluated = []
+    sticks = {}
     for exp in problem.experiments:
         before = evaluate(exp, start, keep_trace=True)
         after = evaluate(exp, fitted, keep_trace=True)
         evaluated.append((exp, before, after))
+        phases = stick_phases(after.get('trace'), after.get('events'))
+        if phases >= 2:
+            sticks[exp.name] = phases
         rows = _experiment_rows(exp, before, after)
         within_all &= all(r['within_after'] for r in rows) and after['ok']
         exps.append({'name': exp.name, 'source': exp.source, 'measurement':
@@ -73,6 +101,14 @@ def build(problem, result, unc, elapsed, workers):
         if row['at_bound']:
             warnings.append(f'{row["name"]} ended at a bound ({row["value"]:g}); its interval '
                             f'assumes an interior optimum and is not valid there')
+    if not result.probes_ok and result.probe_message:
+        warnings.insert(0, result.probe_message)
+    for name, phases in sticks.items():
+        warnings.insert(0, f'{name}: the model sticks and slips at the fitted values ({phases} '
+                           f'stops during the stroke): the residuals change abruptly with the '
+                           f'parameters, the cost is not smooth and the intervals are not to be '
+                           f'trusted')
+    intervals_valid = bool(result.probes_ok and not sticks)
     s2 = unc['residual_variance'] if unc else None
     fits_data = None
     if unc and unc['dof'] > 0:
@@ -83,12 +119,14 @@ def build(problem, result, unc, elapsed, workers):
                                f'times the stated uncertainties); the intervals are not to be '
                                f'trusted')
     exit_code = 0 if (result.converged and within_all and not result.interrupted
-                      and fits_data is not False) else 1
+                      and fits_data is not False and intervals_valid) else 1
     return {'format': 'hydraulic_axis.fit_report', 'version': 1,
             'method': result.method, 'message': result.message,
             'converged': result.converged, 'interrupted': result.interrupted,
             'within_tolerance': bool(within_all), 'model_fits_data': fits_data,
-            'residual_variance_limit': S2_LIMIT, 'exit_code': exit_code,
+            'residual_variance_limit': S2_LIMIT, 'intervals_valid': intervals_valid,
+            'stick_slip': sticks, 'probes': result.probes, 'stages': result.stages,
+            'exit_code': exit_code,
             'cost': result.cost, 'simulations': result.nfev,
             'failed_simulations': result.failed_runs, 'wall_time_s': elapsed,
             'workers': workers, 'parameters': params,
@@ -124,7 +162,9 @@ def markdown(report) -> str:
     verdict = ('converged, every fitted feature within its uncertainty'
                if report['exit_code'] == 0 else
                'interrupted' if report['interrupted'] else
-               'not converged' if not report['converged'] else
+               'not converged: the intervals are not valid' if not report['converged'] else
+               'stick-slip: the cost is not smooth, the intervals are not to be trusted'
+               if report.get('stick_slip') else
                'the model does not fit the data (s^2 > '
                f'{report["residual_variance_limit"]:g}): the intervals are not to be trusted'
                if report.get('model_fits_data') is False else
@@ -166,6 +206,20 @@ def markdown(report) -> str:
                          f'{_g(cmd - half, 7) if cmd is not None else "n/a"} .. '
                          f'{_g(cmd + half, 7) if cmd is not None else "n/a"} | '
                          f'{_g(o["lag_s"] * 1e3, 5)} +- {_g(half * 1e3, 3)} |')
+        lines.append('')
+    if report.get('stages'):
+        lines += ['Stages (trace residuals averaged over a window, then the samples):', '',
+                  '| window | method | cost | simulations | result |', '|---|---|---|---|---|']
+        for st in report['stages']:
+            lines.append(f'| {st["window_s"] * 1e3:g} ms | {st["method"]} | {_g(st["cost"])} | '
+                         f'{st["nfev"]} | ' + ', '.join(_g(v, 6) for v in st['x']) + ' |')
+        lines.append('')
+    if report.get('probes'):
+        lines += ['Interval probes (cost at +- 2 standard errors against the linearisation):',
+                  '', '| parameter | step | predicted rise | actual rise |', '|---|---|---|---|']
+        for pr in report['probes']:
+            lines.append(f'| {pr["parameter"]} | {pr["step"]:+.4g} | '
+                         f'{_g(pr["predicted_rise"])} | {_g(pr["actual_rise"])} |')
         lines.append('')
     for note in report['notes']:
         lines += [f'Note: {note}', '']

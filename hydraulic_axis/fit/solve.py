@@ -36,6 +36,8 @@ METHODS = ('trf', 'multistart', 'global')
 PROBE_RATIO = 3.0
 #: probes at this many standard errors
 PROBE_SE = 2.0
+#: coarse stages of a trace fit: residuals averaged over these windows [s] (see fit)
+SMOOTH_WINDOWS_S = (0.05, 0.01)
 
 
 class FitInterrupted(Exception):
@@ -65,12 +67,13 @@ class FitResult:
     probes: list = dataclasses.field(default_factory=list)
     probes_ok: bool = True
     probe_message: str = ''
+    stages: list = dataclasses.field(default_factory=list)
 
 
 class Evaluator:
     """Residuals at points of the unit cube, on the engine (or in this process without one)."""
 
-    def __init__(self, problem, engine=None):
+    def __init__(self, problem, engine=None, label='fit'):
         self.problem = problem
         self.engine = engine
         self.shared = engine.scatter(problem) if engine is not None else problem
@@ -79,7 +82,7 @@ class Evaluator:
         self.best = None
         self._cache = {}
         self._offsets = {}
-        self.bar = engine.progress_bar('fit') if engine is not None else None
+        self.bar = engine.progress_bar(label) if engine is not None else None
 
     def _note(self, z, res):
         self.nfev += 1
@@ -181,14 +184,91 @@ class _DaskMapper:
         return list(out)
 
 
+def smoothing_blocks(problem, smooth):
+    """Block lengths [samples] of the coarse stages for the trace experiments (``smooth``:
+    window lengths [s]); [] when no experiment fits a trace."""
+    traced = [exp for exp in problem.experiments if exp.uses_trace]
+    if not traced or not smooth:
+        return []
+    blocks = []
+    for window in smooth:
+        per_exp = {}
+        for exp in traced:
+            step = float(np.median(np.diff(exp.trace_times))) if exp.trace_times.size > 1 else 0
+            per_exp[exp.name] = max(1, int(round(window / step))) if step > 0 else 1
+        if any(b > 1 for b in per_exp.values()):
+            blocks.append((float(window), per_exp))
+    return blocks
+
+
+def _with_blocks(problem, per_exp, start=None):
+    """A copy of ``problem`` whose trace residuals are block means (``per_exp``: name ->
+    block length) and, optionally, other start values."""
+    from hydraulic_axis.fit.problem import Problem
+    exps = [dataclasses.replace(exp, smooth_block=per_exp.get(exp.name, 1))
+            for exp in problem.experiments]
+    params = problem.parameters
+    if start is not None:
+        params = [dataclasses.replace(p, start=float(min(max(v, p.lower), p.upper)))
+                  for p, v in zip(params, start)]
+    return Problem(list(params), exps, dict(problem.options))
+
+
 def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=None,
-        maxiter=30, popsize=10) -> FitResult:
-    """Fit ``problem`` on ``engine``; see the module docstring for the methods."""
+        maxiter=30, popsize=10, smooth=SMOOTH_WINDOWS_S) -> FitResult:
+    """Fit ``problem`` on ``engine``; see the module docstring for the methods.
+
+    With trace experiments, the fit runs in stages (``smooth``: the windows [s], coarse to
+    fine): first ``method`` on the trace residuals averaged over ``smooth[0]`` (block means
+    times sqrt(block), so still of unit variance), then trf on each finer window from the
+    previous result, last trf on the samples themselves. Averaging over longer than an
+    oscillation's period takes out its phase, so the coarse stages see a smooth cost where
+    the samples' cost has narrow valleys (stick-slip). ``stages`` of the result lists them.
+    """
+    stages = []
+    blocks = smoothing_blocks(problem, smooth)
+    nfev = failed = 0
+    start = None
+    for k, (window, per_exp) in enumerate(blocks):
+        staged = _with_blocks(problem, per_exp, start)
+        res = _fit_stage(staged, engine, method if k == 0 else 'trf', starts, seed, fd_step,
+                         max_nfev, maxiter, popsize, label=f'fit ({window * 1e3:g} ms means)',
+                         probe=False)
+        nfev += res.nfev
+        failed += res.failed_runs
+        stages.append({'window_s': window, 'method': res.method, 'x': res.x.tolist(),
+                       'cost': res.cost, 'nfev': res.nfev, 'message': res.message,
+                       'starts': res.starts})
+        if res.interrupted:
+            res.stages = stages
+            res.nfev, res.failed_runs = nfev, failed
+            return res
+        start = res.x
+    final = _fit_stage(_with_blocks(problem, {}, start) if blocks else problem, engine,
+                       method if not blocks else 'trf', starts, seed, fd_step, max_nfev,
+                       maxiter, popsize)
+    if blocks:
+        stages.append({'window_s': 0.0, 'method': final.method, 'x': final.x.tolist(),
+                       'cost': final.cost, 'nfev': final.nfev, 'message': final.message})
+        final.method = method
+        final.message = (f'{len(blocks) + 1} stages (trace residuals averaged over '
+                         + ', '.join(f'{w * 1e3:g}' for w, _ in blocks)
+                         + f' ms, then the samples): {final.message}')
+        final.starts = stages[0].get('starts') or final.starts
+    final.stages = stages
+    final.nfev += nfev
+    final.failed_runs += failed
+    return final
+
+
+def _fit_stage(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=None,
+               maxiter=30, popsize=10, label='fit', probe=True) -> FitResult:
+    """One stage of :func:`fit`: the method on ``problem`` as it is."""
     from scipy.stats import qmc
     n = len(problem.parameters)
     max_nfev = max_nfev or 30 * (n + 1)
     z_start = np.clip(problem.to_unit(problem.start), 0.0, 1.0)
-    ev = Evaluator(problem, engine)
+    ev = Evaluator(problem, engine, label)
     starts_out = []
     offsets = []
     probes = []
@@ -227,7 +307,8 @@ def fit(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, max_nfev=
         r = ev.residuals(z_best)
         jac = ev.jacobian(z_best, fd_step)
         offsets = ev.offsets_at(z_best, fd_step)
-        probes = probe_intervals(ev, problem, z_best, r, jac, len(offsets))
+        if probe:
+            probes = probe_intervals(ev, problem, z_best, r, jac, len(offsets))
     except (FitInterrupted, KeyboardInterrupt):
         interrupted = True
         if ev.best is None:
