@@ -45,7 +45,9 @@ from hydraulic_axis.fit.report import clean_json
 SWEEP_METHODS = ('grid', 'lhs', 'mc', 'oat', 'sobol')
 OUTPUTS = ('table.csv', 'table.parquet', 'sensitivity.csv', 'sensitivity.json',
            'sensitivity.png', 'scatter.png')
-BOOTSTRAP = 200
+BOOTSTRAP = 1000
+#: an index whose 95 % interval is narrower than this is resolved even if it is smaller
+RESOLVE_FLOOR = 0.01
 CONSTANT_REL = 1e-6    # a feature spreading less than this (relative) is constant
 
 
@@ -203,9 +205,11 @@ def sobol_indices(fa, fb, fab, rng=None, bootstrap=BOOTSTRAP):
     """First-order (Saltelli 2010) and total (Jansen 1999) indices of one output.
 
     ``fa``, ``fb``: outputs on A and B (N,), ``fab``: (d, N) outputs on AB_i. Returns dict of
-    arrays S1, ST and their 95 % bootstrap half-widths S1_conf, ST_conf. Runs with a NaN output
-    are dropped from all matrices (the same base rows). The outputs are centred on their mean
-    first (the estimators' expectations do not change, their variance does).
+    arrays S1, ST, their 95 % percentile-bootstrap intervals (S1_low, S1_high, ST_low,
+    ST_high; ``bootstrap`` resamples of the N base rows) and the intervals' half-widths
+    S1_conf, ST_conf. Runs with a NaN output are dropped from all matrices (the same base
+    rows). The outputs are centred on their mean first (the estimators' expectations do not
+    change, their variance does).
     """
     fa, fb, fab = np.asarray(fa), np.asarray(fb), np.asarray(fab)
     keep = np.isfinite(fa) & np.isfinite(fb) & np.all(np.isfinite(fab), axis=0)
@@ -225,15 +229,32 @@ def sobol_indices(fa, fb, fab, rng=None, bootstrap=BOOTSTRAP):
         return s1, st
     if n < 2:
         nan = np.full(d, math.nan)
-        return {'S1': nan, 'ST': nan, 'S1_conf': nan, 'ST_conf': nan, 'n': n}
+        return {'S1': nan, 'ST': nan, 'S1_conf': nan, 'ST_conf': nan, 'S1_low': nan,
+                'S1_high': nan, 'ST_low': nan, 'ST_high': nan, 'n': n}
     s1, st = est(np.arange(n))
     rng = rng or np.random.default_rng(0)
     boots = [est(rng.integers(0, n, n)) for _ in range(bootstrap)]
     b1 = np.array([b[0] for b in boots])
     bt = np.array([b[1] for b in boots])
-    q = 1.959963984540054
-    return {'S1': s1, 'ST': st, 'S1_conf': q * b1.std(axis=0), 'ST_conf': q * bt.std(axis=0),
-            'n': n}
+    lo1, hi1 = np.percentile(b1, [2.5, 97.5], axis=0)
+    lot, hit = np.percentile(bt, [2.5, 97.5], axis=0)
+    return {'S1': s1, 'ST': st, 'S1_low': lo1, 'S1_high': hi1, 'ST_low': lot, 'ST_high': hit,
+            'S1_conf': 0.5 * (hi1 - lo1), 'ST_conf': 0.5 * (hit - lot), 'n': n}
+
+
+def resolution(value, low, high, n):
+    """(resolved, base points that would resolve it) of one index and its 95 % interval.
+
+    Resolved: the interval is no wider than the index (or than :data:`RESOLVE_FLOOR` for an
+    index below it, which is then known to be small). Otherwise the width shrinks as
+    1/sqrt(N): N (width / target)^2 base points, rounded up to a power of 2, would resolve it.
+    """
+    width = float(high - low)
+    target = max(abs(float(value)), RESOLVE_FLOOR)
+    if not math.isfinite(width) or width <= target:
+        return True, None
+    need = n * (width / target) ** 2
+    return False, int(2 ** math.ceil(math.log2(max(need, 2))))
 
 
 def is_constant(y):
@@ -264,7 +285,9 @@ def sensitivity(method, names, features, cols, blocks, seed=1):
             continue
         if is_constant(y):
             measure = {'sobol': 'S_T', 'oat': 'range'}.get(method, '|spearman|')
-            extra = {'conf95': 0.0, 'S1': 0.0, 'S1_conf95': 0.0} if method == 'sobol' else {}
+            extra = {'conf95': 0.0, 'conf95_low': 0.0, 'conf95_high': 0.0, 'S1': 0.0,
+                     'S1_conf95': 0.0, 'S1_low': 0.0, 'S1_high': 0.0, 'resolved': True,
+                     'base_points_to_resolve': None} if method == 'sobol' else {}
             out[f] = [dict({'parameter': n, 'measure': measure, 'value': 0.0, 'constant': True,
                             'rank': rank}, **extra) for rank, n in enumerate(names, 1)]
             continue
@@ -273,9 +296,21 @@ def sensitivity(method, names, features, cols, blocks, seed=1):
             fab = np.array([y[blocks == f'AB:{n}'] for n in names])
             idx = sobol_indices(fa, fb, fab, np.random.default_rng(seed))
             for i, n in enumerate(names):
+                ok_t, need_t = resolution(idx['ST'][i], idx['ST_low'][i], idx['ST_high'][i],
+                                          idx['n'])
+                ok_1, need_1 = resolution(idx['S1'][i], idx['S1_low'][i], idx['S1_high'][i],
+                                          idx['n'])
+                needs = [v for v in (need_t, need_1) if v is not None]
                 rows.append({'parameter': n, 'measure': 'S_T', 'value': float(idx['ST'][i]),
-                             'conf95': float(idx['ST_conf'][i]), 'S1': float(idx['S1'][i]),
-                             'S1_conf95': float(idx['S1_conf'][i]), 'runs_used': idx['n']})
+                             'conf95': float(idx['ST_conf'][i]),
+                             'conf95_low': float(idx['ST_low'][i]),
+                             'conf95_high': float(idx['ST_high'][i]), 'S1': float(idx['S1'][i]),
+                             'S1_conf95': float(idx['S1_conf'][i]),
+                             'S1_low': float(idx['S1_low'][i]),
+                             'S1_high': float(idx['S1_high'][i]), 'runs_used': idx['n'],
+                             'resolved': bool(ok_t and ok_1), 'ST_resolved': ok_t,
+                             'S1_resolved': ok_1,
+                             'base_points_to_resolve': max(needs) if needs else None})
         elif method == 'oat':
             for n in names:
                 sel = y[blocks == f'oat:{n}']
@@ -294,6 +329,43 @@ def sensitivity(method, names, features, cols, blocks, seed=1):
     return out
 
 
+def unresolved_indices(sens):
+    """The Sobol' indices whose 95 % interval is wider than the index (see resolution)."""
+    out = []
+    for feat, rows in sens.items():
+        for r in rows:
+            for key, low, high, flag in (('value', 'conf95_low', 'conf95_high', 'ST_resolved'),
+                                         ('S1', 'S1_low', 'S1_high', 'S1_resolved')):
+                if r.get(flag, True) is False:
+                    ok, need = resolution(r[key], r[low], r[high], r['runs_used'])
+                    out.append({'feature': feat, 'parameter': r['parameter'],
+                                'runs_used': r['runs_used'],
+                                'index': 'S_T' if key == 'value' else 'S_1',
+                                'value': r[key], 'low': r[low], 'high': r[high],
+                                'base_points_to_resolve': need})
+    return out
+
+
+def write_sensitivity_csv(sens, path):
+    """sensitivity.csv: one row per feature and parameter; for sobol with both indices, their
+    95 % bootstrap intervals, whether they are resolved and the base points that would."""
+    keys = ('conf95_low', 'conf95_high', 'S1', 'S1_low', 'S1_high', 'resolved',
+            'base_points_to_resolve')
+    sobol = any(r.get('measure') == 'S_T' for rows in sens.values() for r in rows)
+    with open(path, 'w', encoding='utf-8') as f:
+        f.write('feature,rank,parameter,measure,value'
+                + (',' + ','.join(keys) if sobol else '') + '\n')
+        for feat, rows in sens.items():
+            for r in rows:
+                extra = ''
+                if sobol:
+                    extra = ''.join(',' + ('' if r.get(k) is None else
+                                           str(r[k]).lower() if isinstance(r[k], bool) else
+                                           repr(r[k])) for k in keys)
+                f.write(f'{feat},{r["rank"]},{r["parameter"]},{r["measure"]},'
+                        f'{r["value"]!r}{extra}\n')
+
+
 def plot_sensitivity(sens, names, path, method):
     import matplotlib
     matplotlib.use('Agg')
@@ -310,13 +382,26 @@ def plot_sensitivity(sens, names, path, method):
         rows = sens[f][::-1]
         labels = [r['parameter'] for r in rows]
         vals = [r['value'] for r in rows]
-        err = [r.get('conf95', 0.0) for r in rows]
-        ax.barh(labels, vals, xerr=err if method == 'sobol' else None, color='tab:blue',
-                label=rows[0]['measure'] if rows else '')
         if method == 'sobol':
-            ax.barh(labels, [r['S1'] for r in rows], height=0.4, color='tab:orange',
-                    label='S_1')
+            def bars(key, lo, hi):
+                v = np.array([r[key] for r in rows])
+                return v, np.vstack([np.maximum(v - [r[lo] for r in rows], 0.0),
+                                     np.maximum(np.array([r[hi] for r in rows]) - v, 0.0)])
+            vt, et = bars('value', 'conf95_low', 'conf95_high')
+            v1, e1 = bars('S1', 'S1_low', 'S1_high')
+            ok = [r.get('resolved', True) for r in rows]
+            colours = ['tab:blue' if o else 'lightsteelblue' for o in ok]
+            ax.barh(labels, vt, xerr=et, color=colours, label='S_T (95 % bootstrap)',
+                    capsize=2)
+            ax.barh(labels, v1, xerr=e1, height=0.4, color='tab:orange', label='S_1',
+                    capsize=2, error_kw={'ecolor': 'saddlebrown'})
+            for y, o in enumerate(ok):
+                if not o:
+                    ax.annotate('unresolved', (0, y), xytext=(2, 4), textcoords='offset points',
+                                fontsize=7, color='tab:red')
             ax.legend(fontsize=7, loc='lower right')
+        else:
+            ax.barh(labels, vals, color='tab:blue', label=rows[0]['measure'] if rows else '')
         ax.set_title(f + (' (constant over the box)' if rows and rows[0].get('constant')
                           else ''), fontsize=9)
         if rows and rows[0].get('constant'):
@@ -325,7 +410,8 @@ def plot_sensitivity(sens, names, path, method):
         ax.grid(True, axis='x', alpha=0.3)
     for ax in list(axes.flat)[len(feats):]:
         ax.axis('off')
-    measure = {'sobol': 'total Sobol index S_T (bars: 95 % bootstrap), S_1 inside',
+    measure = {'sobol': 'S_T, S_1 inside, 95 % bootstrap; pale: interval wider than the '
+                        'index',
                'oat': 'feature range over the one-at-a-time sweep [feature unit]'}.get(
         method, '|Spearman rank correlation|')
     fig.suptitle(f'Parameters ranked by influence per feature ({method}: {measure})')
@@ -399,12 +485,8 @@ def run(args) -> int:
     cols = table_columns(names, features, points, blocks, results)
     write_tables(cols, out)
     sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
-    with open(out / 'sensitivity.csv', 'w', encoding='utf-8') as f:
-        f.write('feature,rank,parameter,measure,value\n')
-        for feat, rows in sens.items():
-            for r in rows:
-                f.write(f'{feat},{r["rank"]},{r["parameter"]},{r["measure"]},'
-                        f'{r["value"]!r}\n')
+    write_sensitivity_csv(sens, out / 'sensitivity.csv')
+    unresolved = unresolved_indices(sens)
     summary = {'format': 'hydraulic_axis.sweep', 'version': 1, 'method': args.method,
                'parameters': [{'name': p.name, 'start': p.start, 'lower': p.lower,
                                'upper': p.upper,
@@ -417,7 +499,9 @@ def run(args) -> int:
                                                       'program': repr(exp.program),
                                                       'duration_s': exp.duration,
                                                       'dt_s': exp.dt},
-               'sensitivity': sens}
+               'sensitivity': sens, 'unresolved': unresolved,
+               'base_points_to_resolve': max((u['base_points_to_resolve'] for u in unresolved),
+                                             default=None)}
     (out / 'sensitivity.json').write_text(json.dumps(clean_json(summary), indent=2) + '\n',
                                           encoding='utf-8')
     if not results.interrupted:
@@ -429,6 +513,13 @@ def run(args) -> int:
         elif rows:
             print(f'{feat:<18} ' + ', '.join(f'{r["rank"]}. {r["parameter"]} '
                                              f'({r["value"]:.3g})' for r in rows[:3]))
+    if unresolved:
+        print('unresolved (95 % interval wider than the index): '
+              + '; '.join(f'{u["feature"]}/{u["parameter"]} {u["index"]} {u["value"]:.3g} '
+                          f'[{u["low"]:.3g}, {u["high"]:.3g}]' for u in unresolved[:6])
+              + (f' and {len(unresolved) - 6} more' if len(unresolved) > 6 else '')
+              + f'; about {summary["base_points_to_resolve"]} base points (--samples) would '
+                f'resolve them (now {unresolved[0]["runs_used"]})')
     print(f'{args.method}: {results.done}/{len(points)} runs in {elapsed:.1f} s on {workers} '
           f'workers ({results.done / elapsed:.1f} sims/s)'
           + ('; INTERRUPTED, the finished rows are written' if results.interrupted else ''))
