@@ -58,7 +58,7 @@ PENALTY = 30.0
 USES = ('features', 'trace', 'both')
 ALIGNS = ('offset', 'valve', 'pressure')
 #: align offset: the lag is searched within this distance of the model's own rise lag [s]
-OFFSET_SEARCH_S = 5e-3
+OFFSET_SEARCH_S = 2e-3
 #: align offset: the trace window ends this much before the simulated time, so that every
 #: lag searched stays within the simulation [s]
 OFFSET_MARGIN_S = 0.1

@@ -37,7 +37,9 @@ PROBE_RATIO = 3.0
 #: probes at this many standard errors
 PROBE_SE = 2.0
 #: coarse stages of a trace fit: residuals averaged over these windows [s] (see fit)
-SMOOTH_WINDOWS_S = (0.05, 0.01)
+SMOOTH_WINDOWS_S = (0.05,)
+#: (xtol, ftol, gtol) of trf in the coarse stages
+COARSE_TOL = (1e-4, 1e-5, 1e-5)
 
 
 class FitInterrupted(Exception):
@@ -150,19 +152,21 @@ class Evaluator:
         return np.column_stack([(c - r0) / hi for c, hi in zip(cols, h)])
 
 
-def _least_squares(ev, z0, step, max_nfev):
+def _least_squares(ev, z0, step, max_nfev, coarse=False):
+    """trf in the unit cube; ``coarse``: a stage's looser tolerances (the next refines)."""
     from scipy.optimize import least_squares
+    tol = COARSE_TOL if coarse else (1e-6, 1e-8, 1e-8)
     return least_squares(ev.residuals, np.clip(z0, 0.0, 1.0),
                          jac=lambda z: ev.jacobian(z, step), bounds=(0.0, 1.0),
-                         method='trf', x_scale=1.0, xtol=1e-6, ftol=1e-8, gtol=1e-8,
+                         method='trf', x_scale=1.0, xtol=tol[0], ftol=tol[1], gtol=tol[2],
                          max_nfev=max_nfev)
 
 
 def local_fit_task(item, problem):
     """One local fit in a worker (serial simulations): the multi-start task."""
-    z0, step, max_nfev = item
+    z0, step, max_nfev, coarse = item
     ev = Evaluator(problem)
-    sol = _least_squares(ev, np.asarray(z0), step, max_nfev)
+    sol = _least_squares(ev, np.asarray(z0), step, max_nfev, coarse)
     return {'z0': list(map(float, z0)), 'z': sol.x.tolist(), 'cost': float(sol.cost),
             'status': int(sol.status), 'message': str(sol.message), 'nfev': ev.nfev}
 
@@ -280,7 +284,7 @@ def _fit_stage(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, ma
             zs = [z_start]
             if k > 1:
                 zs += list(qmc.LatinHypercube(d=n, seed=seed).random(k - 1))
-            out = engine.map(local_fit_task, [(z, fd_step, max_nfev) for z in zs],
+            out = engine.map(local_fit_task, [(z, fd_step, max_nfev, not probe) for z in zs],
                              shared=ev.shared, chunk=1, label='starts', unit='fits')
             starts_out = [s for s in out if s is not None]
             if out.interrupted and not starts_out:
@@ -296,11 +300,11 @@ def _fit_stage(problem, engine, method='trf', starts=8, seed=0, fd_step=0.01, ma
                                         workers=_DaskMapper(ev), updating='deferred',
                                         maxiter=maxiter, popsize=popsize, seed=seed,
                                         polish=False, x0=z_start, tol=1e-3)
-            sol = _least_squares(ev, de.x, fd_step, max_nfev)
+            sol = _least_squares(ev, de.x, fd_step, max_nfev, not probe)
             z_best, converged = sol.x, sol.status > 0
             message = f'differential evolution ({de.nit} generations), then trf: {sol.message}'
         elif method == 'trf':
-            sol = _least_squares(ev, z_start, fd_step, max_nfev)
+            sol = _least_squares(ev, z_start, fd_step, max_nfev, not probe)
             z_best, converged, message = sol.x, sol.status > 0, str(sol.message)
         else:
             raise ValueError(f'unknown method {method!r}')
