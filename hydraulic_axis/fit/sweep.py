@@ -310,6 +310,7 @@ def sensitivity(method, names, features, cols, blocks, seed=1):
                              'S1_high': float(idx['S1_high'][i]), 'runs_used': idx['n'],
                              'resolved': bool(ok_t and ok_1), 'ST_resolved': ok_t,
                              'S1_resolved': ok_1,
+                             'S1_includes_zero': bool(idx['S1_low'][i] <= 0 <= idx['S1_high'][i]),
                              'base_points_to_resolve': max(needs) if needs else None})
         elif method == 'oat':
             for n in names:
@@ -340,6 +341,7 @@ def unresolved_indices(sens):
                     ok, need = resolution(r[key], r[low], r[high], r['runs_used'])
                     out.append({'feature': feat, 'parameter': r['parameter'],
                                 'runs_used': r['runs_used'],
+                                'includes_zero': bool(r[low] <= 0 <= r[high]),
                                 'index': 'S_T' if key == 'value' else 'S_1',
                                 'value': r[key], 'low': r[low], 'high': r[high],
                                 'base_points_to_resolve': need})
