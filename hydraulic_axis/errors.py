@@ -8,7 +8,9 @@ Exit statuses of ``hydraulic-axis`` (every subcommand):
 
 =====  ==================================================================================
 0      done; for ``compare`` and ``run``: every measured feature within tolerance
-1      ``compare`` / ``run`` only: the verdict, some feature outside its tolerance
+1      ``compare`` / ``run``: the verdict, some feature outside its tolerance; ``fit``: not
+       converged, a feature outside, the model does not fit the data (s^2 > 2) or the
+       intervals not valid (stick-slip, failed probes)
 2      bad input (argument, file, value): one line on stderr says what and where
 3      ``run`` only: a node failed to start or died (named, its last log lines quoted)
 70     internal error, a bug (EX_SOFTWARE of sysexits.h): traceback in the log file named

@@ -192,7 +192,9 @@ def _coverage_case(k):
     report, _ = build(problem, result, unc, 0.0, 1)
     covered = {p['name']: p['ci95_low'] <= truth[p['name']] <= p['ci95_high']
                for p in unc['parameters']}
-    return covered, unc['residual_variance'], report['exit_code'], result.nfev
+    (lag,) = unc['offsets']      # the valve opened at 1.000 s on the logger's clock
+    command = abs(lag['command_time_s'] - 1.0) <= lag['ci95_high_s'] - lag['lag_s']
+    return covered, unc['residual_variance'], report['exit_code'], result.nfev, command
 
 
 def test_95_percent_intervals_cover_the_truth_in_at_least_17_of_20():
@@ -203,9 +205,13 @@ def test_95_percent_intervals_cover_the_truth_in_at_least_17_of_20():
     with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as pool:
         cases = list(pool.map(_coverage_case, range(COVERAGE_RUNS)))
     elapsed = time.perf_counter() - started
-    for name in ('friction.coulomb', 'fluid.bulk_modulus'):
-        hits = sum(c[0][name] for c in cases)
-        assert hits >= 17, (name, hits, cases)
+    hits = {name: sum(c[0][name] for c in cases)
+            for name in ('friction.coulomb', 'fluid.bulk_modulus')}
+    print(f'coverage: {hits} of {COVERAGE_RUNS}; s^2 {min(c[1] for c in cases):.3f} .. '
+          f'{max(c[1] for c in cases):.3f}; command times covered: '
+          f'{sum(c[4] for c in cases)} of {COVERAGE_RUNS}')
+    for name, n in hits.items():
+        assert n >= 17, (name, n, cases)
     s2 = [c[1] for c in cases]
     assert all(0.9 < v < 1.1 for v in s2), s2     # the noise stated is the noise added
     assert [c[2] for c in cases].count(0) >= 17, cases

@@ -1,7 +1,9 @@
 """``hydraulic-axis fit``: fit model parameters to measurements, with intervals.
 
-Exit status: 0 converged and every fitted feature within its uncertainty, 1 otherwise (not
-converged, outside, interrupted: the results so far are written), 2 bad input.
+Exit status: 0 converged, every fitted feature within its uncertainty, the residual variance
+s^2 <= 2 and the intervals valid (probes pass, no stick-slip at the optimum); 1 otherwise (not
+converged, outside, the model does not fit the data, intervals not valid, interrupted: the
+results so far are written, the report's first warnings say why), 2 bad input.
 """
 
 import math
