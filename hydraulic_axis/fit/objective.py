@@ -92,6 +92,27 @@ def simulate_experiment(exp, values):
 OFFSET_GRID_S = 2.5e-4
 
 
+def _interpolant(t, fine, raw, sensor, signal):
+    """The model's reading of ``signal`` between its samples, C1 or smoother.
+
+    A first-order transducer integrated in the model knows its own slope at every sample,
+    dy/dt = (p - y) / tau: a cubic Hermite spline through values and those slopes (exact
+    derivatives where the timing information is, the steep rises). Otherwise a cubic spline.
+    """
+    from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+    from hydraulic_axis.compare.sensor import LN9, PRESSURES
+    source = PRESSURES[sensor.location].get(signal)
+    y = np.asarray(fine[signal], dtype=float)
+    if (source and sensor.model == 'first_order' and raw.has(source)
+            and raw.has(f'{signal}_sensor') and sensor.matches(raw.sensor)
+            and fine.t.size == raw.t.size):
+        tau = sensor.rise_time / LN9
+        slope = (np.asarray(raw[source], dtype=float) - y) / tau
+        return CubicHermiteSpline(t, y, slope)
+    return CubicSpline(t, y)
+
+
 def profile_offset(exp, raw, lag0):
     """Trace residuals with the lag L profiled out (``align: offset``).
 
@@ -102,15 +123,13 @@ def profile_offset(exp, raw, lag0):
     """
     import dataclasses
 
-    from scipy.interpolate import CubicSpline
-
     from hydraulic_axis.compare.features import find_opening
     from hydraulic_axis.fit.problem import OFFSET_SEARCH_S
     t_cmd = find_opening(raw, 'valve', exp.program.on_time)[0]
     sensor = dataclasses.replace(exp.measurement.sensor, sample_rate=0.0)
     fine = sensor.apply(raw, t_cmd)
     t = fine.t - t_cmd
-    splines = [(CubicSpline(t, fine[s]), exp.trace_values[s], exp.sigma[s])
+    splines = [(_interpolant(t, fine, raw, sensor, s), exp.trace_values[s], exp.sigma[s])
                for s in exp.signals]
     rel = exp.trace_times
     lo_limit = float(t[0] - rel[0])
