@@ -13,7 +13,7 @@ import sys
 import time
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.fit.solve import METHODS
+from hydraulic_axis.fit.solve import METHODS, SMOOTH_WINDOWS_S
 
 OUTPUTS = ('fitted_params.yaml', 'report.json', 'report.md', 'residuals.png')
 
@@ -78,6 +78,9 @@ def add_arguments(parser):
                         help='global: largest number of generations (default 30)')
     parser.add_argument('--popsize', metavar='N', type=int,
                         help='global: population per parameter (default 10)')
+    parser.add_argument('--smooth', metavar='S', type=float,
+                        help="trace fits: window [s] of the coarse stage's averaged residuals "
+                        '(default 0.05; 0: fit the samples only)')
     parser.add_argument('--seed', metavar='N', type=int, help='random seed (default 1)')
     parser.add_argument('--fd-step', metavar='H', type=float,
                         help='finite-difference step as a fraction of each bound span (0.01)')
@@ -187,12 +190,16 @@ def run(args) -> int:
                         ('--popsize', popsize)):
         if value < 1:
             raise UserError(f'{name}: expected an integer >= 1, got {value}')
+    smooth = args.smooth if args.smooth is not None else opts.get('smooth', SMOOTH_WINDOWS_S[0])
+    if isinstance(smooth, bool) or not isinstance(smooth, (int, float)) or \
+            not (0 <= smooth <= 1) or smooth != smooth:
+        raise UserError(f'--smooth: expected a window 0 <= S <= 1 [s], got {smooth!r}')
     out = prepare_out(args.out, args.overwrite)
     started = time.perf_counter()
     with Engine(args.scheduler, args.workers, not args.no_progress) as engine:
         workers = engine.worker_count
         result = fit(problem, engine, method, starts, seed, fd_step, max_evals, generations,
-                     popsize)
+                     popsize, (float(smooth),) if smooth > 0 else ())
     elapsed = time.perf_counter() - started
     unc = None
     if not result.interrupted and result.jac_unit.size and \

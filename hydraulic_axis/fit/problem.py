@@ -19,7 +19,8 @@ A problem file (YAML) holds both; the command line can give the same for one exp
         tolerances: FILE                # features file judging a trace (uncertainties, sensor)
         use: features                   # features | trace | both (CSV / bag)
         align: offset                   # trace only: offset | valve | pressure (below)
-    options: {method: trf, starts: 8, seed: 1}   # also fd_step, max_evals, generations, popsize
+    options: {method: trf, starts: 8, seed: 1}   # also fd_step, max_evals, generations,
+    #                                              popsize, smooth
 
 Relative paths are taken from the problem file's directory (measurements and params files).
 
