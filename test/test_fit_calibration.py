@@ -128,6 +128,10 @@ def test_a_valve_column_is_used_for_the_alignment(logger_csv):
               '--align', 'valve', '--out', str(tmp / 'bad'))
     assert bad.returncode == 2 and 'has none' in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and 'Traceback' not in bad.stderr
+    bad = run('fit', '--measurement', str(path), '--param', 'friction.coulomb', '--smooth', '2',
+              '--out', str(tmp / 'bad'))
+    assert bad.returncode == 2 and '--smooth' in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and 'Traceback' not in bad.stderr
 
 
 def test_understated_noise_says_the_model_does_not_fit_the_data(logger_csv):
@@ -165,6 +169,13 @@ def test_stick_slip_reaches_the_basin_and_says_the_intervals_are_not_valid(tmp_p
     assert any('sticks and slips' in w for w in report['warnings'])
     assert [st['window_s'] for st in report['stages']] == [0.05, 0.0]
     assert '(not valid: see the warnings)' in result.stdout
+    # without the coarse stage trf stops far from the truth, and says so (issue 20: exit 0)
+    result, report = fit_report(path, tmp_path / 'nostage', '--smooth', '0',
+                                '--param', 'friction.coulomb=150:0:1500',
+                                '--param', 'friction.stribeck=400:0:3000')
+    assert result.returncode == 1 and not report['stages']
+    assert report['cost'] > 10 * truth_cost and report['model_fits_data'] is False
+    assert not report['converged'] and not report['intervals_valid']
 
 
 def _coverage_case(k):
