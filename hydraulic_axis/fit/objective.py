@@ -113,13 +113,14 @@ def _interpolant(t, fine, raw, sensor, signal):
     return CubicSpline(t, y)
 
 
-def profile_offset(exp, raw, lag0):
+def profile_offset(exp, raw, lag0, block=1):
     """Trace residuals with the lag L profiled out (``align: offset``).
 
     ``raw``: the model's own trace; ``lag0``: the model's lag from its command edge to the
-    reference edge (the start of the search). Returns (residuals, L, c, t_command) with
-    c = sum (dr/dL)^2 at the optimum (for the lag's interval) and t_command the model's
-    command edge on its clock.
+    reference edge (the start of the search); ``block`` > 1: the lag minimises the block means
+    of the residuals (a coarse stage), which are returned. Returns (residuals, L, c,
+    t_command) with c = sum (dr/dL)^2 at the optimum (for the lag's interval) and t_command
+    the model's command edge on its clock.
     """
     import dataclasses
 
@@ -135,12 +136,17 @@ def profile_offset(exp, raw, lag0):
     lo_limit = float(t[0] - rel[0])
     hi_limit = float(t[-1] - rel[-1])
 
+    n_rel = rel.size
+
+    def means(parts):
+        r = np.concatenate(parts)
+        return _block_mean(r, n_rel, block) if block > 1 else r
+
     def resid(lag, deriv=False):
-        r = [(spl(lag + rel) - y) / sd for spl, y, sd in splines]
+        r = means([(spl(lag + rel) - y) / sd for spl, y, sd in splines])
         if not deriv:
-            return np.concatenate(r)
-        d = [spl(lag + rel, 1) / sd for spl, _, sd in splines]
-        return np.concatenate(r), np.concatenate(d)
+            return r
+        return r, means([spl(lag + rel, 1) / sd for spl, _, sd in splines])
 
     def cost(lag):
         r = resid(lag)
@@ -203,7 +209,7 @@ def evaluate(exp, values, keep_trace=False):
         if exp.profiles_offset:
             t_ref = feats.events.t_open
             lag0 = t_ref - find_opening(raw, 'valve', exp.program.on_time)[0]
-            r, lag, curvature, t_cmd = profile_offset(exp, raw, lag0)
+            r, lag, curvature, t_cmd = profile_offset(exp, raw, lag0, block)
             trace_parts.append(r)
             result['offset'] = {'name': exp.name, 'lag_s': lag, 'curvature': curvature,
                                 'reference_time_s': exp.reference_time}
@@ -227,7 +233,7 @@ def evaluate(exp, values, keep_trace=False):
             sim = feats.values.get(name, math.nan)
             r[i] = (sim - measured) / tol if math.isfinite(sim) else PENALTY
         parts.append(r)
-    if block > 1:
+    if block > 1 and not exp.profiles_offset:  # the profile returns block means already
         trace_parts = [_block_mean(r, len(exp.trace_times), block) for r in trace_parts]
     parts += trace_parts
     result['residuals'] = np.concatenate(parts) if parts else np.zeros(0)
