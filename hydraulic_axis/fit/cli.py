@@ -1,7 +1,9 @@
 """``hydraulic-axis fit``: fit model parameters to measurements, with intervals.
 
-Exit status: 0 converged and every fitted feature within its uncertainty, 1 otherwise (not
-converged, outside, interrupted: the results so far are written), 2 bad input.
+Exit status: 0 converged, every fitted feature within its uncertainty, the residual variance
+s^2 <= 2 and the intervals valid (probes pass, no stick-slip at the optimum); 1 otherwise (not
+converged, outside, the model does not fit the data, intervals not valid, interrupted: the
+results so far are written, the report's first warnings say why), 2 bad input.
 """
 
 import math
@@ -11,7 +13,7 @@ import sys
 import time
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.fit.solve import METHODS
+from hydraulic_axis.fit.solve import METHODS, SMOOTH_WINDOWS_S
 
 OUTPUTS = ('fitted_params.yaml', 'report.json', 'report.md', 'residuals.png')
 
@@ -57,6 +59,11 @@ def add_arguments(parser):
                         help='what to fit for a measured trace (default trace)')
     parser.add_argument('--signals', metavar='A,B', help='trace signals to fit (default '
                         'p_a,p_b)')
+    parser.add_argument('--align', choices=('offset', 'valve', 'pressure'),
+                        help="how a measured trace is put on the model's clock: offset (the "
+                        'command time fitted; default without a valve column), valve (the '
+                        'measured command edge; default with one), pressure (each pressure '
+                        'rise; biased)')
     parser.add_argument('--sigma', metavar='SIGNAL=VALUE', action='append', default=[],
                         help='1-sigma noise of a measured trace signal [SI: Pa, m, m/s]')
     parser.add_argument('--tolerances', metavar='FILE', help='features YAML whose '
@@ -71,6 +78,9 @@ def add_arguments(parser):
                         help='global: largest number of generations (default 30)')
     parser.add_argument('--popsize', metavar='N', type=int,
                         help='global: population per parameter (default 10)')
+    parser.add_argument('--smooth', metavar='S', type=float,
+                        help="trace fits: window [s] of the coarse stage's averaged residuals "
+                        '(default 0.05; 0: fit the samples only)')
     parser.add_argument('--seed', metavar='N', type=int, help='random seed (default 1)')
     parser.add_argument('--fd-step', metavar='H', type=float,
                         help='finite-difference step as a fraction of each bound span (0.01)')
@@ -151,7 +161,7 @@ def build_problem(args):
                           parse_pairs(args.overrides, '--set'), program_arguments(args.program),
                           args.duration, args.dt, _split(args.features), _split(args.signals),
                           sigma, args.tolerances, args.use,
-                          where='command line')
+                          where='command line', align=args.align)
     params = [parse_parameter(text, exp.base_flat) for text in args.param]
     return Problem(params, [exp]).check()
 
@@ -180,18 +190,23 @@ def run(args) -> int:
                         ('--popsize', popsize)):
         if value < 1:
             raise UserError(f'{name}: expected an integer >= 1, got {value}')
+    smooth = args.smooth if args.smooth is not None else opts.get('smooth', SMOOTH_WINDOWS_S[0])
+    if isinstance(smooth, bool) or not isinstance(smooth, (int, float)) or \
+            not (0 <= smooth <= 1) or smooth != smooth:
+        raise UserError(f'--smooth: expected a window 0 <= S <= 1 [s], got {smooth!r}')
     out = prepare_out(args.out, args.overwrite)
     started = time.perf_counter()
     with Engine(args.scheduler, args.workers, not args.no_progress) as engine:
         workers = engine.worker_count
         result = fit(problem, engine, method, starts, seed, fd_step, max_evals, generations,
-                     popsize)
+                     popsize, (float(smooth),) if smooth > 0 else ())
     elapsed = time.perf_counter() - started
     unc = None
     if not result.interrupted and result.jac_unit.size and \
             bool((result.jac_unit == result.jac_unit).all()):
         jac = result.jac_unit / problem.spans
-        unc = uncertainty(jac, result.residuals, result.x, problem.names)
+        unc = uncertainty(jac, result.residuals, result.x, problem.names, result.offsets,
+                          problem.spans)
     base = Params.from_flat(problem.experiments[0].base_flat)
     command = 'hydraulic-axis ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
         if sys.argv and sys.argv[0].endswith('hydraulic-axis') else ''
@@ -200,7 +215,16 @@ def run(args) -> int:
         ci = (f'  95 % {p["ci95_low"]:.5g} .. {p["ci95_high"]:.5g}'
               if p.get('std_error') is not None and math.isfinite(p['std_error']) else '')
         print(f'{p["name"]:<28} {p["start"]:>12.5g} -> {p["value"]:>12.5g}{ci}'
-              f'{"  (at bound)" if p["at_bound"] else ""}')
+              f'{"  (at bound)" if p["at_bound"] else ""}'
+              f'{"  (not valid: see the warnings)" if ci and not rep["intervals_valid"] else ""}')
+    for o in rep.get('time_offsets', []):
+        half = o['lag_s'] - o['ci95_low_s']
+        print(f'{"command time (" + o["experiment"] + ")":<28} {"":>12}    '
+              f'{o["command_time_s"]:>12.7g}  95 % +- {half:.3g} s (lag {o["lag_s"] * 1e3:.4g} '
+              f'ms)')
+    if rep.get('residual_variance') is not None:
+        print(f'residual variance s^2 = {rep["residual_variance"]:.4g} ({rep["dof"]} degrees of '
+              f'freedom)')
     for w in rep['warnings']:
         print(f'warning: {w}')
     print(f'{result.method}: {result.message}; {result.nfev} simulations in {elapsed:.1f} s '
