@@ -60,6 +60,8 @@ def main(args=None):
         executor = SingleThreadedExecutor()
         executor.add_node(plant)
         executor.add_node(recorder)
+        for extra in plant.composed_nodes:   # a controller composed with the plant
+            executor.add_node(extra)
         plant.start()
         drain_loop(recorder, executor, stop, when_done=plant.detach_tap)
         status = EXIT_FAILURE if plant.failed else 0
@@ -83,11 +85,13 @@ def main(args=None):
         if recorder is not None and not close_reporting(recorder):
             status = EXIT_FAILURE
         if plant is not None:
-            flush_publishers(plant.publishers(), warn=plant.get_logger().warning)
+            flush_publishers(plant.publishers() + (
+                plant.composed.publishers() if plant.composed is not None else []),
+                warn=plant.get_logger().warning)
         exit_if_teardown_hangs(status)
         if executor is not None:
             executor.shutdown()
-        for node in (recorder, plant):
+        for node in (recorder, *(plant.composed_nodes if plant is not None else ()), plant):
             if node is not None:
                 node.destroy_node()
         rclpy.try_shutdown()

@@ -167,9 +167,18 @@ NODE_PARAMETERS = {
 
 
 class PositionControllerNode(Node):
-    """Position loop of the axis; see the module docstring for topics and timing."""
+    """Position loop of the axis; see the module docstring for topics and timing.
 
-    def __init__(self, **kwargs):
+    ``model_params`` (:class:`hydraulic_axis.model.Params`) replaces ``preset`` /
+    ``params_file``: the plant passes its own when it composes the controller
+    (:mod:`hydraulic_axis.plant_node.controllers`, which then calls the ``joint_states`` and
+    ``/clock`` callbacks in memory instead of the node's thread taking them).
+    """
+
+    #: composed with the plant, the node takes the plant's model parameters (``model_params``)
+    composed_model_params = True
+
+    def __init__(self, model_params=None, **kwargs):
         super().__init__('position_controller', **kwargs)
         self._declaring = True
         self.add_on_set_parameters_callback(self._validate)
@@ -182,7 +191,8 @@ class PositionControllerNode(Node):
                 raise UserError(f'parameter {name}: {exc}') from None
         self._declaring = False
         p = {name: self.get_parameter(name).value for name in NODE_PARAMETERS}
-        self.model_params = self._load_model(p['preset'], p['params_file'])
+        self.model_params = model_params if model_params is not None else self._load_model(
+            p['preset'], p['params_file'])
         self.v_extend, self.v_retract = full_opening_velocities(self.model_params)
         self.stroke = self.model_params.cylinder.stroke
         self.joint_name = p['joint_name']
@@ -204,8 +214,10 @@ class PositionControllerNode(Node):
         if qos_name == 'auto':
             qos_name = 'reliable' if self.sim_time else 'sensor_data'
         self.state_qos_name = qos_name
+        # the thread takes states and /clock itself (never the executor); a plant composing
+        # the node calls the callbacks in memory instead
         self.sub_state = self.create_subscription(
-            JointState, 'joint_states', lambda msg: None,
+            JointState, 'joint_states', self._on_state,
             RELIABLE_STATE_QOS if qos_name == 'reliable' else qos_profile_sensor_data,
             callback_group=ManualCallbackGroup())
         self.create_subscription(JointState, 'joint_commands', self._on_joint_command,
@@ -215,7 +227,7 @@ class PositionControllerNode(Node):
         self.sub_clock = None
         if self.sim_time:
             self.sub_clock = self.create_subscription(
-                Clock, '/clock', lambda msg: None, CLOCK_QOS,
+                Clock, '/clock', self._on_clock, CLOCK_QOS,
                 callback_group=ManualCallbackGroup())
         self.pub_description = None
         self.urdf = axis_urdf(self.model_params)
@@ -235,6 +247,11 @@ class PositionControllerNode(Node):
                            late_states=0, saturated=0)
         self.watchdog_active = False
         self._latency_hist = [0] * LATENCY_BINS
+        self._latency_total = [0] * LATENCY_BINS   # since the start (statistics)
+        self._newest = None       # newest usable state (stamp_ns, x, v)
+        self._last_stamp = None   # real time: stamp of the last state answered
+        self._last_t = None       # simulated clock: the last /clock answered
+        self._silent_since = None
         self._last_report = dict(self.counts)
         self._last_report_wall = time.monotonic()
         self._last_warn = {}
@@ -438,20 +455,56 @@ class PositionControllerNode(Node):
                 taken = handle.take_message(JointState, False)
                 if taken is None:
                     return newest
-                msg = taken[0]
-                try:
-                    i = msg.name.index(self.joint_name)
-                    x = msg.position[i]
-                    v = msg.velocity[i] if len(msg.velocity) > i else 0.0
-                except (ValueError, IndexError):
-                    self.counts['ignored_states'] += 1
-                    continue
-                if not (math.isfinite(x) and math.isfinite(v)):
-                    self.counts['ignored_states'] += 1
-                    continue
-                self.counts['states'] += 1
-                newest = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                          x, v)
+                state = self._state_of(taken[0])
+                if state is not None:
+                    newest = state
+
+    def _state_of(self, msg):
+        """(stamp_ns, x, v) of a joint state, or None (counted) when it is not usable."""
+        try:
+            i = msg.name.index(self.joint_name)
+            x = msg.position[i]
+            v = msg.velocity[i] if len(msg.velocity) > i else 0.0
+        except (ValueError, IndexError):
+            self.counts['ignored_states'] += 1
+            return None
+        if not (math.isfinite(x) and math.isfinite(v)):
+            self.counts['ignored_states'] += 1
+            return None
+        self.counts['states'] += 1
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, x, v
+
+    def _on_state(self, msg):
+        """``joint_states`` callback, called in memory by a plant composing the node: under
+        the simulated clock the state is kept for the next ``/clock``, in real time it is
+        answered at once."""
+        state = self._state_of(msg)
+        if state is None:
+            return
+        if self.sim_time:
+            self._newest = state
+        else:
+            self._answer_state(state)
+
+    def composed_state(self, stamp_ns, x, v, effort):
+        """The fast path of :meth:`_on_state` for a composing plant: the values, no message."""
+        if not (math.isfinite(x) and math.isfinite(v)):
+            self.counts['ignored_states'] += 1
+            return
+        self.counts['states'] += 1
+        if self.sim_time:
+            self._newest = (stamp_ns, x, v)
+        else:
+            self._answer_state((stamp_ns, x, v))
+
+    def composed_clock(self, t_ns):
+        """The fast path of :meth:`_on_clock` for a composing plant."""
+        self._answer_clock(t_ns, self._newest)
+
+    def _on_clock(self, msg):
+        """``/clock`` callback, called in memory by a plant composing the node (which has
+        delivered the state stamped t - state_period before): one command."""
+        self._answer_clock(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec, self._newest)
 
     def _publish(self, u):
         self._msg.data = float(u)
@@ -489,11 +542,8 @@ class PositionControllerNode(Node):
         waiter = SubscriptionWaiter(self.sub_state, self.context)
         stop = self._stop.is_set
         clock = time.monotonic
-        now_ns = self.get_clock().now
-        hist = self._latency_hist
         last_state = None
         last_zero = 0.0
-        last_stamp = None
         while not stop():
             waiter.wait(min(self.state_timeout, 0.05))
             state = self._take_states()
@@ -510,15 +560,22 @@ class PositionControllerNode(Node):
             last_state = wall
             if self.watchdog_active:
                 self._release()
-            stamp, x, v = state
-            dt = 1e-3 if last_stamp is None else min(max((stamp - last_stamp) * 1e-9, 0.0), 0.1)
-            last_stamp = stamp
-            t_ns = now_ns().nanoseconds
-            self._publish(self._control(x, v, t_ns * 1e-9, dt))
-            late = now_ns().nanoseconds - stamp
-            if late > self.late_threshold_ns:
-                self.counts['overruns'] += 1
-            hist[min(max(late, 0) // (LATENCY_BIN_US * 1000), LATENCY_BINS - 1)] += 1
+            self._answer_state(state)
+
+    def _answer_state(self, state):
+        """Real time: the command for joint state (stamp_ns, x, v), published."""
+        stamp, x, v = state
+        last = self._last_stamp
+        dt = 1e-3 if last is None else min(max((stamp - last) * 1e-9, 0.0), 0.1)
+        self._last_stamp = stamp
+        now_ns = self.get_clock().now
+        self._publish(self._control(x, v, now_ns().nanoseconds * 1e-9, dt))
+        late = now_ns().nanoseconds - stamp
+        if late > self.late_threshold_ns:
+            self.counts['overruns'] += 1
+        b = min(max(late, 0) // (LATENCY_BIN_US * 1000), LATENCY_BINS - 1)
+        self._latency_hist[b] += 1
+        self._latency_total[b] += 1
 
     def _run_simulated(self):
         clock_waiter = SubscriptionWaiter(self.sub_clock, self.context)
@@ -526,9 +583,7 @@ class PositionControllerNode(Node):
         clock_handle = self.sub_clock.handle
         stop = self._stop.is_set
         newest = None
-        last_t = None
         pending = None
-        silent_since = None
         held = False
         while not stop():
             if pending is None:
@@ -541,7 +596,8 @@ class PositionControllerNode(Node):
                     continue
                 c = taken[0].clock
                 pending = c.sec * 1_000_000_000 + c.nanosec
-            if last_t is None and self.pub.get_subscription_count() < self.wait_for_subscribers:
+            if self._last_t is None and \
+                    self.pub.get_subscription_count() < self.wait_for_subscribers:
                 if not held:
                     held = True
                     self.get_logger().info(
@@ -568,22 +624,28 @@ class PositionControllerNode(Node):
                     state = self._take_states()
                     if state is not None:
                         newest = state
-            dt = 1e-3 if last_t is None else max((t_c - last_t) * 1e-9, 0.0)
-            last_t = t_c
-            if newest is None:
-                self._publish(0.0)
-                continue
-            stale = (t_c - newest[0]) * 1e-9 - self.state_period_ns * 1e-9
-            if stale > self.state_timeout:
-                if silent_since is None:
-                    silent_since = t_c
-                    self._trip(stale)
-                self._publish(0.0)
-                continue
-            if silent_since is not None:
-                silent_since = None
-                self._release()
-            self._publish(self._control(newest[1], newest[2], t_c * 1e-9, dt))
+            self._answer_clock(t_c, newest)
+
+    def _answer_clock(self, t_c, newest):
+        """Simulated clock: the one command answering ``/clock`` t_c [ns], from state
+        ``newest`` (stamp_ns, x, v; None: none yet), published."""
+        last_t = self._last_t
+        dt = 1e-3 if last_t is None else max((t_c - last_t) * 1e-9, 0.0)
+        self._last_t = t_c
+        if newest is None:
+            self._publish(0.0)
+            return
+        stale = (t_c - newest[0]) * 1e-9 - self.state_period_ns * 1e-9
+        if stale > self.state_timeout:
+            if self._silent_since is None:
+                self._silent_since = t_c
+                self._trip(stale)
+            self._publish(0.0)
+            return
+        if self._silent_since is not None:
+            self._silent_since = None
+            self._release()
+        self._publish(self._control(newest[1], newest[2], t_c * 1e-9, dt))
 
     # --- diagnostics ----------------------------------------------------------------------
 
@@ -623,7 +685,14 @@ class PositionControllerNode(Node):
         status.value('valve command', self.u)
 
     def statistics(self) -> dict:
-        return dict(self.counts, watchdog_active=self.watchdog_active)
+        """Counts; in real time the command latency, state stamp to publication (upper edge of its
+        0.1 ms bin) [ms]."""
+        out = dict(self.counts, watchdog_active=self.watchdog_active)
+        if not self.sim_time and sum(self._latency_total):
+            hist = self._latency_total
+            for q, key in ((0.5, 'latency_p50_upper_ms'), (0.99, 'latency_p99_upper_ms')):
+                out[key] = (histogram_percentile(hist, q) + 1) * LATENCY_BIN_US * 1e-3
+        return out
 
 
 def main(args=None):

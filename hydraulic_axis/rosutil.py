@@ -200,8 +200,9 @@ def spin_until_shutdown(executor, stop):
 def run_stepping_node(make_node, logger_name, finish, args=None):
     """``main`` of a node with a stepping thread of its own (plant, position controller).
 
-    ``make_node()`` builds the node (``start()``, ``stop()``, ``failed``, ``on_exit``); its
-    executor spins in a thread of its own and wakes only for services, parameters and timers,
+    ``make_node()`` builds the node (``start()``, ``stop()``, ``failed``, ``on_exit``, and
+    optionally ``composed_nodes``: nodes it built in this process, spun and destroyed with it);
+    its executor spins in a thread of its own and wakes only for services, parameters and timers,
     while the main thread sleeps until SIGINT / SIGTERM or the end of the stepping loop.
     After ``stop()``, ``finish(node)`` does the node's own shutdown (statistics, a last
     message) and returns the publishers to flush before the node is destroyed.
@@ -223,6 +224,8 @@ def run_stepping_node(make_node, logger_name, finish, args=None):
         node.on_exit = stop.set
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        for extra in getattr(node, 'composed_nodes', ()):   # e.g. a controller in the plant's
+            executor.add_node(extra)
         spinner = threading.Thread(target=spin_until_shutdown, args=(executor, stop),
                                    name='executor', daemon=True)
         spinner.start()
@@ -244,6 +247,8 @@ def run_stepping_node(make_node, logger_name, finish, args=None):
                 executor.shutdown()
             if spinner is not None:
                 spinner.join(timeout=5.0)
+            for extra in getattr(node, 'composed_nodes', ()):
+                extra.destroy_node()
             node.destroy_node()
         rclpy.try_shutdown()
     return status

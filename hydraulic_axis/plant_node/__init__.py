@@ -24,9 +24,9 @@ and the values overwritten in place, through the publishers' raw handles (held f
 loop); the loops keep their state and statistics in local variables, take commands raw, and
 allocate no container objects, and the garbage collector's view of everything allocated before
 the loop is frozen (``gc.freeze``), so no collection stalls a step. Every
-``SUBSCRIBER_CHECK_STEPS`` (10) steps in real time, at every sync point under the simulated
-clock, the loop looks which outputs have no subscriber and stops handing those to the
-middleware (lazy publishing) until one appears.
+``SUBSCRIBER_CHECK_STEPS`` (10) steps in real time, at the first sync point that many steps
+after the last look under the simulated clock, the loop looks which outputs have no subscriber
+and stops handing those to the middleware (lazy publishing) until one appears.
 
 Real-time mode (``clock_mode: realtime``, default)
 --------------------------------------------------

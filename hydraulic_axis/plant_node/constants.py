@@ -6,7 +6,7 @@ WARN_PERIOD = 5.0       # [s] throttle of repeated warnings
 HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
 HIST_NS = HIST_US * 1000
 CLOCK_MODES = ('realtime', 'simulated')
-SUBSCRIBER_CHECK_STEPS = 10  # the real-time loop looks for outputs without subscribers this often
+SUBSCRIBER_CHECK_STEPS = 10  # the step loops look for outputs without subscribers this often
 # in the simulated-clock plant's log line once its time starts to advance (at the first sync
 # point; ``hydraulic-axis run`` waits for it)
 TIME_RUNS = 'simulated time runs from'

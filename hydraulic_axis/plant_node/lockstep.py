@@ -27,7 +27,8 @@ import time
 
 from rclpy.duration import Duration
 
-from hydraulic_axis.plant_node.constants import HIST_NS, HIST_US, STEP_NS, TIME_RUNS
+from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
+                                                 SUBSCRIBER_CHECK_STEPS, TIME_RUNS)
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
 
@@ -82,6 +83,8 @@ class LockstepLoop:
         n_sync = self.sync_steps
         ack_every = self.ack_steps
         owner = self.clock_owner
+        composed = self.composed
+        checked = -SUBSCRIBER_CHECK_STEPS
         steps = max_dev = sync_wait = 0
         end_steps = self._end_steps
         sample = self.plant.sample()
@@ -119,8 +122,12 @@ class LockstepLoop:
                         # while the acknowledgements are waited for and this interval is
                         # stepped and published
                         self._publish_clock(t_ns + n_sync * STEP_NS)
-                    if self._check_subscribers():   # lazy publishing, once a sync period
-                        publish = self._publisher()
+                    # lazy publishing: at the first sync point SUBSCRIBER_CHECK_STEPS after
+                    # the last look (~25 us of graph queries: not every step at sync 1 ms)
+                    if k - checked >= SUBSCRIBER_CHECK_STEPS:
+                        checked = k
+                        if self._check_subscribers():
+                            publish = self._publisher()
                     if not first and k - acked >= ack_every:
                         self._wait_acked(t_ns)
                         acked = k
@@ -149,6 +156,8 @@ class LockstepLoop:
                 steps += 1
                 if not publish(sample, sec, nanosec):
                     self._bad_output()
+                elif composed is not None:
+                    composed.pending.append((t_ns, sample))
                 if steps >= end_steps:
                     self._ended()
                     break
@@ -248,31 +257,43 @@ class LockstepLoop:
         answered = reported = 0
         deadline = time.monotonic() + self._sync_timeout
         held = False
+        composed = self.composed
+        if composed is not None:
+            # the composed controller answers in memory; the plant takes no other command
+            composed.answer(t_ns)
+            if followers is None and not first:
+                return True
         while not stop():
-            taken = self._take_commands(t_ns)
-            answered += taken
-            matched = sub.get_publisher_count()
+            if composed is None:
+                taken = self._take_commands(t_ns)
+                answered += taken
+                matched = sub.get_publisher_count()
+            else:
+                taken = matched = 0
             f_matched = 0
             if followers is not None:
                 got = self._take_reports(t_ns)
                 reported += got
                 taken += got
                 f_matched = followers.get_publisher_count()
-            enough = matched >= self._sync_min and (not first or (
+            enough = (composed is not None or matched >= self._sync_min) and (not first or (
                 f_matched >= self._followers and self._subscribed()))
             if enough and answered >= matched and reported >= f_matched:
                 if held or first:
                     self.get_logger().info(
-                        f'{matched} valve_command publisher(s), {f_matched} follower plant(s): '
+                        ('the composed controller' if composed is not None else
+                         f'{matched} valve_command publisher(s)')
+                        + f', {f_matched} follower plant(s): '
                         f'{TIME_RUNS} {t_ns * 1e-9:.3f} s')
                 return True
-            if not enough or first:
+            if not enough or (first and composed is None):
                 if not held:
                     held = True
                     self.get_logger().info(
                         f'simulated time held at {t_ns * 1e-9:.3f} s: waiting for '
-                        f'{max(self._sync_min, 1) if first else self._sync_min} valve_command '
-                        f'publisher(s) to answer /clock ({matched} matched)'
+                        + ('the composed controller' if composed is not None else
+                           f'{max(self._sync_min, 1) if first else self._sync_min} valve_command '
+                           f'publisher(s) to answer /clock ({matched} matched)')
                         + (f' and {self._followers} follower plant(s) ({f_matched} matched)'
                            if followers is not None and self._followers else '')
                         + (f' and {self._sync_min_subs} subscriber(s) of every output'
@@ -287,7 +308,7 @@ class LockstepLoop:
                            f'{self.counts["sync_timeouts"]} timeouts so far)')
                 return True
             if self._waiter.wait(min(0.05, max(deadline - time.monotonic(), 1e-4))) and \
-                    self.sub_command.get_publisher_count() == matched and not taken:
+                    (sub is None or sub.get_publisher_count() == matched) and not taken:
                 time.sleep(1e-4)  # never spin on a wait set that reports ready with nothing
         return False
 

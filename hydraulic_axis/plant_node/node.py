@@ -161,10 +161,36 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._last_warn = {}
         self._thread = threading.Thread(target=self._run, name='plant_step', daemon=True)
         self.health = PlantHealth(self)   # /diagnostics, 1 Hz steady clock
+        self.composed = None   # ComposedController: a controller node in this process
+        if p['controller']:
+            self._compose(p['controller'])
         role = '' if self.clock_owner else ', following the /clock of another plant'
         mode = (f'simulated clock (sync every {self.sync_steps} steps, real_time_factor '
                 f'{self._rtf:g}{role})' if self.simulated else 'real time')
         self.get_logger().info(f'plant ready: 1 kHz, {mode}, supply {params.supply.mode}')
+
+    def _compose(self, spec):
+        """Build the controller node ``spec`` in this process (``controller`` parameter).
+
+        The plant takes its commands from it alone, in memory: its ``valve_command``
+        subscription is removed (:mod:`hydraulic_axis.plant_node.controllers`).
+        """
+        from hydraulic_axis.plant_node.controllers import ComposedController
+
+        self.composed = ComposedController(self, spec)
+        self.destroy_subscription(self.sub_command)
+        self.sub_command = None
+        self._take = lambda msg_type, raw: None
+        self._waiter = SubscriptionsWaiter((self.sub_lockstep,), self.context)
+        self.get_logger().info(
+            f'controller {spec} composed (node {self.composed.node.get_name()}): joint_states '
+            f'and /clock reach it in memory, its valve_command the plant; valve_command from '
+            f'other publishers is not taken')
+
+    @property
+    def composed_nodes(self):
+        """Nodes built in this process beside the plant (for the process's executor)."""
+        return [self.composed.node] if self.composed is not None else []
 
     # --- services ---------------------------------------------------------------------
 
@@ -192,11 +218,13 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         """Update the outputs without a subscriber (``_quiet``); True when the set changed.
 
         Called by the real-time loop every :data:`SUBSCRIBER_CHECK_STEPS` steps and by the
-        simulated-clock loop at every sync point: an output nobody subscribes to is not handed
-        to the middleware (the lazy publishing of ROS drivers), so a subscriber that appears
-        gets its first message at most that many steps after it matched, as if discovery had
-        taken that much longer.
+        simulated-clock loop at the first sync point that many steps after the last: an output
+        nobody subscribes to is not handed to the middleware (the lazy publishing of ROS
+        drivers), so a subscriber that appears gets its first message at most that many steps
+        (or one sync period) after it matched, as if discovery had taken that much longer.
         """
+        if self.composed is not None:
+            self.composed.check_subscribers()
         quiet = frozenset(pub.topic_name.rsplit('/', 1)[-1] for pub in self._acked_publishers
                           if pub.get_subscription_count() == 0)
         if quiet == self._quiet:
@@ -217,6 +245,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
             raise RuntimeError('attach_tap: the step loop is running already')
         topics = {pub.topic_name.rsplit('/', 1)[-1]: (pub.topic_name, _type_name(pub.msg_type))
                   for pub in self._acked_publishers}
+        if self.composed is not None:   # the composed controller's commands
+            topics.update(self.composed.tap_topics())
         self.tap = OutputTap(topics, max_backlog=self.ack_steps)
         return self.tap
 
@@ -329,6 +359,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
             out['ack_wait_total_s'] = self.ack_stats['wait_total_ns'] * 1e-9
             out['ack_wait_max_ms'] = self.ack_stats['wait_max_ns'] * 1e-6
             out['sync_wait_total_s'] = self.ack_stats['sync_wait_total_ns'] * 1e-9
+        if self.composed is not None:
+            out.update(self.composed.statistics())
         return out
 
     def log_statistics(self):
@@ -347,6 +379,11 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         text += (f'commands {s["commands"]} accepted, {s["ignored"]} ignored, '
                  f'{s["clamped"]} clamped, watchdog {s["watchdog"]}x')
         self.get_logger().info('statistics: ' + text)
+        if self.composed is not None:
+            self.get_logger().info(
+                f'composed controller {s["controller"]}: {s["controller_commands"]} commands, '
+                f'{s["controller_unanswered_clocks"]} /clock without an answer; '
+                f'{s.get("controller_statistics", "")}')
         if self.stats_file:
             with open(self.stats_file, 'w') as f:
                 json.dump(s, f, indent=2)
@@ -368,7 +405,7 @@ def main(args=None):
 
 def _finish(node):
     node.log_statistics()
-    return node.publishers()
+    return node.publishers() + (node.composed.publishers() if node.composed else [])
 
 
 if __name__ == '__main__':

@@ -92,6 +92,9 @@ NODE_PARAMETERS = (
      'published, and exit with status 0 (a batch run); 0 = run until stopped [s]'),
     ('stats_file', str, '', '', None, None, None, True,
      'write the step-loop statistics as JSON to this file at shutdown ("" = none)'),
+    ('controller', str, '', '', None, None, None, True,
+     'a controller node composed into this process, fed joint_states and /clock in memory at '
+     'every step: position_controller or module:Class ("" = none; doc/servo.md)'),
 )
 
 

@@ -28,6 +28,7 @@ class RealtimeLoop:
         accept = self._accept
         command_now = self._command_now
         step = self.plant.step
+        composed = self.composed
         publish = self._publisher()
         stats = self.stats
         live = self.health.live
@@ -75,6 +76,8 @@ class RealtimeLoop:
                 if steps >= end_steps:
                     self._ended()
                     break
+                if composed is not None:   # its command, in memory, for the step below
+                    composed.state(sec * 1_000_000_000 + nanosec, sample, now)
                 taken = take(Float64, True)
                 while taken is not None:
                     accept(command_value(taken[0]), now)
