@@ -22,6 +22,8 @@ from hydraulic_axis.errors import EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED, EXIT_US
 SUBCOMMANDS = {
     'simulate': ('hydraulic_axis.simulate', 'run the model offline (no ROS) and write a trace'),
     'run': ('hydraulic_axis.experiment', 'run the lab experiment over ROS 2, record and compare'),
+    'servo': ('hydraulic_axis.servo_experiment',
+              'position loop over ROS 2, composed with the plant, against the offline loop'),
     'compare': ('hydraulic_axis.compare.cli',
                 'compare a simulated trace or bag with measurements'),
     'info': ('hydraulic_axis.bag.cli_info', 'summarise a bag (like ros2 bag info)'),

@@ -272,6 +272,12 @@ class Observer:
             self._data.setdefault(topic, [])
         return sub
 
+    def unsubscribe(self, topic):
+        """Stop collecting ``topic`` (its subscription is destroyed; what came is kept)."""
+        with self._lock:
+            sub, _ = self._subs.pop(topic)
+            self.node.destroy_subscription(sub)
+
     def messages(self, topic) -> List[Received]:
         """Copy of what ``topic`` delivered so far (oldest first)."""
         with self._lock:

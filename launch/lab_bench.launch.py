@@ -13,6 +13,9 @@ Arguments (``ros2 launch hydraulic_axis lab_bench.launch.py -s`` lists them):
 - ``preset``: model preset, the file config/<preset>.yaml of this package; a path without the
   ``.yaml`` suffix (absolute, or relative to the working directory) names a file of one's own.
 - ``clock_mode``: realtime (1 kHz against the wall clock) or simulated (the plant owns /clock).
+- ``controller``: a controller composed into the plant's process (plant parameter
+  ``controller``: ``position_controller`` or ``module:Class``, doc/servo.md); it commands the
+  valve, so the valve node is not started and the launch runs until stopped. Default none.
 - ``bag``: bag directory the recorder creates; default ``rosbag2_YYYY_MM_DD-HH_MM_SS`` (UTC,
   the time of the launch), so that launches one after another in one directory record one
   bag each. An existing bag is refused (the recorder exits, and so does the launch).
@@ -31,6 +34,7 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, RegisterEventHandler, Shutdown
+from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessExit
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
@@ -51,6 +55,7 @@ def generate_launch_description():
     namespace = LaunchConfiguration('namespace')
     preset = LaunchConfiguration('preset')
     clock_mode = LaunchConfiguration('clock_mode')
+    controller = LaunchConfiguration('controller')
     use_sim_time = EqualsSubstitution(clock_mode, 'simulated')
     # os.path.join semantics: an absolute preset replaces the config directory
     preset_file = [PathJoinSubstitution([config, preset]), '.yaml']
@@ -63,13 +68,16 @@ def generate_launch_description():
                  output='screen', parameters=[preset_file, {
                      'clock_mode': clock_mode,
                      'clock_owner': LaunchConfiguration('clock_owner'),
-                     'clock_followers': LaunchConfiguration('clock_followers')}])
+                     'clock_followers': LaunchConfiguration('clock_followers'),
+                     'controller': controller}])
     valve = Node(package=PACKAGE, executable='valve_command_node', name='valve_command',
                  namespace=namespace, output='screen',
                  parameters=[{'use_sim_time': use_sim_time,
                               # start once the plant and the recorder listen
                               'wait_for_subscribers': 2,
-                              'shutdown_when_done': True}])
+                              'shutdown_when_done': True}],
+                 # a composed controller commands the valve instead
+                 condition=IfCondition(EqualsSubstitution(controller, 'none')))
     return LaunchDescription([
         DeclareLaunchArgument('namespace', default_value=NAMESPACE,
                               description='namespace of the nodes and their topics'),
@@ -86,6 +94,10 @@ def generate_launch_description():
         DeclareLaunchArgument('clock_followers', default_value='0',
                               description='simulated clock, clock owner: number of follower '
                                           'plants (other axes) to wait for before time runs'),
+        DeclareLaunchArgument('controller', default_value='none',
+                              description='controller composed into the plant process '
+                                          '(position_controller or module:Class) instead of '
+                                          'the valve program; none: the valve program'),
         DeclareLaunchArgument('bag', default_value=default_bag_name(),
                               description='bag directory the recorder creates (must not '
                                           'exist); default: rosbag2_<UTC date-time of the '

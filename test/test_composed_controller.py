@@ -179,3 +179,24 @@ def test_bad_controller_is_one_line_and_status_2(tmp_path):
             output = plant.output()
             assert status == 2, output
             assert text in output and 'Traceback' not in output, output
+
+
+def test_servo_experiment_equals_the_offline_loop(tmp_path):
+    """``hydraulic-axis servo``: step and trajectory composed, the bag equal to the offline
+    loop; a bad preset is one line and status 2."""
+    import subprocess
+
+    from hydraulic_axis.testing import executable
+
+    done = subprocess.run([executable('hydraulic-axis'), 'servo', '--out', str(tmp_path / 'run')],
+                          capture_output=True, text=True, timeout=20 * START)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'run' / 'servo.json').read_text())
+    assert result['max_difference_to_offline_m'] < 1e-9
+    assert result['bag_states'] == result['steps'] == 7001 and result['bag_losses'] == 0
+    assert 0.3 < result['rise_time_s'] < 0.5 and result['tracking_rms_mm'] < 1.0
+    bad = subprocess.run([executable('hydraulic-axis'), 'servo', '--preset', 'no_such',
+                          '--out', str(tmp_path / 'bad')], capture_output=True, text=True,
+                         timeout=START)
+    assert bad.returncode == 2 and 'no_such' in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / 'bad' / 'bag').exists()

@@ -60,6 +60,10 @@ EXPORTS = {
     'launch.launch_description_sources': {
         'AnyLaunchDescriptionSource', 'FrontendLaunchDescriptionSource',
         'PythonLaunchDescriptionSource'},
+    # launch/launch/conditions/__init__.py
+    'launch.conditions': {'evaluate_condition_expression', 'IfCondition',
+                          'InvalidConditionExpressionError', 'LaunchConfigurationEquals',
+                          'LaunchConfigurationNotEquals', 'UnlessCondition'},
     # launch_ros/launch_ros/actions/__init__.py
     'launch_ros.actions': {
         'ComposableNodeContainer', 'LifecycleNode', 'LifecycleTransition',
@@ -120,6 +124,8 @@ SIGNATURES = {
     # launch/launch/launch_description_sources/python_launch_description_source.py
     'PythonLaunchDescriptionSource': signature([('launch_file_path', 'subs')],
                                                ['launch_file_path']),
+    # launch/launch/conditions/if_condition.py: IfCondition(predicate_expression)
+    'IfCondition': signature([('predicate_expression', 'subs')], ['predicate_expression']),
     # launch/launch/substitutions/launch_configuration.py
     'LaunchConfiguration': signature([('variable_name', 'subs')], ['variable_name'],
                                      {'default': None}),
@@ -277,10 +283,15 @@ def test_lab_bench_nodes_are_installed_executables_in_the_namespace_argument():
     assert "namespace = LaunchConfiguration('namespace')" in LAB_BENCH.read_text()
 
 
+def defaults_of(args):
+    return {name: kw(c, 'default_value') for name, c in args.items()}
+
+
 def test_lab_bench_arguments_and_defaults():
     args = declared_arguments(LAB_BENCH)
     assert set(args) == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                         'bag'}
+                         'controller', 'bag'}
+    assert ast.literal_eval(defaults_of(args)['controller']) == 'none'
     defaults = {name: kw(c, 'default_value') for name, c in args.items()}
     module = {n.targets[0].id: n.value.value for n in ast.parse(LAB_BENCH.read_text()).body
               if isinstance(n, ast.Assign) and isinstance(n.value, ast.Constant)}

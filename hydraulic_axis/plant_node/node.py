@@ -39,6 +39,9 @@ from hydraulic_axis.rosutil import (ManualCallbackGroup, run_stepping_node, set_
                                     SubscriptionWaiter)
 
 
+NO_CONTROLLER = ('', 'none')   # values of the controller parameter that compose none
+
+
 def _set_timer_slack(ns=1):
     """Let the calling thread's sleeps end on time (Linux timer slack, default 50 us)."""
     try:
@@ -162,7 +165,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._thread = threading.Thread(target=self._run, name='plant_step', daemon=True)
         self.health = PlantHealth(self)   # /diagnostics, 1 Hz steady clock
         self.composed = None   # ComposedController: a controller node in this process
-        if p['controller']:
+        if p['controller'] not in NO_CONTROLLER:
             self._compose(p['controller'])
         role = '' if self.clock_owner else ', following the /clock of another plant'
         mode = (f'simulated clock (sync every {self.sync_steps} steps, real_time_factor '

@@ -94,7 +94,7 @@ NODE_PARAMETERS = (
      'write the step-loop statistics as JSON to this file at shutdown ("" = none)'),
     ('controller', str, '', '', None, None, None, True,
      'a controller node composed into this process, fed joint_states and /clock in memory at '
-     'every step: position_controller or module:Class ("" = none; doc/servo.md)'),
+     'every step: position_controller or module:Class ("" or none: none; doc/servo.md)'),
 )
 
 
