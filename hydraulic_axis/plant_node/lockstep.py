@@ -64,6 +64,17 @@ class LockstepLoop:
     def _publish_clock(self, t_ns):
         self.frames.set_clock(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
         self.pub_clock.handle.publish_raw(self.frames.clock)
+        tap = self.tap
+        if tap is not None:   # an in-process recorder takes /clock in memory too
+            clock = tap.topics.get('/clock')
+            if clock is not None:
+                if len(clock.publish_times) < clock.limit:
+                    clock.datas.append(bytes(self.frames.clock))
+                    # log time: the simulated time now, one sync period before the value
+                    clock.log_times.append(max(t_ns - self.sync_steps * STEP_NS, 0))
+                    clock.publish_times.append(time.time_ns())
+                else:
+                    clock.dropped += 1
 
     def _report(self, t_ns):
         """Follower: tell the clock owner that sync point ``t_ns`` is reached."""

@@ -237,7 +237,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
 
     def attach_tap(self):
         """Create and return the :class:`~hydraulic_axis.plant_node.tap.OutputTap` of every
-        output (not ``/clock``) for a recorder in this process; call it before :meth:`start`.
+        output (and of ``/clock`` and a composed controller's ``valve_command``) for a recorder
+        in this process; call it before :meth:`start`.
 
         The tapped outputs count as subscribed (``sync_min_subscribers``), and the simulated
         clock's flow control waits for the tap's reader as for a reliable DDS reader.
@@ -250,6 +251,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
                   for pub in self._acked_publishers}
         if self.composed is not None:   # the composed controller's commands
             topics.update(self.composed.tap_topics())
+        if self.pub_clock is not None:
+            topics['/clock'] = (self.pub_clock.topic_name, _type_name(Clock))
         self.tap = OutputTap(topics, max_backlog=self.ack_steps)
         return self.tap
 
