@@ -19,13 +19,15 @@ the real-time factor from the plant's own statistics (simulated time / wall time
   the controller do), ``--pings`` round trips: median and p99 round trip, round trips per second
   (one per simulated millisecond: that figure / 1000 is the best real-time factor possible).
 
-Real time (``--rt-duration`` s with the 100 mm step from ``joint_commands``): the CPU of the
-plant's process (and of the controller's, across processes; % of one core, /proc/<pid>/stat),
-the controller's command latency (state stamp to command publication, p50 / p99, upper edges of
-its 0.1 ms bins) and the floor loop of the same run (bench_plant's ``floor``: a bare 1 kHz
-thread, sleep + ``Plant.step``, no ROS). Composed, the command is applied from the step computed
-right after the state; across processes it reaches the plant at its next step start after the
-latency.
+Real time (``--rt-duration`` s), with hydraulic_axis.example_controller (a plain rclpy node,
+``kp`` 5/m so that its command is never saturated and the axis moves all the run): composed
+with ``plant_node`` and as a process of its own. The CPU of the plant's process (and of the
+controller's, across processes; % of one core, /proc/<pid>/stat), the floor loop of the same
+run (bench_plant's ``floor``: a bare 1 kHz thread, sleep + ``Plant.step``, no ROS) and the loop
+delay: for every step, how many steps after the state (``joint_states``) its command was
+computed from the command was applied (``valve_state``), found exactly from the controller's law
+(0: the command of the state stamped t is applied from t, as composed; across processes it
+reaches the plant at one of its next step starts).
 
 Load averages are recorded before each case: run when ``uptime`` is quiet (other agents share
 the 2 cores). Prints the figures and writes bench/results/closed_loop.json.
@@ -35,7 +37,6 @@ import argparse
 import json
 import os
 from pathlib import Path
-import re
 import sys
 import tempfile
 import time
@@ -187,32 +188,60 @@ def ping_pong(pings):
             'load_average_before': load_before}
 
 
+EXAMPLE = 'hydraulic_axis.example_controller:ExampleController'
+EXAMPLE_KP = 5.0   # [1/m]: 0.5 at the start, never saturated; the axis moves all the run
+
+
+def _delays(states, applied):
+    """Loop delay [steps] of each applied command: how many steps after the state it was
+    computed from (the example controller's law, exactly) it was applied; None if unknown."""
+    import numpy as np
+
+    x = {stamp: m.position[0] for stamp, m in states}
+    stamps = sorted(x)
+    index = {t: k for k, t in enumerate(stamps)}
+    expected = [min(max(EXAMPLE_KP * (0.1 - x[t]), -1.0), 1.0) for t in stamps]
+    out = []
+    for t, m in applied:
+        u = m.position[0]
+        k = index.get(t)
+        if k is None or u == 0.0:
+            continue
+        for j in range(k, max(k - 200, -1), -1):
+            if expected[j] == u:
+                out.append(k - j)
+                break
+    return np.array(out)
+
+
 def realtime(case, duration):
-    """Real time, the 100 mm step: CPU and the controller's command latency."""
-    from rclpy.qos import QoSProfile
+    """Real time, the example controller (a plain rclpy node): CPU and the loop delay."""
+    import numpy as np
     from sensor_msgs.msg import JointState
 
-    from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_for
+    from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, stamp_ns,
+                                        wait_for)
 
     work = Path(tempfile.mkdtemp(prefix=f'bench_closed_loop_rt_{case}_'))
-    ros_args = ['-r', f'__ns:={NS}', '-p', f'stats_file:={work / "stats.json"}']
+    ros_args = ['-r', f'__ns:={NS}', '-p', f'stats_file:={work / "stats.json"}',
+                '-p', f'kp:={EXAMPLE_KP}']
     if case == 'composed':
-        ros_args += ['-p', 'controller:=position_controller']
+        ros_args += ['-p', f'controller:={EXAMPLE}']
     load_before = load()
     with isolated_domain() as env, Observer(namespace=NS) as obs:
-        pub = obs.publisher('joint_commands', JointState, qos=QoSProfile(depth=1))
+        obs.subscribe('joint_states', JointState)
+        obs.subscribe('valve_state', JointState)
         plant = NodeProcess('plant_node', env=env, ros_args=ros_args, log_dir=work)
         ctl = None
         try:
             if case == 'separate':
-                ctl = NodeProcess('position_controller_node', env=env, log_dir=work,
-                                  ros_args=['-r', f'__ns:={NS}'])
-                wait_for(lambda: 'position controller ready' in ctl.output(), START,
-                         what='the controller')
+                ctl = NodeProcess('python', env=env, log_dir=work, args=[
+                    '-m', EXAMPLE.split(':')[0]], ros_args=[
+                    '-r', f'__ns:={NS}', '-p', f'kp:={EXAMPLE_KP}'])
+                obs.wait_for_publishers('valve_command', timeout=START)
             wait_for(lambda: 'plant ready' in plant.output(), START, what='the plant')
-            obs.wait_for_matched(pub, timeout=START)
-            time.sleep(1.0)
-            pub.publish(JointState(name=['piston'], position=[STEP]))
+            obs.wait_for_count('valve_state', 500, timeout=START)
+            obs.clear()
             cpu0, wall0 = cpu_seconds(plant.pid), time.monotonic()
             ccpu0 = cpu_seconds(ctl.pid) if ctl is not None else 0.0
             time.sleep(duration)
@@ -222,24 +251,21 @@ def realtime(case, duration):
             status = plant.stop()
             if ctl is not None:
                 ctl.stop()
+        states = [(stamp_ns(m), m) for m in obs.values('joint_states')]
+        applied = [(stamp_ns(m), m) for m in obs.values('valve_state')]
     if status != 0:
         raise RuntimeError(f'{case}: plant exited with {status}:\n{plant.output()}')
     stats = json.loads((work / 'stats.json').read_text())
     span = wall1 - wall0
+    delays = _delays(states, applied)
     out = {'plant_cpu_percent': 100.0 * (cpu1 - cpu0) / span,
            'lateness_p99_us': stats.get('lateness_p99_us'), 'overruns': stats.get('overruns'),
-           'load_average_before': load_before}
+           'delay_steps_p50': float(np.percentile(delays, 50)) if len(delays) else None,
+           'delay_steps_p99': float(np.percentile(delays, 99)) if len(delays) else None,
+           'delay_steps_max': int(delays.max()) if len(delays) else None,
+           'delays_measured': int(len(delays)), 'load_average_before': load_before}
     if ctl is not None:
         out['controller_cpu_percent'] = 100.0 * (ccpu1 - ccpu0) / span
-        line = [li for li in ctl.output().splitlines() if 'statistics:' in li]
-        c = dict(re.findall(r'(\w+) ([\d.]+)', line[-1])) if line else {}
-        latency = {k: float(v) for k, v in c.items() if k.startswith('latency')}
-        out['controller_updates'] = int(c.get('updates', 0))
-    else:
-        cs = stats.get('controller_statistics', {})
-        latency = {k: v for k, v in cs.items() if k.startswith('latency')}
-        out['controller_updates'] = cs.get('updates')
-    out.update(latency)
     return out
 
 
@@ -294,10 +320,11 @@ def main(argv=None):
         print(f'  real time: plant CPU composed {rc["plant_cpu_percent"]:.1f} %, across '
               f'processes plant {rs["plant_cpu_percent"]:.1f} % + controller '
               f'{rs.get("controller_cpu_percent", 0):.1f} %, floor (sleep + step) '
-              f'{run["floor"]["cpu_percent"]:.1f} %; command latency p50/p99 composed <= '
-              f'{rc.get("latency_p50_upper_ms")}/{rc.get("latency_p99_upper_ms")} ms, across '
-              f'processes <= {rs.get("latency_p50_upper_ms")}/'
-              f'{rs.get("latency_p99_upper_ms")} ms', flush=True)
+              f'{run["floor"]["cpu_percent"]:.1f} %; loop delay (state to the step applying '
+              f'its command) p50/p99/max composed {rc["delay_steps_p50"]}/'
+              f'{rc["delay_steps_p99"]}/{rc["delay_steps_max"]} steps, across processes '
+              f'{rs["delay_steps_p50"]}/{rs["delay_steps_p99"]}/{rs["delay_steps_max"]} steps',
+              flush=True)
     summary = {
         'real_time_factor': {c: _range([r[c] for r in runs], 'real_time_factor')
                              for c in sim_cases},
@@ -311,8 +338,11 @@ def main(argv=None):
         'realtime_controller_cpu_percent_separate': _range(
             [r['realtime_separate'] for r in runs], 'controller_cpu_percent'),
         'floor_cpu_percent': _range([r['floor'] for r in runs], 'cpu_percent'),
-        'latency_p99_upper_ms': {c: _range([r[f'realtime_{c}'] for r in runs],
-                                           'latency_p99_upper_ms')
+        'loop_delay_steps_p99': {c: _range([r[f'realtime_{c}'] for r in runs],
+                                           'delay_steps_p99')
+                                 for c in ('composed', 'separate')},
+        'loop_delay_steps_max': {c: _range([r[f'realtime_{c}'] for r in runs],
+                                           'delay_steps_max')
                                  for c in ('composed', 'separate')},
         'load_averages_at_start': [r['load_average_at_start'] for r in runs],
     }
