@@ -19,8 +19,8 @@ the real-time factor from the plant's own statistics (simulated time / wall time
   the controller do), ``--pings`` round trips: median and p99 round trip, round trips per second
   (one per simulated millisecond: that figure / 1000 is the best real-time factor possible).
 
-Real time (``--rt-duration`` s), with hydraulic_axis.example_controller (a plain rclpy node,
-``kp`` 5/m so that its command is never saturated and the axis moves all the run): composed
+Real time (``--rt-duration`` s), the position controller with ``kp`` 1/s holding 0.1 m from
+``joint_commands`` (its command is never saturated and the axis moves all the run): composed
 with ``plant_node`` and as a process of its own. The CPU of the plant's process (and of the
 controller's, across processes; % of one core, /proc/<pid>/stat), the floor loop of the same
 run (bench_plant's ``floor``: a bare 1 kHz thread, sleep + ``Plant.step``, no ROS) and the loop
@@ -188,35 +188,47 @@ def ping_pong(pings):
             'load_average_before': load_before}
 
 
-EXAMPLE = 'hydraulic_axis.example_controller:ExampleController'
-EXAMPLE_KP = 5.0   # [1/m]: 0.5 at the start, never saturated; the axis moves all the run
+RT_KP = 1.0   # [1/s]: the position controller's command is never saturated on the 100 mm step
+
+
+def _law():
+    """u(x, v) of the position controller with ``kp`` RT_KP holding 0.1 m (the same law)."""
+    from hydraulic_axis.control import (full_opening_velocities, Gains, gains_for_valve,
+                                        PositionLaw)
+    from hydraulic_axis.model import load_preset
+
+    params = load_preset('paper_simulation')
+    law = PositionLaw(gains_for_valve(Gains(kp=RT_KP), params), *full_opening_velocities(params))
+    return lambda x, v: law.update(x, v, STEP, 0.0, 1e-3).u
 
 
 def _delays(states, applied):
     """Loop delay [steps] of each applied command: how many steps after the state it was
-    computed from (the example controller's law, exactly) it was applied; None if unknown."""
+    computed from (found exactly by the controller's law, where one state alone gives it) it
+    was applied."""
     import numpy as np
 
-    x = {stamp: m.position[0] for stamp, m in states}
+    law = _law()
+    x = {stamp: (m.position[0], m.velocity[0]) for stamp, m in states}
     stamps = sorted(x)
     index = {t: k for k, t in enumerate(stamps)}
-    expected = [min(max(EXAMPLE_KP * (0.1 - x[t]), -1.0), 1.0) for t in stamps]
+    expected = [law(*x[t]) for t in stamps]
     out = []
     for t, m in applied:
         u = m.position[0]
         k = index.get(t)
         if k is None or u == 0.0:
             continue
-        for j in range(k, max(k - 200, -1), -1):
-            if expected[j] == u:
-                out.append(k - j)
-                break
+        matches = [j for j in range(k, max(k - 200, -1), -1) if expected[j] == u]
+        if len(matches) == 1:   # unambiguous (consecutive equal states match twice)
+            out.append(k - matches[0])
     return np.array(out)
 
 
 def realtime(case, duration):
-    """Real time, the example controller (a plain rclpy node): CPU and the loop delay."""
+    """Real time, the position controller holding 0.1 m: CPU and the loop delay."""
     import numpy as np
+    from rclpy.qos import QoSProfile
     from sensor_msgs.msg import JointState
 
     from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, stamp_ns,
@@ -224,23 +236,24 @@ def realtime(case, duration):
 
     work = Path(tempfile.mkdtemp(prefix=f'bench_closed_loop_rt_{case}_'))
     ros_args = ['-r', f'__ns:={NS}', '-p', f'stats_file:={work / "stats.json"}',
-                '-p', f'kp:={EXAMPLE_KP}']
+                '-p', f'kp:={RT_KP}']
     if case == 'composed':
-        ros_args += ['-p', f'controller:={EXAMPLE}']
+        ros_args += ['-p', 'controller:=position_controller']
     load_before = load()
     with isolated_domain() as env, Observer(namespace=NS) as obs:
         obs.subscribe('joint_states', JointState)
         obs.subscribe('valve_state', JointState)
+        pub = obs.publisher('joint_commands', JointState, qos=QoSProfile(depth=1))
         plant = NodeProcess('plant_node', env=env, ros_args=ros_args, log_dir=work)
         ctl = None
         try:
             if case == 'separate':
-                ctl = NodeProcess('python', env=env, log_dir=work, args=[
-                    '-m', EXAMPLE.split(':')[0]], ros_args=[
-                    '-r', f'__ns:={NS}', '-p', f'kp:={EXAMPLE_KP}'])
-                obs.wait_for_publishers('valve_command', timeout=START)
+                ctl = NodeProcess('position_controller_node', env=env, log_dir=work,
+                                  ros_args=['-r', f'__ns:={NS}', '-p', f'kp:={RT_KP}'])
             wait_for(lambda: 'plant ready' in plant.output(), START, what='the plant')
+            obs.wait_for_matched(pub, timeout=START)
             obs.wait_for_count('valve_state', 500, timeout=START)
+            pub.publish(JointState(name=['piston'], position=[STEP]))
             obs.clear()
             cpu0, wall0 = cpu_seconds(plant.pid), time.monotonic()
             ccpu0 = cpu_seconds(ctl.pid) if ctl is not None else 0.0
