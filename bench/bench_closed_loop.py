@@ -4,7 +4,10 @@ Every run measures, one after the other on the same machine:
 
 Simulated clock (lockstep ``sync_period`` 1 ms: the controller acts at 1 kHz of simulated time,
 ``stop_after`` ``--sim-duration`` s, a 100 mm step stamped 0.5 s sent on ``joint_trajectory``),
-the real-time factor from the plant's own statistics (simulated time / wall time of its loop):
+the real-time factor from the plant's own statistics (simulated time / wall time of its loop),
+and simulated time per CPU second of the plant's process over the same loop (every thread of
+it: what the process would reach with a core to itself; on this shared machine the wall-time
+figure depends on the other agents' load):
 
 * ``composed_recorder``: ``plant_with_recorder`` with ``controller:=position_controller`` (the
   controller and the recorder in the plant's process, everything recorded in memory; the bag is
@@ -101,6 +104,7 @@ def simulated(case, sim_duration):
         raise RuntimeError(f'{case}: plant exited with {status}:\n{plant.output()}')
     stats = json.loads((work / 'stats.json').read_text())
     out = {k: stats.get(k) for k in ('steps', 'wall_time_s', 'real_time_factor',
+                                     'process_cpu_s', 'cpu_real_time_factor',
                                      'sync_wait_total_s', 'ack_wait_total_s', 'sync_timeouts',
                                      'controller_commands')}
     out['load_average_before'] = load_before
@@ -330,6 +334,12 @@ def main(argv=None):
               f'{ratios["plant_alone"]:.1f}x; bag {run["composed_recorder"]["bag_joint_states"]}'
               f' states, {run["composed_recorder"]["bag_valve_command"]} commands, '
               f'{run["composed_recorder"]["bag_losses"]} lost', flush=True)
+        cpu = {case: run[case].get('cpu_real_time_factor') or 0.0 for case in sim_cases}
+        print(f'  simulated time per CPU second of the plant process (what a quiet machine '
+              f'allows): composed+recorder {cpu["composed_recorder"]:.1f}x, composed '
+              f'{cpu["composed"]:.1f}x, plant alone {cpu["plant_alone"]:.1f}x (across processes '
+              f'the plant alone {cpu["separate"]:.1f}x, without the controller process)',
+              flush=True)
         print(f'  real time: plant CPU composed {rc["plant_cpu_percent"]:.1f} %, across '
               f'processes plant {rs["plant_cpu_percent"]:.1f} % + controller '
               f'{rs.get("controller_cpu_percent", 0):.1f} %, floor (sleep + step) '
@@ -341,6 +351,8 @@ def main(argv=None):
     summary = {
         'real_time_factor': {c: _range([r[c] for r in runs], 'real_time_factor')
                              for c in sim_cases},
+        'cpu_real_time_factor': {c: _range([r[c] for r in runs], 'cpu_real_time_factor')
+                                 for c in sim_cases},
         'ping_pong_limit_real_time_factor': _range([r['ping_pong'] for r in runs],
                                                    'limit_real_time_factor'),
         'ping_pong_rtt_median_us': _range([r['ping_pong'] for r in runs], 'rtt_median_us'),

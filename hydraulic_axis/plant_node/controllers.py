@@ -133,9 +133,15 @@ class ComposedController:
         self._now = 0                 # the plant's time base for the command (watchdog) [ns]
         self._log = 0                 # the tap's log time of the command [ns]
         self._joint = plant._joint_name
-        from sensor_msgs.msg import JointState
+        from rclpy.clock import ClockType
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+        from rclpy.time import Time
         from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
         self._joint_state, self._clock = JointState, Clock
+        self._time_point, self._ros_time = rclpy_implementation.rcl_time_point_t, \
+            ClockType.ROS_TIME
+        self._time_class = Time
         self.check_subscribers()
 
     # --- wiring ---------------------------------------------------------------------------
@@ -211,16 +217,16 @@ class ComposedController:
     def _set_time(self, t_ns):
         """The node's clock to simulated time ``t_ns``, as rclpy's time source does on /clock.
 
-        (``TimeSource.clock_callback`` without building a message: its two attributes.)
+        (``TimeSource.clock_callback`` without a message: its ``_last_time_set`` and the
+        override of each associated clock, set through the clock's handle; 3 us instead of 9.)
         """
-        from rclpy.clock import ClockType
-        from rclpy.time import Time
-
-        t = Time(nanoseconds=t_ns, clock_type=ClockType.ROS_TIME)
+        point = self._time_point(t_ns, self._ros_time)
+        t = self._time_class.__new__(self._time_class)
+        t._time_handle = point
         for source in self._time_sources:
             source._last_time_set = t
             for clock in source._associated_clocks:
-                clock.set_ros_time_override(t)
+                clock.handle.set_ros_time_override(point)
 
     def answer(self, t_ns):
         """Simulated clock, sync point ``t_ns``: states, then /clock; commands taken."""

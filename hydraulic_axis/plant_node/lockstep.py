@@ -113,6 +113,7 @@ class LockstepLoop:
             self._report(k * STEP_NS)
         acked = k
         sec, nanosec = divmod(k * STEP_NS, 1_000_000_000)
+        cpu0 = time.process_time()   # the process's CPU over the stepping (every thread)
         wall0, k0 = clock(), k
         last = 0
         first = True
@@ -189,6 +190,7 @@ class LockstepLoop:
             stats.hist[0] += steps
             live[STEPS] = steps
             self.ack_stats['sync_wait_total_ns'] = sync_wait
+            self.ack_stats['process_cpu_s'] = time.process_time() - cpu0
 
     def _wait_acked(self, t_ns):
         """Flow control: wait until every reliable reader acknowledged every output sent."""
@@ -272,7 +274,7 @@ class LockstepLoop:
         if composed is not None:
             # the composed controller answers in memory; the plant takes no other command
             composed.answer(t_ns)
-            if followers is None and not first:
+            if not first and (followers is None or followers.get_publisher_count() == 0):
                 return True
         while not stop():
             if composed is None:

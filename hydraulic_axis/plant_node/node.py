@@ -365,6 +365,10 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
             out['ack_wait_total_s'] = self.ack_stats['wait_total_ns'] * 1e-9
             out['ack_wait_max_ms'] = self.ack_stats['wait_max_ns'] * 1e-6
             out['sync_wait_total_s'] = self.ack_stats['sync_wait_total_ns'] * 1e-9
+            cpu = self.ack_stats.get('process_cpu_s')
+            if cpu:   # the process's CPU time while stepping: what a quiet machine would take
+                out['process_cpu_s'] = cpu
+                out['cpu_real_time_factor'] = out['simulated_time_s'] / cpu
         if self.composed is not None:
             out.update(self.composed.statistics())
         return out
