@@ -20,7 +20,7 @@ from hydraulic_axis.control import (closed_loop, full_opening_velocities, Gains,
                                     PositionLaw, Trajectory, TrajectoryPoint)
 from hydraulic_axis.model import load_preset
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
-                                    stamp_ns)
+                                    stamp_ns, wait_for)
 
 START = 60.0     # [s] a cold start compiles the model kernel
 NS = '/hydraulic_axis'
@@ -90,6 +90,8 @@ def _run_composed(tmp_path, controller):
         pub = obs.publisher('joint_trajectory', JointTrajectory)
         # time is held at 0 until every output has a subscriber besides the recorder: this
         # observer's, made once the trajectory is out (best effort: not waited for)
+        # a reliable reader of the commands in another process: flow-controlled, loses none
+        obs.subscribe('valve_command', Float64)
         plant = _plant(env, out, f'controller:={controller}', 'sync_min_subscribers:=2')
         try:
             if controller == 'position_controller':
@@ -98,9 +100,15 @@ def _run_composed(tmp_path, controller):
             for topic, msg_type in OUTPUTS.items():
                 obs.subscribe(topic, msg_type, qos=qos_profile_sensor_data)
             assert plant.wait(timeout=10 * START) == 0, plant.output()
+            wait_for(lambda: obs.count('valve_command') >= STOP * 1000 + 1, START,
+                     what='every command through DDS')
         finally:
             plant.stop()
-    return _traces(out)
+        over_dds = [m.msg.data for m in obs.messages('valve_command')]
+    states, commands, stats = _traces(out)
+    assert over_dds == [deserialize_message(d, Float64).data for d in commands]
+    assert stats['controller_ack_timeouts'] == 0
+    return states, commands, stats
 
 
 def _positions(states):

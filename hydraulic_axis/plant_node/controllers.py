@@ -10,10 +10,10 @@ the simulated clock, ``/clock`` with callbacks, and publishes ``std_msgs/Float64
 
 - Simulated clock: at every sync point t the plant's stepping thread calls the node's
   ``joint_states`` callbacks with every state published since the last sync point (the newest
-  stamped t - 1 ms), then its ``/clock`` callbacks (rclpy's time source first, so the node's
-  clock reads t) with t; the command the node publishes in that callback is applied over
-  [t, t + sync_period), exactly as the plant waits for one answer per ``/clock`` from a
-  separate process, without the round trip.
+  stamped t - 1 ms), sets the node's clock to t (as rclpy's time source does on ``/clock``),
+  then calls its ``/clock`` callbacks with t; the command the node publishes in that callback
+  is applied over [t, t + sync_period), exactly as the plant waits for one answer per
+  ``/clock`` from a separate process, without the round trip.
 - Real time: after each step's outputs are published the stepping thread calls the
   ``joint_states`` callbacks with the new state; the command published there is applied from
   the step computed right after (no DDS round trip; across processes the command comes with the
@@ -23,9 +23,13 @@ Those subscriptions are removed from the middleware (the node gets each state on
 memory); the command publisher is wrapped: every command reaches the plant in memory, an
 in-process recorder through the plant's tap (:mod:`hydraulic_axis.plant_node.tap`), and the
 middleware only while someone else subscribes to ``valve_command`` (lazy publishing, checked
-with the plant's outputs). The plant takes no ``valve_command`` from the middleware then: the
-composed controller is its command source. Everything else of the node (its other
-subscriptions, timers, parameters, services) runs on the process's executor as usual.
+with the plant's outputs; under the simulated clock the plant then waits, every history depth
+of commands, until those reliable readers have acknowledged them, as its flow control does for
+its outputs (the history is full then, so Fast DDS piggybacks a heartbeat on every sample), and
+a slow recorder in another process loses no command). The plant
+takes no ``valve_command`` from the middleware then: the composed controller is its command
+source. Everything else of the node (its other subscriptions, timers, parameters, services)
+runs on the process's executor as usual.
 """
 
 import importlib
@@ -127,6 +131,10 @@ class ComposedController:
         for pub in pubs:
             pub.publish = self._wrap(pub.publish)
         self._send = False           # the middleware gets the commands (someone subscribes)
+        # flow control of the commands sent: every history depth (simulated clock)
+        self._ack_every = max(min(p.qos_profile.depth for p in pubs), 1)
+        self._acked = 0
+        self.ack_timeouts = 0
         self.pending = []             # (t_ns, sample) published since the last sync point
         self.answers = 0              # commands published by the node
         self.unanswered = 0           # sync points the node published no command at
@@ -228,8 +236,22 @@ class ComposedController:
             for clock in source._associated_clocks:
                 clock.handle.set_ros_time_override(point)
 
+    def _wait_acked(self):
+        from rclpy.duration import Duration
+
+        self._acked = self.answers
+        timeout = Duration(nanoseconds=int(self._plant._sync_timeout * 1e9))
+        for pub in self._pubs:
+            if not pub.wait_for_all_acked(timeout):
+                self.ack_timeouts += 1
+                self._plant._warn('controller_ack', f'{pub.topic_name}: commands not '
+                                  f'acknowledged by every reliable subscriber within '
+                                  f'{self._plant._sync_timeout:g} s; going on')
+
     def answer(self, t_ns):
         """Simulated clock, sync point ``t_ns``: states, then /clock; commands taken."""
+        if self._send and self.answers - self._acked >= self._ack_every:
+            self._wait_acked()
         pending, self.pending = self.pending, []
         self._now = self._log = t_ns
         if self._time_sources:
@@ -271,7 +293,8 @@ class ComposedController:
 
     def statistics(self):
         out = {'controller': self.spec, 'controller_commands': self.answers,
-               'controller_unanswered_clocks': self.unanswered}
+               'controller_unanswered_clocks': self.unanswered,
+               'controller_ack_timeouts': self.ack_timeouts}
         stats = getattr(self.node, 'statistics', None)
         if callable(stats):
             try:

@@ -270,12 +270,14 @@ class LockstepLoop:
         answered = reported = 0
         deadline = time.monotonic() + self._sync_timeout
         held = False
+        # a composed controller answers in memory (the plant takes no other command), once
+        # time may run: at the first sync point after the subscriber gate, which a reader
+        # of its commands may be part of
         composed = self.composed
-        if composed is not None:
-            # the composed controller answers in memory; the plant takes no other command
+        if composed is not None and not first and (
+                followers is None or followers.get_publisher_count() == 0):
             composed.answer(t_ns)
-            if not first and (followers is None or followers.get_publisher_count() == 0):
-                return True
+            return True
         while not stop():
             if composed is None:
                 taken = self._take_commands(t_ns)
@@ -298,6 +300,9 @@ class LockstepLoop:
                          f'{matched} valve_command publisher(s)')
                         + f', {f_matched} follower plant(s): '
                         f'{TIME_RUNS} {t_ns * 1e-9:.3f} s')
+                if composed is not None:
+                    composed.check_subscribers()
+                    composed.answer(t_ns)
                 return True
             if not enough or (first and composed is None):
                 if not held:
@@ -319,6 +324,8 @@ class LockstepLoop:
                            f'{f_matched} follower plant(s) did not answer within '
                            f'{self._sync_timeout:g} s (determinism lost; '
                            f'{self.counts["sync_timeouts"]} timeouts so far)')
+                if composed is not None:
+                    composed.answer(t_ns)
                 return True
             if self._waiter.wait(min(0.05, max(deadline - time.monotonic(), 1e-4))) and \
                     (sub is None or sub.get_publisher_count() == matched) and not taken:
