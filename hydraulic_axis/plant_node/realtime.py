@@ -28,6 +28,7 @@ class RealtimeLoop:
         accept = self._accept
         command_now = self._command_now
         step = self.plant.step
+        composed = self.composed
         # outputs nobody subscribes to are not published from the first step on (their first
         # subscriber gets sequence number 1: nothing it missed was ever sent)
         self._check_subscribers()
@@ -82,6 +83,8 @@ class RealtimeLoop:
                 if steps >= end_steps:
                     self._ended()
                     break
+                if composed is not None:   # its command, in memory, for the step below
+                    composed.state(sec * 1_000_000_000 + nanosec, sample, now)
                 taken = take(Float64, True)
                 while taken is not None:
                     accept(command_value(taken[0]), now)
