@@ -4,16 +4,24 @@ Exit status: 0 converged and every fitted feature within its uncertainty, 1 othe
 converged, outside, interrupted: the results so far are written), 2 bad input.
 """
 
+import argparse
+import json
 import math
+import os
 from pathlib import Path
 import shlex
 import sys
 import time
 
-from hydraulic_axis.errors import UserError
+from hydraulic_axis.errors import EXIT_INTERRUPTED, EXIT_NODE_FAILURE, UserError
 from hydraulic_axis.fit.solve import METHODS
 
 OUTPUTS = ('fitted_params.yaml', 'report.json', 'report.md', 'residuals.png')
+#: in --out: every finished simulation (engine.Journal) and the run's arguments (--resume)
+JOURNAL = 'journal.pkl'
+MANIFEST = 'run.json'
+#: options --resume takes anew (where the simulations run, not what they compute)
+ENGINE_OPTIONS = ('scheduler', 'workers', 'no_progress', 'chunk')
 
 
 def add_engine_arguments(parser):
@@ -22,6 +30,10 @@ def add_engine_arguments(parser):
     parser.add_argument('--workers', metavar='N', type=int,
                         help='LocalCluster worker processes (default: one per core)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
+    parser.add_argument('--resume', metavar='DIR', help='continue the run whose --out is DIR '
+                        '(killed or interrupted): its arguments from DIR/run.json, only the '
+                        'simulations without a record in DIR/journal.pkl are run; '
+                        '--scheduler, --workers, --no-progress may be given anew')
 
 
 def add_experiment_arguments(parser):
@@ -112,17 +124,76 @@ def program_arguments(items):
     return out
 
 
-def prepare_out(out, overwrite, names=OUTPUTS):
+def prepare_out(out, overwrite, names=OUTPUTS, resuming=False):
     out = Path(out)
-    existing = [n for n in names if (out / n).exists()]
-    if existing and not overwrite:
+    existing = [n for n in tuple(names) + (JOURNAL, MANIFEST) if (out / n).exists()]
+    if existing and not overwrite and not resuming:
+        hint = f'--resume {out} to continue it, ' if JOURNAL in existing else ''
         raise UserError(f'--out {out}: holds {", ".join(existing)} from an earlier run; give '
-                        f'--overwrite to replace them or another --out')
+                        f'{hint}--overwrite to replace them or another --out')
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f'--out {out}: cannot create directory ({exc.strerror})') from None
     return out
+
+
+def write_manifest(out, command, args) -> None:
+    """``out/run.json``: the arguments of this run, for ``--resume`` (with the working directory
+    they are relative to)."""
+    stored = {k: v for k, v in vars(args).items()
+              if not k.startswith('_') and k not in ('command', 'resume')}
+    data = {'format': 'hydraulic_axis.run', 'version': 1, 'command': command,
+            'cwd': os.getcwd(), 'arguments': stored}
+    (Path(out) / MANIFEST).write_text(json.dumps(data, indent=2) + '\n', encoding='utf-8')
+
+
+def resume_arguments(args, command, add_arguments) -> argparse.Namespace:
+    """The arguments of the run in ``args.resume`` (its run.json), with this command line's
+    engine options; the working directory becomes the stored one (relative input paths)."""
+    where = Path(args.resume)
+    defaults = argparse.ArgumentParser(add_help=False)
+    add_arguments(defaults)
+    blank = vars(defaults.parse_args([]))
+    given = [k for k, v in vars(args).items() if k in blank and k not in ENGINE_OPTIONS
+             and k not in ('resume', 'out') and v != blank[k]]
+    if given:
+        names = ', '.join('--' + k.replace('_', '-') for k in given)
+        raise UserError(f'--resume {where}: takes only --scheduler, --workers, --no-progress '
+                        f'(the rest comes from {where / MANIFEST}); got {names}')
+    try:
+        data = json.loads((where / MANIFEST).read_text(encoding='utf-8'))
+        stored = data['arguments']
+        kind = data['command']
+    except FileNotFoundError:
+        raise UserError(f'--resume {where}: no {MANIFEST} there (not the --out of a fit or '
+                        f'sweep)') from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UserError(f'--resume {where / MANIFEST}: unreadable ({exc})') from None
+    if kind != command:
+        raise UserError(f'--resume {where}: holds a {kind} run, not a {command}')
+    if not (where / JOURNAL).exists():
+        raise UserError(f'--resume {where}: no {JOURNAL} there')
+    resumed = argparse.Namespace(**dict(blank, **stored))
+    for key in ENGINE_OPTIONS:
+        if key in blank and getattr(args, key, None) != blank[key]:
+            setattr(resumed, key, getattr(args, key))
+    resumed.out = str(where.resolve())
+    resumed.overwrite = True
+    resumed.resume = resumed.out
+    cwd = data.get('cwd')
+    if cwd and Path(cwd).is_dir():
+        os.chdir(cwd)
+    return resumed
+
+
+def stopped_status(command, lost, done, out) -> int:
+    """Exit status and stderr line of a run that stopped early (interrupted or cluster lost)."""
+    if lost:
+        print(f'hydraulic-axis {command}: error: {lost}; the {done} finished simulations are '
+              f'kept in {Path(out) / JOURNAL}, continue with --resume {out}', file=sys.stderr)
+        return EXIT_NODE_FAILURE
+    return EXIT_INTERRUPTED
 
 
 def _split(text):

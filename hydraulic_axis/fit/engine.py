@@ -16,15 +16,39 @@ compilation, after the first time on a machine). :meth:`Engine.map` shows a prog
 returns the finished results with the interruption flagged, so that callers can write them.
 """
 
+import hashlib
 import math
 import os
+from pathlib import Path
+import pickle
+import signal
+import socket
+import struct
 import sys
+import threading
 import time
 
 from hydraulic_axis.errors import UserError
 
 #: simulations per Dask task when mapping many cheap simulations (scheduler overhead ~1 ms)
 DEFAULT_CHUNK = 8
+#: a map stops when the cluster has had no worker (or its scheduler no answer) this long [s]
+NO_WORKER_TIMEOUT = 20.0
+#: how often a waiting map asks the scheduler for its workers [s]
+WORKER_CHECK = 1.0
+#: how often the loops look at the SIGINT flag [s]
+POLL = 0.05
+#: --scheduler: the Dask handshake must come within this time [s]
+PROBE_TIMEOUT = 5.0
+#: --scheduler: then the client's connection
+CONNECT_TIMEOUT = '5s'
+#: a scheduler query while gathering [s]
+SCHEDULER_TIMEOUT = 5.0
+#: closing the client and the LocalCluster [s]
+CLOSE_TIMEOUT = 10.0
+#: the test hook (:func:`hold`)
+HOLD_ENV = 'HYDRAULIC_AXIS_HOLD'
+HOLD_LIMIT = 120.0
 
 
 def warm_up() -> float:
@@ -56,14 +80,25 @@ def _make_plugin():
 
 
 class MapResult(list):
-    """Results of :meth:`Engine.map` in input order; ``None`` where a task did not finish."""
+    """Results of :meth:`Engine.map` in input order; ``None`` where a task did not finish.
+
+    ``interrupted``: stopped by SIGINT; ``lost``: stopped because the cluster had no worker (or
+    no scheduler) for :data:`NO_WORKER_TIMEOUT`, the message says which; ``resumed``: entries
+    taken from the journal instead of run.
+    """
 
     interrupted = False
+    lost = ''
+    resumed = 0
     errors = ()
 
     @property
     def done(self) -> int:
         return sum(r is not None for r in self)
+
+    @property
+    def stopped(self) -> bool:
+        return bool(self.interrupted or self.lost)
 
 
 class Progress:
@@ -115,6 +150,192 @@ def _run_chunk(func, items, shared):
     return [func(item, shared) for item in items]
 
 
+def _identity(obj):
+    return obj
+
+
+class Interrupts:
+    """SIGINT during a run, taken as a request to stop: a flag, not an exception.
+
+    Installed explicitly (``signal.signal``), so that a run started with SIGINT ignored (a
+    background job of a non-interactive shell: ``make test &``, a CI runner) still stops on
+    ``kill -INT``; Python would otherwise keep the inherited SIG_IGN and the signal would be
+    lost. The first SIGINT sets :attr:`event`; the run's loops poll it (every
+    :data:`POLL` s), stop submitting and gathering, and the caller writes what finished. A
+    second SIGINT raises KeyboardInterrupt at once (what finished is in the journal). In a
+    thread other than the main one (signals go to the main thread only) nothing is installed.
+    """
+
+    def __init__(self):
+        self.event = threading.Event()
+        self.count = 0
+        self._previous = None
+        self._installed = False
+
+    def _handler(self, signum, frame):
+        self.count += 1
+        self.event.set()
+        if self.count > 1:
+            raise KeyboardInterrupt
+
+    def install(self):
+        if not self._installed and threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+            self._installed = True
+        return self
+
+    def uninstall(self):
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous if self._previous is not None
+                          else signal.default_int_handler)
+            self._installed = False
+
+    def __enter__(self):
+        return self.install()
+
+    def __exit__(self, *exc):
+        self.uninstall()
+
+    @property
+    def requested(self) -> bool:
+        return self.event.is_set()
+
+
+def hold(phase, interrupts) -> None:
+    """Test hook: with ``$HYDRAULIC_AXIS_HOLD`` = ``phase``, say so on stderr and wait (at most
+    :data:`HOLD_LIMIT` s) for SIGINT, so that a test interrupts exactly this phase of a run.
+
+    Phases: ``start`` (a LocalCluster's scheduler and workers are up, the client not yet
+    connected; for ``--scheduler``: the address probed, not yet connected), ``submit`` (the
+    first task submitted), ``gather`` (the first task's results in the journal), ``write``
+    (the last simulation done, nothing written yet).
+    """
+    if interrupts is None or os.environ.get(HOLD_ENV) != phase:
+        return
+    print(f'hold: {phase} (waiting for SIGINT, ${HOLD_ENV})', file=sys.stderr, flush=True)
+    interrupts.event.wait(HOLD_LIMIT)
+
+
+def probe_scheduler(address, timeout=PROBE_TIMEOUT) -> None:
+    """Raise UserError unless a Dask server answers at ``tcp://HOST:PORT`` within ``timeout``.
+
+    A Dask server writes its handshake as soon as it accepts a connection: an 8-byte
+    little-endian length and that many bytes of frames. Something else listening (a plain TCP
+    server that says nothing, an HTTP server waiting for a request) sends nothing or something
+    else; connecting the Dask client to it would hang or read its bytes as a frame length
+    (``MemoryError`` for 3 EiB), so it is checked here first, on a plain socket.
+    """
+    where = f'--scheduler {address}'
+    hostport = address[len('tcp://'):]
+    host, sep, port = hostport.rpartition(':')
+    host = host.strip('[]')
+    try:
+        port = int(port)
+    except ValueError:
+        port = -1
+    if not sep or not host or not 0 < port < 65536:
+        raise UserError(f'{where}: expected tcp://HOST:PORT')
+    deadline = time.monotonic() + timeout
+    try:
+        sock = socket.create_connection((host, port), timeout=timeout)
+    except socket.timeout:
+        raise UserError(f'{where}: no answer within {timeout:g} s (is the host reachable?)') \
+            from None
+    except OSError as exc:
+        raise UserError(f'{where}: cannot connect ({exc.strerror or exc}); is a Dask '
+                        f'scheduler running there?') from None
+    data = b''
+    try:
+        while len(data) < 8:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            sock.settimeout(left)
+            try:
+                part = sock.recv(8 - len(data))
+            except socket.timeout:
+                break
+            except OSError:
+                part = b''
+            if not part:
+                break
+            data += part
+    finally:
+        sock.close()
+    if len(data) < 8:
+        said = f'sent only {data!r} and ' if data else ''
+        raise UserError(f'{where}: something is listening but it is not a Dask scheduler (it '
+                        f'{said}sent no Dask handshake within {timeout:g} s)')
+    (nbytes,) = struct.unpack('<Q', data)
+    if not 0 < nbytes <= 1 << 20:
+        raise UserError(f'{where}: something is listening but it is not a Dask scheduler (it '
+                        f'answered {data!r}, not a Dask handshake)')
+
+
+class Journal:
+    """Every finished simulation on disk as it completes: an append-only file of records.
+
+    A record is an 8-byte little-endian length and a pickle of ``(key, result)``; ``key`` is
+    the SHA-256 of the mapped function's name and its item (:func:`item_key`). Each record is
+    flushed when its task's results arrive, so a run killed at any moment (SIGKILL) loses only
+    what was still running; a record cut short by the kill is dropped (and cut off) when the
+    journal is opened again. ``--resume DIR`` opens it and runs only the items without a
+    record. Pickle: open only journals you wrote yourself.
+    """
+
+    MAGIC = b'hydraulic_axis journal 1\n'
+
+    def __init__(self, path, fresh=False):
+        self.path = Path(path)
+        self.done = {}
+        good = 0
+        if not fresh and self.path.exists():
+            good = self._load()
+        if good == 0:
+            self.file = open(self.path, 'wb')
+            self.file.write(self.MAGIC)
+            self.file.flush()
+        else:
+            self.file = open(self.path, 'r+b')
+            self.file.truncate(good)
+            self.file.seek(good)
+
+    def _load(self) -> int:
+        data = self.path.read_bytes()
+        if not data.startswith(self.MAGIC):
+            if not data:
+                return 0
+            raise UserError(f'{self.path}: not a journal of hydraulic-axis fit / sweep')
+        pos = len(self.MAGIC)
+        while pos + 8 <= len(data):
+            (n,) = struct.unpack_from('<Q', data, pos)
+            if pos + 8 + n > len(data):
+                break
+            try:
+                key, value = pickle.loads(data[pos + 8:pos + 8 + n])
+            except Exception:  # a torn record: what follows it cannot be trusted either
+                break
+            self.done[key] = value
+            pos += 8 + n
+        return pos
+
+    def add(self, key, value) -> None:
+        blob = pickle.dumps((key, value), protocol=pickle.HIGHEST_PROTOCOL)
+        self.file.write(struct.pack('<Q', len(blob)) + blob)
+        self.file.flush()
+        self.done[key] = value
+
+    def close(self) -> None:
+        if not self.file.closed:
+            self.file.close()
+
+
+def item_key(func, item) -> bytes:
+    """The journal key of ``func(item, shared)``: SHA-256 of the function's name and item."""
+    blob = pickle.dumps((func.__module__, func.__qualname__, item), protocol=4)
+    return hashlib.sha256(blob).digest()
+
+
 class Engine:
     """A Dask client on a LocalCluster (default) or on ``scheduler``; use as a context manager.
 
@@ -126,9 +347,16 @@ class Engine:
         Worker processes of the LocalCluster (default: one per core).
     progress : bool
         Show a progress bar on stderr.
+    interrupts : Interrupts, optional
+        The run's SIGINT flag (default: one installed while the engine is open).
+    journal : Journal, optional
+        Where finished simulations are written as they complete and found again.
+    no_worker_timeout : float
+        Stop a map when the cluster has had no worker (or no scheduler) this long [s].
     """
 
-    def __init__(self, scheduler=None, workers=None, progress=True):
+    def __init__(self, scheduler=None, workers=None, progress=True, interrupts=None,
+                 journal=None, no_worker_timeout=None):
         if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
             raise UserError(f'--workers: expected an integer >= 1, got {workers!r}')
         self.scheduler = scheduler
@@ -136,43 +364,92 @@ class Engine:
         self.progress = progress
         self.client = None
         self.cluster = None
+        self._own_interrupts = interrupts is None
+        self.interrupts = interrupts or Interrupts()
+        self.journal = journal
+        self.no_worker_timeout = float(no_worker_timeout or NO_WORKER_TIMEOUT)
+        self.lost = ''
+        self.start_time = math.nan
 
     def __enter__(self):
+        self.interrupts.install()
+        started = time.perf_counter()
+        try:
+            self._start()
+        except BaseException:
+            self.close()
+            raise
+        self.start_time = time.perf_counter() - started
+        return self
+
+    def _start(self):
         from distributed import Client, LocalCluster
+        stop = self.interrupts
         if self.scheduler:
-            if not str(self.scheduler).startswith(('tcp://', 'tls://', 'inproc://', 'ws://')):
+            address = str(self.scheduler)
+            if not address.startswith(('tcp://', 'tls://', 'inproc://', 'ws://')):
                 raise UserError(f'--scheduler {self.scheduler!r}: expected tcp://HOST:PORT')
+            if address.startswith('tcp://'):
+                probe_scheduler(address)
+            hold('start', stop)
+            if stop.requested:
+                return
             try:
-                self.client = Client(self.scheduler, timeout='10s')
+                self.client = Client(address, timeout=CONNECT_TIMEOUT)
             except (OSError, TimeoutError) as exc:
-                raise UserError(f'--scheduler {self.scheduler}: cannot connect ({exc})') \
-                    from None
+                raise UserError(f'--scheduler {address}: cannot connect ({exc})') from None
         else:
             self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1,
                                         processes=True, dashboard_address=None,
                                         host='127.0.0.1', silence_logs=40)
+            hold('start', stop)
+            if stop.requested:
+                return
             self.client = Client(self.cluster)
-        self.client.register_plugin(_make_plugin())
-        return self
+        if not stop.requested:
+            self.client.register_plugin(_make_plugin())
 
     def __exit__(self, *exc):
         self.close()
 
     def close(self) -> None:
         if self.client is not None:
-            self.client.close()
+            try:
+                self.client.close(timeout=CLOSE_TIMEOUT)
+            except (OSError, TimeoutError):
+                pass
             self.client = None
         if self.cluster is not None:
-            self.cluster.close()
+            try:
+                self.cluster.close(timeout=CLOSE_TIMEOUT)
+            except (OSError, TimeoutError):
+                pass
             self.cluster = None
+        if self._own_interrupts:
+            self.interrupts.uninstall()
 
     @property
     def worker_count(self) -> int:
         return len(self.client.scheduler_info(n_workers=-1)['workers']) if self.client else 0
 
+    def _alive_workers(self) -> int:
+        """Workers the scheduler knows; -1 when the scheduler does not answer."""
+        try:
+            return len(self.client.sync(self.client.scheduler.ncores,
+                                        callback_timeout=SCHEDULER_TIMEOUT))
+        except (OSError, TimeoutError):
+            return -1
+
     def scatter(self, obj):
-        """Send ``obj`` to every worker once; pass the returned future to :meth:`map`."""
-        return self.client.scatter(obj, broadcast=True, hash=False)
+        """``obj`` on the cluster, once; pass the returned future to :meth:`map`.
+
+        A task returning ``obj`` rather than ``client.scatter``: the scheduler keeps the task,
+        so when the worker holding ``obj`` is lost it is computed again on another worker
+        (scattered data would be lost, and every task needing it cancelled).
+        """
+        if self.client is None:
+            return obj
+        return self.client.submit(_identity, obj, pure=False)
 
     def map(self, func, items, shared=None, label='simulations', chunk=DEFAULT_CHUNK,
             unit='sims', bar=None) -> MapResult:
@@ -180,37 +457,102 @@ class Engine:
 
         ``func`` must be a picklable module-level function; ``shared`` (a value or a future
         from :meth:`scatter`) is passed to every call. Items are grouped ``chunk`` per task.
-        On KeyboardInterrupt the remaining tasks are cancelled and the result (finished
-        entries filled, the others None) has ``interrupted = True``. An exception in a task is
-        re-raised. ``bar``: a running :class:`Progress` to count into (default: a new bar
-        over this call's items).
+        Items with a record in the journal are not run again; every finished task's results
+        go to the journal as they arrive. On SIGINT (:class:`Interrupts`) submission and
+        gathering stop, the tasks left are released and the result (finished entries filled,
+        the others None) has ``interrupted = True``; with no worker (or no scheduler) for
+        ``no_worker_timeout`` s likewise, with ``lost`` saying so. A task lost with its worker
+        is run again by the scheduler on another worker. An exception in a task is re-raised.
+        ``bar``: a running :class:`Progress` to count into (default: a new bar over this
+        call's items).
         """
-        from distributed import as_completed
         items = list(items)
         result = MapResult([None] * len(items))
         if not items:
             return result
-        chunk = max(1, int(chunk))
-        groups = [list(range(i, min(i + chunk, len(items)))) for i in range(0, len(items), chunk)]
+        bar = bar or Progress(label, len(items), unit, enabled=self.progress)
+        keys = [item_key(func, item) for item in items] if self.journal is not None else None
+        todo = list(range(len(items)))
+        if keys is not None:
+            todo = []
+            for i, key in enumerate(keys):
+                if key in self.journal.done:
+                    result[i] = self.journal.done[key]
+                else:
+                    todo.append(i)
+            result.resumed = len(items) - len(todo)
+            if result.resumed:
+                bar.update(result.resumed)
+        if not todo:
+            return result
+        if self.interrupts.requested or self.lost or self.client is None:
+            result.interrupted = self.interrupts.requested or self.client is None
+            result.lost = self.lost
+            return result
+        self._gather(func, items, keys, todo, shared, max(1, int(chunk)), bar, result)
+        if result.interrupted:
+            bar.close('interrupted: kept the finished results')
+        elif result.lost:
+            bar.close(f'stopped: {result.lost}')
+        return result
+
+    def _gather(self, func, items, keys, todo, shared, chunk, bar, result):
+        from distributed import as_completed
+        stop = self.interrupts
+        groups = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
         futures = {}
+        ac = as_completed(loop=self.client.loop, with_results=True)
+
+        def take(future, values):
+            group = futures.pop(future)
+            if future.status != 'finished':  # cancelled by the scheduler: not run
+                result.lost = result.lost or f'a task was cancelled by the scheduler ({values})'
+                return
+            for index, value in zip(group, values):
+                result[index] = value
+                if keys is not None:
+                    self.journal.add(keys[index], value)
+            bar.update(len(values))
+
+        first = True
         for group in groups:
+            if stop.requested:
+                break
             future = self.client.submit(_run_chunk, func, [items[i] for i in group], shared,
                                         pure=False)
             futures[future] = group
-        bar = bar or Progress(label, len(items), unit, enabled=self.progress)
-        try:
-            for future in as_completed(list(futures)):
-                values = future.result()
-                for index, value in zip(futures[future], values):
-                    result[index] = value
-                bar.update(len(values))
-        except KeyboardInterrupt:
-            result.interrupted = True
-            self.client.cancel(list(futures))
-            bar.close('interrupted: kept the finished results')
-            return result
-        return result
-
-    def progress_bar(self, label, total=None, unit='sims') -> Progress:
-        """A bar to pass to several :meth:`map` calls (``total`` None: count and rate only)."""
-        return Progress(label, total, unit, enabled=self.progress)
+            ac.add(future)
+            if first:
+                hold('submit', stop)
+                first = False
+        first = True
+        next_check = time.monotonic() + WORKER_CHECK
+        no_worker_since = None
+        while futures and not stop.requested:
+            if ac.has_ready():
+                take(*next(ac))
+                if first:
+                    hold('gather', stop)
+                    first = False
+                continue
+            stop.event.wait(POLL)
+            now = time.monotonic()
+            if now < next_check:
+                continue
+            next_check = now + WORKER_CHECK
+            alive = self._alive_workers()
+            if alive > 0:
+                no_worker_since = None
+                continue
+            no_worker_since = no_worker_since or now
+            if now - no_worker_since >= self.no_worker_timeout:
+                self.lost = (f'no Dask worker for {self.no_worker_timeout:g} s' if alive == 0
+                             else f'the Dask scheduler did not answer for '
+                             f'{self.no_worker_timeout:g} s')
+                result.lost = self.lost
+                break
+        while ac.has_ready():  # finished while we stopped: keep them too
+            take(*next(ac))
+        result.interrupted = stop.requested
+        for future in futures:
+            future.release()

@@ -33,13 +33,15 @@ that parameter's sweep [feature unit].
 
 import json
 import math
+import sys
 import time
 
 import numpy as np
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.fit.cli import (add_engine_arguments, add_experiment_arguments,
-                                    parse_pairs, prepare_out, program_arguments)
+from hydraulic_axis.fit.cli import (add_engine_arguments, add_experiment_arguments, JOURNAL,
+                                    parse_pairs, prepare_out, program_arguments,
+                                    resume_arguments, stopped_status, write_manifest)
 from hydraulic_axis.fit.report import clean_json
 
 SWEEP_METHODS = ('grid', 'lhs', 'mc', 'oat', 'sobol')
@@ -358,9 +360,12 @@ def plot_scatter(cols, names, features, path):
 
 def run(args) -> int:
     from hydraulic_axis.compare.features import FEATURES
-    from hydraulic_axis.fit.engine import Engine
+    from hydraulic_axis.fit.engine import Engine, hold, Interrupts, Journal
     from hydraulic_axis.fit.problem import make_experiment, make_parameter, parse_parameter
 
+    resuming = bool(args.resume)
+    if resuming:
+        args = resume_arguments(args, 'sweep', add_arguments)
     exp = make_experiment('sweep', args.measurement, args.preset, args.params,
                           parse_pairs(args.overrides, '--set'), program_arguments(args.program),
                           args.duration, args.dt, where='command line')
@@ -390,15 +395,57 @@ def run(args) -> int:
                 raise UserError(f'--features: unknown feature {f!r} (known: '
                                 f'{", ".join(FEATURES)})')
     points, blocks = design(args.method, params, args.samples, args.levels, args.seed)
-    out = prepare_out(args.out, args.overwrite, OUTPUTS)
+    out = prepare_out(args.out, args.overwrite, OUTPUTS, resuming)
+    if not resuming:
+        write_manifest(out, 'sweep', args)
+    journal = Journal(out / JOURNAL, fresh=not resuming)
     started = time.perf_counter()
-    with Engine(args.scheduler, args.workers, not args.no_progress) as engine:
-        workers = engine.worker_count
-        results = run_design(engine, exp, names, points, args.chunk)
-    elapsed = time.perf_counter() - started
-    cols = table_columns(names, features, points, blocks, results)
-    write_tables(cols, out)
-    sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
+    workers = 0
+    try:
+        with Interrupts() as stop:
+            with Engine(args.scheduler, args.workers, not args.no_progress, stop,
+                        journal) as engine:
+                workers = engine.worker_count
+                results = run_design(engine, exp, names, points, args.chunk)
+            elapsed = time.perf_counter() - started
+            hold('write', stop)
+            cols = table_columns(names, features, points, blocks, results)
+            write_tables(cols, out)
+            sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
+            write_sensitivity(args, params, points, results, cols, sens, workers, elapsed, exp,
+                              out, stop.requested)
+            stopped = results.stopped or stop.requested
+            if not stopped:
+                plot_sensitivity(sens, names, out / 'sensitivity.png', args.method)
+                plot_scatter(cols, names, features, out / 'scatter.png')
+            interrupted = results.interrupted or stop.requested
+    finally:
+        journal.close()
+    for feat, rows in sens.items():
+        if rows and rows[0].get('constant'):
+            print(f'{feat:<18} constant over the box (no parameter influences it)')
+        elif rows:
+            print(f'{feat:<18} ' + ', '.join(f'{r["rank"]}. {r["parameter"]} '
+                                             f'({r["value"]:.3g})' for r in rows[:3]))
+    note = ''
+    if interrupted:
+        note = '; INTERRUPTED, the finished rows are written'
+    elif results.lost:
+        note = f'; STOPPED ({results.lost}), the finished rows are written'
+    resumed = f' ({results.resumed} from the journal)' if results.resumed else ''
+    print(f'{args.method}: {results.done}/{len(points)} runs{resumed} in {elapsed:.1f} s on '
+          f'{workers} workers ({(results.done - results.resumed) / elapsed:.1f} sims/s)' + note)
+    for name in OUTPUTS:
+        if (out / name).exists():
+            print(f'wrote {out / name}')
+    sys.stdout.flush()
+    if interrupted or results.lost:
+        return stopped_status('sweep', '' if interrupted else results.lost, results.done, out)
+    return 0
+
+
+def write_sensitivity(args, params, points, results, cols, sens, workers, elapsed, exp, out,
+                      interrupted):
     with open(out / 'sensitivity.csv', 'w', encoding='utf-8') as f:
         f.write('feature,rank,parameter,measure,value\n')
         for feat, rows in sens.items():
@@ -410,9 +457,10 @@ def run(args) -> int:
                                'upper': p.upper,
                                'uncertainty': p.uncertainty if math.isfinite(p.uncertainty)
                                else None} for p in params],
-               'runs': len(points), 'finished': results.done,
-               'failed': int(sum(not ok for ok in cols['ok'])),
-               'interrupted': results.interrupted, 'workers': workers,
+               'runs': len(points), 'finished': results.done, 'resumed': results.resumed,
+               'failed': int(sum(not ok for ok in cols['ok'])) - (len(points) - results.done),
+               'interrupted': bool(results.interrupted or interrupted),
+               'lost': results.lost or None, 'workers': workers,
                'wall_time_s': elapsed, 'experiment': {'source': exp.source,
                                                       'program': repr(exp.program),
                                                       'duration_s': exp.duration,
@@ -420,19 +468,3 @@ def run(args) -> int:
                'sensitivity': sens}
     (out / 'sensitivity.json').write_text(json.dumps(clean_json(summary), indent=2) + '\n',
                                           encoding='utf-8')
-    if not results.interrupted:
-        plot_sensitivity(sens, names, out / 'sensitivity.png', args.method)
-        plot_scatter(cols, names, features, out / 'scatter.png')
-    for feat, rows in sens.items():
-        if rows and rows[0].get('constant'):
-            print(f'{feat:<18} constant over the box (no parameter influences it)')
-        elif rows:
-            print(f'{feat:<18} ' + ', '.join(f'{r["rank"]}. {r["parameter"]} '
-                                             f'({r["value"]:.3g})' for r in rows[:3]))
-    print(f'{args.method}: {results.done}/{len(points)} runs in {elapsed:.1f} s on {workers} '
-          f'workers ({results.done / elapsed:.1f} sims/s)'
-          + ('; INTERRUPTED, the finished rows are written' if results.interrupted else ''))
-    for name in OUTPUTS:
-        if (out / name).exists():
-            print(f'wrote {out / name}')
-    return 1 if results.interrupted else 0
