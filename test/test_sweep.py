@@ -175,23 +175,64 @@ def test_sobol_sweep_end_to_end_and_bad_input(tmp_path):
     assert again.returncode == 2 and '--overwrite' in again.stderr
 
 
-def test_interruption_keeps_the_finished_rows(tmp_path):
-    out = tmp_path / 'int'
-    proc = subprocess.Popen(
-        [executable('hydraulic-axis'), 'sweep', '--method', 'lhs', '--samples', '4000',
-         *PARAMS, '--workers', '2', '--chunk', '4', '--out', str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def start_sweep(*args, hold=None, sigint=signal.SIG_DFL):
+    """A sweep in a child process; ``hold``: the phase it waits in for SIGINT (engine.hold);
+    ``sigint``: the SIGINT disposition it inherits (SIG_IGN: a background job of a
+    non-interactive shell, e.g. ``make test &``, where the interrupt used to be lost)."""
+    env = dict(os.environ)
+    env.pop('HYDRAULIC_AXIS_HOLD', None)
+    if hold:
+        env['HYDRAULIC_AXIS_HOLD'] = hold
+    return subprocess.Popen([executable('hydraulic-axis'), 'sweep', *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, sigint))
+
+
+def wait_for_line(proc, marker):
+    """Read the child's stderr up to a line containing ``marker``; the lines read."""
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if marker(line) if callable(marker) else marker in line:
+            return seen
+    raise AssertionError('the sweep ended before ' + repr(marker) + ':\n' + ''.join(seen))
+
+
+def finish(proc, timeout=300):
     try:
-        for line in proc.stderr:  # the first progress line comes with the first finished task
-            if 'sims' in line and not line.startswith('sweep [.'):
-                break
-        os.kill(proc.pid, signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=300)
+        stdout, stderr = proc.communicate(timeout=timeout)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 1, stdout + stderr
+    return stdout, stderr
+
+
+def kill_tree(proc):
+    """SIGKILL the child and the Dask processes it started (by PID)."""
+    import psutil
+    children = psutil.Process(proc.pid).children(recursive=True)
+    proc.kill()
+    proc.wait()
+    for child in children:
+        try:
+            child.kill()
+        except psutil.NoSuchProcess:
+            pass
+    psutil.wait_procs(children, timeout=30)
+
+
+@pytest.mark.parametrize('inherited', [signal.SIG_DFL, signal.SIG_IGN], ids=['default', 'ignored'])
+def test_interruption_keeps_the_finished_rows(tmp_path, inherited):
+    out = tmp_path / 'int'
+    proc = start_sweep('--method', 'lhs', '--samples', '4000', *PARAMS, '--workers', '2',
+                       '--chunk', '4', '--out', str(out), sigint=inherited)
+    try:  # the first progress line comes with the first finished task
+        wait_for_line(proc, lambda line: 'sims' in line and not line.startswith('sweep [.'))
+        os.kill(proc.pid, signal.SIGINT)
+    finally:
+        stdout, stderr = finish(proc)
+    assert proc.returncode == 130, stdout + stderr
     assert 'INTERRUPTED' in stdout
     head, rows = read_csv(out / 'table.csv')
     assert len(rows) == 4000
@@ -200,6 +241,74 @@ def test_interruption_keeps_the_finished_rows(tmp_path):
     assert done and missing and len(done) + len(missing) == 4000
     summary = json.loads((out / 'sensitivity.json').read_text())
     assert summary['interrupted'] and summary['finished'] == len(done)
+    assert not (out / 'sensitivity.png').exists()
+
+
+@pytest.mark.parametrize('phase', ['start', 'submit', 'gather', 'write'])
+def test_sigint_in_every_phase_exits_130_with_the_finished_rows(tmp_path, phase):
+    """The sweep waits in ``phase`` (engine.hold) until the SIGINT comes: cluster start,
+    submission (one task submitted), gathering (one task's results in), writing (every run
+    done). Exit 130 with every finished row written, whatever the machine's speed."""
+    out = tmp_path / phase
+    samples, chunk = ('16', '4') if phase == 'write' else ('4000', '4')
+    proc = start_sweep('--method', 'lhs', '--samples', samples, *PARAMS, *SHORT, '--workers',
+                       '2', '--chunk', chunk, '--no-progress', '--out', str(out), hold=phase)
+    try:
+        wait_for_line(proc, f'hold: {phase}')
+        os.kill(proc.pid, signal.SIGINT)
+    finally:
+        stdout, stderr = finish(proc)
+    assert proc.returncode == 130, stdout + stderr
+    assert 'INTERRUPTED' in stdout and 'Traceback' not in stderr
+    head, rows = read_csv(out / 'table.csv')
+    table = pq.read_table(out / 'table.parquet').to_pydict()
+    n = int(samples)
+    assert len(rows) == n and table['run'] == list(range(n))
+    done = [r for r in rows if r[-2] == 'True']
+    missing = [r for r in rows if r[-1] == 'not run (interrupted)']
+    assert len(done) + len(missing) == n
+    if phase == 'start':
+        assert not done
+    elif phase == 'submit':
+        assert len(done) <= 4  # one task of 4 was submitted
+    elif phase == 'gather':
+        assert 4 <= len(done) < n
+    else:
+        assert len(done) == n
+    summary = json.loads((out / 'sensitivity.json').read_text())
+    assert summary['interrupted'] and summary['finished'] == len(done)
+    assert not (out / 'sensitivity.png').exists() and not (out / 'scatter.png').exists()
+    assert (out / 'journal.pkl').exists() and (out / 'run.json').exists()
+
+
+def test_a_killed_sweep_resumes_to_the_same_table(one_and_two, tmp_path):
+    """SIGKILL once the first results are in (nothing is written but the journal), then
+    ``--resume``: the table equals the uninterrupted sweep's byte for byte; a second
+    ``--resume`` runs nothing."""
+    out1, _ = one_and_two[1]
+    out = tmp_path / 'killed'
+    proc = start_sweep('--method', 'lhs', '--samples', '24', *PARAMS, *SHORT, '--workers', '1',
+                       '--chunk', '2', '--no-progress', '--out', str(out), hold='gather')
+    try:
+        wait_for_line(proc, 'hold: gather')
+    finally:
+        kill_tree(proc)
+    assert not (out / 'table.csv').exists()
+    r = run_sweep('--resume', str(out), '--workers', '2')
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert (out / 'table.csv').read_bytes() == (out1 / 'table.csv').read_bytes()
+    summary = json.loads((out / 'sensitivity.json').read_text())
+    assert 2 <= summary['resumed'] < 24 and summary['finished'] == 24
+    again = run_sweep('--resume', str(out))
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert json.loads((out / 'sensitivity.json').read_text())['resumed'] == 24
+    assert (out / 'table.csv').read_bytes() == (out1 / 'table.csv').read_bytes()
+    bad = run_sweep('--resume', str(out), '--samples', '3')
+    assert bad.returncode == 2 and '--resume' in bad.stderr and '--samples' in bad.stderr
+    bad = run_sweep('--resume', str(tmp_path / 'nowhere'))
+    assert bad.returncode == 2 and 'run.json' in bad.stderr
+    fresh = run_sweep('--method', 'lhs', *PARAMS, '--out', str(out))
+    assert fresh.returncode == 2 and f'--resume {out}' in fresh.stderr
 
 
 def test_a_running_scheduler_is_used_with_the_same_table(one_and_two, tmp_path):

@@ -229,11 +229,14 @@ def build_problem(args):
 
 def run(args) -> int:
     from hydraulic_axis.fit import report as fit_report
-    from hydraulic_axis.fit.engine import Engine
+    from hydraulic_axis.fit.engine import Engine, hold, Interrupts, Journal
     from hydraulic_axis.fit.solve import fit
     from hydraulic_axis.fit.stats import uncertainty
     from hydraulic_axis.model import Params
 
+    resuming = bool(args.resume)
+    if resuming:
+        args = resume_arguments(args, 'fit', add_arguments)
     problem = build_problem(args)
     opts = dict(problem.options)
     method = args.method or opts.get('method', 'trf')
@@ -251,22 +254,36 @@ def run(args) -> int:
                         ('--popsize', popsize)):
         if value < 1:
             raise UserError(f'{name}: expected an integer >= 1, got {value}')
-    out = prepare_out(args.out, args.overwrite)
+    out = prepare_out(args.out, args.overwrite, OUTPUTS, resuming)
+    if not resuming:
+        write_manifest(out, 'fit', args)
+    journal = Journal(out / JOURNAL, fresh=not resuming)
     started = time.perf_counter()
-    with Engine(args.scheduler, args.workers, not args.no_progress) as engine:
-        workers = engine.worker_count
-        result = fit(problem, engine, method, starts, seed, fd_step, max_evals, generations,
-                     popsize)
-    elapsed = time.perf_counter() - started
-    unc = None
-    if not result.interrupted and result.jac_unit.size and \
-            bool((result.jac_unit == result.jac_unit).all()):
-        jac = result.jac_unit / problem.spans
-        unc = uncertainty(jac, result.residuals, result.x, problem.names)
-    base = Params.from_flat(problem.experiments[0].base_flat)
-    command = 'hydraulic-axis ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
-        if sys.argv and sys.argv[0].endswith('hydraulic-axis') else ''
-    rep, paths = fit_report.write(problem, result, unc, elapsed, workers, out, base, command)
+    try:
+        with Interrupts() as stop:
+            with Engine(args.scheduler, args.workers, not args.no_progress, stop,
+                        journal) as engine:
+                workers = engine.worker_count
+                result = fit(problem, engine, method, starts, seed, fd_step, max_evals,
+                             generations, popsize)
+                lost = engine.lost
+            elapsed = time.perf_counter() - started
+            hold('write', stop)
+            if stop.requested:
+                result.interrupted = True
+            unc = None
+            if not result.interrupted and result.jac_unit.size and \
+                    bool((result.jac_unit == result.jac_unit).all()):
+                jac = result.jac_unit / problem.spans
+                unc = uncertainty(jac, result.residuals, result.x, problem.names)
+            base = Params.from_flat(problem.experiments[0].base_flat)
+            command = 'hydraulic-axis ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
+                if sys.argv and sys.argv[0].endswith('hydraulic-axis') else ''
+            rep, paths = fit_report.write(problem, result, unc, elapsed, workers, out, base,
+                                          command)
+            interrupted = stop.requested
+    finally:
+        journal.close()
     for p in rep['parameters']:
         ci = (f'  95 % {p["ci95_low"]:.5g} .. {p["ci95_high"]:.5g}'
               if p.get('std_error') is not None and math.isfinite(p['std_error']) else '')
@@ -279,4 +296,6 @@ def run(args) -> int:
     for path in paths.values():
         print(f'wrote {path}')
     sys.stdout.flush()
+    if interrupted or lost:
+        return stopped_status('fit', '' if interrupted else lost, result.nfev, out)
     return rep['exit_code']

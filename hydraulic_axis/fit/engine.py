@@ -17,6 +17,7 @@ returns the finished results with the interruption flagged, so that callers can 
 """
 
 import hashlib
+import logging
 import math
 import os
 from pathlib import Path
@@ -42,6 +43,8 @@ POLL = 0.05
 PROBE_TIMEOUT = 5.0
 #: --scheduler: then the client's connection
 CONNECT_TIMEOUT = '5s'
+#: fetching one finished task's results [s] (then the others are looked at, and it again)
+FETCH_TIMEOUT = 2.0
 #: a scheduler query while gathering [s]
 SCHEDULER_TIMEOUT = 5.0
 #: closing the client and the LocalCluster [s]
@@ -82,9 +85,9 @@ def _make_plugin():
 class MapResult(list):
     """Results of :meth:`Engine.map` in input order; ``None`` where a task did not finish.
 
-    ``interrupted``: stopped by SIGINT; ``lost``: stopped because the cluster had no worker (or
-    no scheduler) for :data:`NO_WORKER_TIMEOUT`, the message says which; ``resumed``: entries
-    taken from the journal instead of run.
+    ``interrupted``: stopped early, by SIGINT or, with ``lost`` saying so, because the cluster
+    had no worker (or no scheduler) for :data:`NO_WORKER_TIMEOUT`; ``resumed``: entries taken
+    from the journal instead of run.
     """
 
     interrupted = False
@@ -95,10 +98,6 @@ class MapResult(list):
     @property
     def done(self) -> int:
         return sum(r is not None for r in self)
-
-    @property
-    def stopped(self) -> bool:
-        return bool(self.interrupted or self.lost)
 
 
 class Progress:
@@ -160,23 +159,31 @@ class Interrupts:
     Installed explicitly (``signal.signal``), so that a run started with SIGINT ignored (a
     background job of a non-interactive shell: ``make test &``, a CI runner) still stops on
     ``kill -INT``; Python would otherwise keep the inherited SIG_IGN and the signal would be
-    lost. The first SIGINT sets :attr:`event`; the run's loops poll it (every
-    :data:`POLL` s), stop submitting and gathering, and the caller writes what finished. A
+    lost. The first SIGINT sets :attr:`requested` (a plain attribute: the handler takes no lock,
+    which the interrupted main thread might hold); the run's loops poll it (every :data:`POLL`
+    s), stop submitting and gathering, and the caller writes what finished. A
     second SIGINT raises KeyboardInterrupt at once (what finished is in the journal). In a
     thread other than the main one (signals go to the main thread only) nothing is installed.
     """
 
     def __init__(self):
-        self.event = threading.Event()
+        self.requested = False
         self.count = 0
         self._previous = None
         self._installed = False
 
     def _handler(self, signum, frame):
         self.count += 1
-        self.event.set()
+        self.requested = True
         if self.count > 1:
             raise KeyboardInterrupt
+
+    def wait(self, timeout) -> bool:
+        """Sleep until SIGINT came or ``timeout`` [s] passed; whether it came."""
+        deadline = time.monotonic() + timeout
+        while not self.requested and time.monotonic() < deadline:
+            time.sleep(min(POLL, max(0.0, deadline - time.monotonic())))
+        return self.requested
 
     def install(self):
         if not self._installed and threading.current_thread() is threading.main_thread():
@@ -196,10 +203,6 @@ class Interrupts:
     def __exit__(self, *exc):
         self.uninstall()
 
-    @property
-    def requested(self) -> bool:
-        return self.event.is_set()
-
 
 def hold(phase, interrupts) -> None:
     """Test hook: with ``$HYDRAULIC_AXIS_HOLD`` = ``phase``, say so on stderr and wait (at most
@@ -213,7 +216,7 @@ def hold(phase, interrupts) -> None:
     if interrupts is None or os.environ.get(HOLD_ENV) != phase:
         return
     print(f'hold: {phase} (waiting for SIGINT, ${HOLD_ENV})', file=sys.stderr, flush=True)
-    interrupts.event.wait(HOLD_LIMIT)
+    interrupts.wait(HOLD_LIMIT)
 
 
 def probe_scheduler(address, timeout=PROBE_TIMEOUT) -> None:
@@ -399,9 +402,12 @@ class Engine:
             except (OSError, TimeoutError) as exc:
                 raise UserError(f'--scheduler {address}: cannot connect ({exc})') from None
         else:
+            # workers' logs below CRITICAL not shown: what matters comes back with the
+            # futures, and a worker whose scheduler stops first (an interrupted run) logs its
+            # failed heartbeat as an ERROR with a traceback
             self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1,
                                         processes=True, dashboard_address=None,
-                                        host='127.0.0.1', silence_logs=40)
+                                        host='127.0.0.1', silence_logs=logging.CRITICAL)
             hold('start', stop)
             if stop.requested:
                 return
@@ -413,6 +419,11 @@ class Engine:
         self.close()
 
     def close(self) -> None:
+        if self.cluster is not None:
+            # our own scheduler, stopping with tasks still assigned (an interrupted map) logs
+            # CRITICAL "Closed comm ... while trying to write" for each message it can no
+            # longer send to the client closing with it: not a problem, nothing to show
+            logging.getLogger('distributed.scheduler').setLevel(logging.CRITICAL + 1)
         if self.client is not None:
             try:
                 self.client.close(timeout=CLOSE_TIMEOUT)
@@ -461,7 +472,7 @@ class Engine:
         go to the journal as they arrive. On SIGINT (:class:`Interrupts`) submission and
         gathering stop, the tasks left are released and the result (finished entries filled,
         the others None) has ``interrupted = True``; with no worker (or no scheduler) for
-        ``no_worker_timeout`` s likewise, with ``lost`` saying so. A task lost with its worker
+        ``no_worker_timeout`` s likewise, and ``lost`` says so. A task lost with its worker
         is run again by the scheduler on another worker. An exception in a task is re-raised.
         ``bar``: a running :class:`Progress` to count into (default: a new bar over this
         call's items).
@@ -486,33 +497,43 @@ class Engine:
         if not todo:
             return result
         if self.interrupts.requested or self.lost or self.client is None:
-            result.interrupted = self.interrupts.requested or self.client is None
-            result.lost = self.lost
+            result.interrupted, result.lost = True, self.lost
             return result
         self._gather(func, items, keys, todo, shared, max(1, int(chunk)), bar, result)
-        if result.interrupted:
-            bar.close('interrupted: kept the finished results')
-        elif result.lost:
+        if result.lost:
             bar.close(f'stopped: {result.lost}')
+        elif result.interrupted:
+            bar.close('interrupted: kept the finished results')
         return result
 
     def _gather(self, func, items, keys, todo, shared, chunk, bar, result):
+        from concurrent.futures import CancelledError
+
         from distributed import as_completed
         stop = self.interrupts
         groups = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
         futures = {}
-        ac = as_completed(loop=self.client.loop, with_results=True)
+        # as_completed only tracks completion: with its results fetched by its own tasks, a
+        # client closing while they run would log their CommClosedError tracebacks
+        ac = as_completed(loop=self.client.loop)
 
-        def take(future, values):
+        def take(future):
+            try:  # bounded: the worker holding the result may be lost meanwhile (recomputed)
+                values = future.result(timeout=FETCH_TIMEOUT)
+            except TimeoutError:
+                ac.add(future)
+                return False
+            except CancelledError as exc:  # cancelled by the scheduler: not run
+                futures.pop(future)
+                result.lost = result.lost or f'a task was cancelled by the scheduler ({exc})'
+                return False
             group = futures.pop(future)
-            if future.status != 'finished':  # cancelled by the scheduler: not run
-                result.lost = result.lost or f'a task was cancelled by the scheduler ({values})'
-                return
             for index, value in zip(group, values):
                 result[index] = value
                 if keys is not None:
                     self.journal.add(keys[index], value)
             bar.update(len(values))
+            return True
 
         first = True
         for group in groups:
@@ -530,12 +551,11 @@ class Engine:
         no_worker_since = None
         while futures and not stop.requested:
             if ac.has_ready():
-                take(*next(ac))
-                if first:
+                if take(next(ac)) and first:
                     hold('gather', stop)
                     first = False
                 continue
-            stop.event.wait(POLL)
+            time.sleep(POLL)
             now = time.monotonic()
             if now < next_check:
                 continue
@@ -551,8 +571,8 @@ class Engine:
                              f'{self.no_worker_timeout:g} s')
                 result.lost = self.lost
                 break
-        while ac.has_ready():  # finished while we stopped: keep them too
-            take(*next(ac))
-        result.interrupted = stop.requested
+        while ac.has_ready() and not self.lost:  # finished while we stopped: keep them too
+            take(next(ac))
+        result.interrupted = bool(stop.requested or result.lost)
         for future in futures:
             future.release()

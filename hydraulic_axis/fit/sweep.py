@@ -152,7 +152,7 @@ def run_design(engine, exp, names, points, chunk=8, label='sweep'):
     return engine.map(run_point, items, shared=shared, chunk=chunk, label=label)
 
 
-def table_columns(names, features, points, blocks, results):
+def table_columns(names, features, points, blocks, results, reason='interrupted'):
     """Column dict of the table (numpy arrays / lists), one row per run in run order."""
     cols = {'run': np.arange(len(points)), 'block': list(blocks)}
     for i, name in enumerate(names):
@@ -161,7 +161,7 @@ def table_columns(names, features, points, blocks, results):
         cols[f] = np.array([r[0].get(f, math.nan) if r is not None else math.nan
                             for r in results], dtype=float)
     cols['ok'] = [bool(r[1]) if r is not None else False for r in results]
-    cols['error'] = [r[2] if r is not None else 'not run (interrupted)' for r in results]
+    cols['error'] = [r[2] if r is not None else f'not run ({reason})' for r in results]
     return cols
 
 
@@ -409,16 +409,17 @@ def run(args) -> int:
                 results = run_design(engine, exp, names, points, args.chunk)
             elapsed = time.perf_counter() - started
             hold('write', stop)
-            cols = table_columns(names, features, points, blocks, results)
+            cols = table_columns(names, features, points, blocks, results,
+                                 results.lost if results.lost and not stop.requested
+                                 else 'interrupted')
             write_tables(cols, out)
             sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
             write_sensitivity(args, params, points, results, cols, sens, workers, elapsed, exp,
                               out, stop.requested)
-            stopped = results.stopped or stop.requested
-            if not stopped:
+            if not (results.interrupted or stop.requested):
                 plot_sensitivity(sens, names, out / 'sensitivity.png', args.method)
                 plot_scatter(cols, names, features, out / 'scatter.png')
-            interrupted = results.interrupted or stop.requested
+            interrupted = stop.requested
     finally:
         journal.close()
     for feat, rows in sens.items():
@@ -459,7 +460,7 @@ def write_sensitivity(args, params, points, results, cols, sens, workers, elapse
                                else None} for p in params],
                'runs': len(points), 'finished': results.done, 'resumed': results.resumed,
                'failed': int(sum(not ok for ok in cols['ok'])) - (len(points) - results.done),
-               'interrupted': bool(results.interrupted or interrupted),
+               'interrupted': bool(interrupted),
                'lost': results.lost or None, 'workers': workers,
                'wall_time_s': elapsed, 'experiment': {'source': exp.source,
                                                       'program': repr(exp.program),
