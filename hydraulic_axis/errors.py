@@ -10,7 +10,9 @@ Exit statuses of ``hydraulic-axis`` (every subcommand):
 0      done; for ``compare`` and ``run``: every measured feature within tolerance
 1      ``compare`` / ``run`` only: the verdict, some feature outside its tolerance
 2      bad input (argument, file, value): one line on stderr says what and where
-3      ``run`` only: a node failed to start or died (named, its last log lines quoted)
+3      ``run``: a node failed to start or died (named, its last log lines quoted); ``fit`` /
+       ``sweep``: the Dask cluster had no worker (or no scheduler) for 20 s (what finished
+       is written and kept for ``--resume``)
 70     internal error, a bug (EX_SOFTWARE of sysexits.h): traceback in the log file named
 130    interrupted (Ctrl-C)
 =====  ==================================================================================

@@ -1,7 +1,8 @@
 """``hydraulic-axis fit``: fit model parameters to measurements, with intervals.
 
 Exit status: 0 converged and every fitted feature within its uncertainty, 1 otherwise (not
-converged, outside, interrupted: the results so far are written), 2 bad input.
+converged, outside), 130 interrupted (SIGINT) and 3 no Dask worker left (the results so far
+are written; ``--resume DIR`` continues), 2 bad input.
 """
 
 import argparse

@@ -12,8 +12,15 @@ them onto a Dask cluster:
 The model kernel is compiled once per worker: a worker plugin imports the kernel and runs one
 short simulation when the worker starts (numba's on-disk cache makes that a load, not a
 compilation, after the first time on a machine). :meth:`Engine.map` shows a progress bar
-(done / total, rate, on stderr) and, when interrupted (Ctrl-C), cancels what is left and
-returns the finished results with the interruption flagged, so that callers can write them.
+(done / total, rate, on stderr).
+
+Nothing finished is lost (doc/cluster.md): every finished task's results go to a
+:class:`Journal` as they arrive, and items with a record are not run again (``--resume``);
+SIGINT is a flag (:class:`Interrupts`) that every phase looks at (start, submission,
+gathering; the caller's writing), so a map returns what finished with ``interrupted`` set; a
+lost worker's tasks are run again by the scheduler on the others, and with no worker for
+:data:`NO_WORKER_TIMEOUT` the map stops likewise, ``lost`` saying so; ``--scheduler`` is
+probed for a Dask handshake before the client connects (:func:`probe_scheduler`).
 """
 
 import hashlib

@@ -23,8 +23,11 @@ Every run is one simulation of the experiment (``--preset``/``--params``, ``--se
 ``--out``: ``table.csv`` and ``table.parquet`` (one row per run, in run order: run, block,
 parameters, features, ok, error), ``sensitivity.csv`` / ``sensitivity.json`` (per feature and
 parameter: the method's influence measure and the rank), ``sensitivity.png`` (ranking) and
-``scatter.png`` (features against parameters). Interrupted (Ctrl-C): the finished rows are
-written, marked, and the exit status is 1.
+``scatter.png`` (features against parameters); ``journal.pkl`` (every finished run as it
+completes) and ``run.json`` (the arguments) for ``--resume DIR``. Interrupted (SIGINT, at any
+phase): the finished rows are written, the others marked ``not run (interrupted)``, no
+figures, exit status 130; no Dask worker for 20 s: the same, one line on stderr, exit 3
+(doc/cluster.md).
 
 Influence measure per method: sobol - total index S_T (first-order S_1 beside it); lhs, mc,
 grid - |Spearman rank correlation| of feature and parameter; oat - the feature's range over
@@ -407,15 +410,17 @@ def run(args) -> int:
                         journal) as engine:
                 workers = engine.worker_count
                 results = run_design(engine, exp, names, points, args.chunk)
-            elapsed = time.perf_counter() - started
-            hold('write', stop)
-            cols = table_columns(names, features, points, blocks, results,
-                                 results.lost if results.lost and not stop.requested
-                                 else 'interrupted')
-            write_tables(cols, out)
-            sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
-            write_sensitivity(args, params, points, results, cols, sens, workers, elapsed, exp,
-                              out, stop.requested)
+                elapsed = time.perf_counter() - started
+                hold('write', stop)
+                # the tables before the cluster is closed (which takes seconds): after SIGINT
+                # the finished rows are on disk at once
+                cols = table_columns(names, features, points, blocks, results,
+                                     results.lost if results.lost and not stop.requested
+                                     else 'interrupted')
+                write_tables(cols, out)
+                sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
+                write_sensitivity(args, params, points, results, cols, sens, workers, elapsed,
+                                  exp, out, stop.requested)
             if not (results.interrupted or stop.requested):
                 plot_sensitivity(sens, names, out / 'sensitivity.png', args.method)
                 plot_scatter(cols, names, features, out / 'scatter.png')
