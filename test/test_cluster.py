@@ -120,15 +120,7 @@ def reference(tmp_path_factory):
 
 def records(path):
     """Finished simulations in a journal (read as --resume would, the file left as it is)."""
-    if not path.exists():
-        return 0
-    j = Journal.__new__(Journal)
-    j.path, j.done = path, {}
-    try:
-        j._load()
-    except Exception:
-        return 0
-    return len(j.done)
+    return len(Journal.read(path))
 
 
 def start_run(command, args, out):

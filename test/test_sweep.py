@@ -175,17 +175,19 @@ def test_sobol_sweep_end_to_end_and_bad_input(tmp_path):
     assert again.returncode == 2 and '--overwrite' in again.stderr
 
 
-def start_sweep(*args, hold=None, sigint=signal.SIG_DFL):
+def start_sweep(*args, hold=None, sigint=signal.SIG_DFL, session=False):
     """A sweep in a child process; ``hold``: the phase it waits in for SIGINT (engine.hold);
     ``sigint``: the SIGINT disposition it inherits (SIG_IGN: a background job of a
-    non-interactive shell, e.g. ``make test &``, where the interrupt used to be lost)."""
+    non-interactive shell, e.g. ``make test &``, where the interrupt used to be lost);
+    ``session``: in a process group of its own (its workers too), as at a terminal."""
     env = dict(os.environ)
     env.pop('HYDRAULIC_AXIS_HOLD', None)
     if hold:
         env['HYDRAULIC_AXIS_HOLD'] = hold
     return subprocess.Popen([executable('hydraulic-axis'), 'sweep', *args], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, sigint))
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, sigint),
+                            start_new_session=session)
 
 
 def wait_for_line(proc, marker):
@@ -222,18 +224,25 @@ def kill_tree(proc):
     psutil.wait_procs(children, timeout=30)
 
 
-@pytest.mark.parametrize('inherited', [signal.SIG_DFL, signal.SIG_IGN], ids=['default', 'ignored'])
-def test_interruption_keeps_the_finished_rows(tmp_path, inherited):
+@pytest.mark.parametrize('inherited, terminal', [
+    (signal.SIG_DFL, False), (signal.SIG_IGN, False), (signal.SIG_DFL, True)],
+    ids=['default', 'ignored', 'terminal'])
+def test_interruption_keeps_the_finished_rows(tmp_path, inherited, terminal):
+    """SIGINT to the command (inherited as default or as ignored), or to its whole process
+    group as a Ctrl-C at a terminal sends it (the LocalCluster's workers ignore it)."""
     out = tmp_path / 'int'
     proc = start_sweep('--method', 'lhs', '--samples', '4000', *PARAMS, '--workers', '2',
-                       '--chunk', '4', '--out', str(out), sigint=inherited)
+                       '--chunk', '4', '--out', str(out), sigint=inherited, session=terminal)
     try:  # the first progress line comes with the first finished task
         wait_for_line(proc, lambda line: 'sims' in line and not line.startswith('sweep [.'))
-        os.kill(proc.pid, signal.SIGINT)
+        if terminal:
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            os.kill(proc.pid, signal.SIGINT)
     finally:
         stdout, stderr = finish(proc)
     assert proc.returncode == 130, stdout + stderr
-    assert 'INTERRUPTED' in stdout
+    assert 'INTERRUPTED' in stdout and 'Traceback' not in stderr
     head, rows = read_csv(out / 'table.csv')
     assert len(rows) == 4000
     done = [r for r in rows if r[-2] == 'True']

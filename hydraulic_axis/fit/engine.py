@@ -81,6 +81,15 @@ class _WarmUp:
         pass
 
 
+def dask_setup(worker):
+    """Preload of the LocalCluster's worker processes (``preload=[this module]``): SIGINT
+    ignored. A Ctrl-C at the terminal goes to the whole process group, these workers with it;
+    they would die mid-task and be restarted while the command stops. The command alone takes
+    the interrupt and stops them. (Workers of an external cluster are left as they are.)"""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _make_plugin():
     from distributed import WorkerPlugin
 
@@ -339,6 +348,15 @@ class Journal:
         if not self.file.closed:
             self.file.close()
 
+    @classmethod
+    def read(cls, path) -> dict:
+        """The records of the journal at ``path`` (key -> result), the file left as it is."""
+        journal = cls.__new__(cls)
+        journal.path, journal.done = Path(path), {}
+        if journal.path.exists():
+            journal._load()
+        return journal.done
+
 
 def item_key(func, item) -> bytes:
     """The journal key of ``func(item, shared)``: SHA-256 of the function's name and item."""
@@ -414,7 +432,8 @@ class Engine:
             # failed heartbeat as an ERROR with a traceback
             self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1,
                                         processes=True, dashboard_address=None,
-                                        host='127.0.0.1', silence_logs=logging.CRITICAL)
+                                        host='127.0.0.1', silence_logs=logging.CRITICAL,
+                                        preload=[__name__])
             hold('start', stop)
             if stop.requested:
                 return
@@ -457,6 +476,10 @@ class Engine:
                                         callback_timeout=SCHEDULER_TIMEOUT))
         except (OSError, TimeoutError):
             return -1
+
+    def progress_bar(self, label, total=None, unit='sims') -> Progress:
+        """A bar to pass to several :meth:`map` calls (``total`` None: count and rate only)."""
+        return Progress(label, total, unit, enabled=self.progress)
 
     def scatter(self, obj):
         """``obj`` on the cluster, once; pass the returned future to :meth:`map`.
