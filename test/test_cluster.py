@@ -55,6 +55,7 @@ class DaskCluster:
     stays dead), each started and ended by its PID."""
 
     def __init__(self, tmp):
+        tmp.mkdir(parents=True, exist_ok=True)
         self.tmp = tmp
         self.file = tmp / 'scheduler.json'
         self.scheduler = start(executable('dask'), 'scheduler', '--host', '127.0.0.1',

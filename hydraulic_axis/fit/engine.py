@@ -364,6 +364,23 @@ def item_key(func, item) -> bytes:
     return hashlib.sha256(blob).digest()
 
 
+def _quiet(client) -> None:
+    """What a fetch abandoned after :data:`FETCH_TIMEOUT` (its worker lost meanwhile) leaves
+    behind is not shown: the client's warning ``Couldn't gather 1 keys, rescheduling`` and, on
+    its event loop, ``Task exception was never retrieved`` for the gather's ``AllExit`` (or a
+    closed connection). The engine handles both (the task is fetched again once recomputed);
+    anything else still goes to the loop's default handler."""
+    from distributed.client import AllExit
+    from distributed.comm import CommClosedError
+    logging.getLogger('distributed.client').setLevel(logging.ERROR)
+
+    def handler(loop, context):
+        if isinstance(context.get('exception'), (AllExit, CommClosedError)):
+            return
+        loop.default_exception_handler(context)
+    client.loop.asyncio_loop.set_exception_handler(handler)
+
+
 class Engine:
     """A Dask client on a LocalCluster (default) or on ``scheduler``; use as a context manager.
 
@@ -438,6 +455,7 @@ class Engine:
             if stop.requested:
                 return
             self.client = Client(self.cluster)
+        _quiet(self.client)
         if not stop.requested:
             self.client.register_plugin(_make_plugin())
 
