@@ -230,7 +230,7 @@ def build_problem(args):
 
 def run(args) -> int:
     from hydraulic_axis.fit import report as fit_report
-    from hydraulic_axis.fit.engine import Engine, hold, Interrupts, Journal
+    from hydraulic_axis.fit.engine import check_scheduler, Engine, hold, Interrupts, Journal
     from hydraulic_axis.fit.solve import fit
     from hydraulic_axis.fit.stats import uncertainty
     from hydraulic_axis.model import Params
@@ -238,6 +238,8 @@ def run(args) -> int:
     resuming = bool(args.resume)
     if resuming:
         args = resume_arguments(args, 'fit', add_arguments)
+    if args.scheduler:
+        check_scheduler(args.scheduler)
     problem = build_problem(args)
     opts = dict(problem.options)
     method = args.method or opts.get('method', 'trf')

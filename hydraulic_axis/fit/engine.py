@@ -291,6 +291,18 @@ def probe_scheduler(address, timeout=PROBE_TIMEOUT) -> None:
                         f'answered {data!r}, not a Dask handshake)')
 
 
+def check_scheduler(address) -> str:
+    """``--scheduler``: the address if it has a known scheme and, for tcp://, a Dask server
+    answers there (:func:`probe_scheduler`); else UserError. Commands call it first, before
+    reading their inputs, so that a wrong address is reported within seconds."""
+    address = str(address)
+    if not address.startswith(('tcp://', 'tls://', 'inproc://', 'ws://')):
+        raise UserError(f'--scheduler {address!r}: expected tcp://HOST:PORT')
+    if address.startswith('tcp://'):
+        probe_scheduler(address)
+    return address
+
+
 class Journal:
     """Every finished simulation on disk as it completes: an append-only file of records.
 
@@ -431,11 +443,7 @@ class Engine:
         from distributed import Client, LocalCluster
         stop = self.interrupts
         if self.scheduler:
-            address = str(self.scheduler)
-            if not address.startswith(('tcp://', 'tls://', 'inproc://', 'ws://')):
-                raise UserError(f'--scheduler {self.scheduler!r}: expected tcp://HOST:PORT')
-            if address.startswith('tcp://'):
-                probe_scheduler(address)
+            address = check_scheduler(self.scheduler)
             hold('start', stop)
             if stop.requested:
                 return
@@ -450,7 +458,11 @@ class Engine:
             self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1,
                                         processes=True, dashboard_address=None,
                                         host='127.0.0.1', silence_logs=logging.CRITICAL,
-                                        preload=[__name__])
+                                        preload=[__name__],
+                                        # its HTTP routes (health, metrics) on a free port:
+                                        # 8787, the default, may be another cluster's
+                                        scheduler_kwargs={'dashboard': False,
+                                                          'dashboard_address': '127.0.0.1:0'})
             hold('start', stop)
             if stop.requested:
                 return

@@ -363,12 +363,14 @@ def plot_scatter(cols, names, features, path):
 
 def run(args) -> int:
     from hydraulic_axis.compare.features import FEATURES
-    from hydraulic_axis.fit.engine import Engine, hold, Interrupts, Journal
+    from hydraulic_axis.fit.engine import check_scheduler, Engine, hold, Interrupts, Journal
     from hydraulic_axis.fit.problem import make_experiment, make_parameter, parse_parameter
 
     resuming = bool(args.resume)
     if resuming:
         args = resume_arguments(args, 'sweep', add_arguments)
+    if args.scheduler:
+        check_scheduler(args.scheduler)
     exp = make_experiment('sweep', args.measurement, args.preset, args.params,
                           parse_pairs(args.overrides, '--set'), program_arguments(args.program),
                           args.duration, args.dt, where='command line')
