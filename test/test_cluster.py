@@ -302,3 +302,30 @@ def test_an_address_that_is_not_a_dask_scheduler_is_one_line_and_exit_2(
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], r.stderr
     assert f'--scheduler tcp://127.0.0.1:{port}' in lines[0]
+
+
+@pytest.mark.parametrize('phase', ['start', 'submit', 'write'])
+def test_sigint_to_a_local_fit_in_each_phase_writes_the_report_and_exits_130(tmp_path, phase):
+    """As test_sweep's phases, for ``fit`` on its LocalCluster: the fit waits in ``phase``
+    (engine.hold) for the SIGINT; the report of the best point so far is written."""
+    out = tmp_path / phase
+    env = dict(os.environ, HYDRAULIC_AXIS_HOLD=phase)
+    run = subprocess.Popen([executable('hydraulic-axis'), 'fit', *FIT, '--workers', '1',
+                            '--out', str(out)], env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        for line in run.stderr:
+            if f'hold: {phase}' in line:
+                break
+        os.kill(run.pid, signal.SIGINT)
+        stdout, stderr = run.communicate(timeout=WAIT)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    assert run.returncode == 130, stdout + stderr
+    report = json.loads((out / 'report.json').read_text())
+    assert report['interrupted'] and (out / 'fitted_params.yaml').exists()
+    assert 'Traceback' not in stderr
+    if phase == 'start':
+        assert report['simulations'] == 0
