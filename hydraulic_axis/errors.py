@@ -12,7 +12,9 @@ Exit statuses of ``hydraulic-axis`` (every subcommand):
        converged, a feature outside, the model does not fit the data (s^2 > 2) or the
        intervals not valid (stick-slip, failed probes)
 2      bad input (argument, file, value): one line on stderr says what and where
-3      ``run`` only: a node failed to start or died (named, its last log lines quoted)
+3      ``run``: a node failed to start or died (named, its last log lines quoted); ``fit`` /
+       ``sweep``: the Dask cluster had no worker (or no scheduler) for 20 s (what finished
+       is written and kept for ``--resume``)
 70     internal error, a bug (EX_SOFTWARE of sysexits.h): traceback in the log file named
 130    interrupted (Ctrl-C)
 =====  ==================================================================================

@@ -2,20 +2,29 @@
 
 Exit status: 0 converged, every fitted feature within its uncertainty, the residual variance
 s^2 <= 2 and the intervals valid (probes pass, no stick-slip at the optimum); 1 otherwise (not
-converged, outside, the model does not fit the data, intervals not valid, interrupted: the
-results so far are written, the report's first warnings say why), 2 bad input.
+converged, outside, the model does not fit the data, intervals not valid: the results are
+written, the report's first warnings say why); 130 interrupted (SIGINT) and 3 no Dask worker
+left (the results so far are written; ``--resume DIR`` continues); 2 bad input.
 """
 
+import argparse
+import json
 import math
+import os
 from pathlib import Path
 import shlex
 import sys
 import time
 
-from hydraulic_axis.errors import UserError
+from hydraulic_axis.errors import EXIT_INTERRUPTED, EXIT_NODE_FAILURE, UserError
 from hydraulic_axis.fit.solve import METHODS, SMOOTH_WINDOWS_S
 
 OUTPUTS = ('fitted_params.yaml', 'report.json', 'report.md', 'residuals.png')
+#: in --out: every finished simulation (engine.Journal) and the run's arguments (--resume)
+JOURNAL = 'journal.pkl'
+MANIFEST = 'run.json'
+#: options --resume takes anew (where the simulations run, not what they compute)
+ENGINE_OPTIONS = ('scheduler', 'workers', 'no_progress', 'chunk')
 
 
 def add_engine_arguments(parser):
@@ -24,6 +33,10 @@ def add_engine_arguments(parser):
     parser.add_argument('--workers', metavar='N', type=int,
                         help='LocalCluster worker processes (default: one per core)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
+    parser.add_argument('--resume', metavar='DIR', help='continue the run whose --out is DIR '
+                        '(killed or interrupted): its arguments from DIR/run.json, only the '
+                        'simulations without a record in DIR/journal.pkl are run; '
+                        '--scheduler, --workers, --no-progress may be given anew')
 
 
 def add_experiment_arguments(parser):
@@ -122,17 +135,76 @@ def program_arguments(items):
     return out
 
 
-def prepare_out(out, overwrite, names=OUTPUTS):
+def prepare_out(out, overwrite, names=OUTPUTS, resuming=False):
     out = Path(out)
-    existing = [n for n in names if (out / n).exists()]
-    if existing and not overwrite:
+    existing = [n for n in tuple(names) + (JOURNAL, MANIFEST) if (out / n).exists()]
+    if existing and not overwrite and not resuming:
+        hint = f'--resume {out} to continue it, ' if JOURNAL in existing else ''
         raise UserError(f'--out {out}: holds {", ".join(existing)} from an earlier run; give '
-                        f'--overwrite to replace them or another --out')
+                        f'{hint}--overwrite to replace them or another --out')
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f'--out {out}: cannot create directory ({exc.strerror})') from None
     return out
+
+
+def write_manifest(out, command, args) -> None:
+    """``out/run.json``: the arguments of this run, for ``--resume`` (with the working directory
+    they are relative to)."""
+    stored = {k: v for k, v in vars(args).items()
+              if not k.startswith('_') and k not in ('command', 'resume')}
+    data = {'format': 'hydraulic_axis.run', 'version': 1, 'command': command,
+            'cwd': os.getcwd(), 'arguments': stored}
+    (Path(out) / MANIFEST).write_text(json.dumps(data, indent=2) + '\n', encoding='utf-8')
+
+
+def resume_arguments(args, command, add_arguments) -> argparse.Namespace:
+    """The arguments of the run in ``args.resume`` (its run.json), with this command line's
+    engine options; the working directory becomes the stored one (relative input paths)."""
+    where = Path(args.resume)
+    defaults = argparse.ArgumentParser(add_help=False)
+    add_arguments(defaults)
+    blank = vars(defaults.parse_args([]))
+    given = [k for k, v in vars(args).items() if k in blank and k not in ENGINE_OPTIONS
+             and k not in ('resume', 'out') and v != blank[k]]
+    if given:
+        names = ', '.join('--' + k.replace('_', '-') for k in given)
+        raise UserError(f'--resume {where}: takes only --scheduler, --workers, --no-progress '
+                        f'(the rest comes from {where / MANIFEST}); got {names}')
+    try:
+        data = json.loads((where / MANIFEST).read_text(encoding='utf-8'))
+        stored = data['arguments']
+        kind = data['command']
+    except FileNotFoundError:
+        raise UserError(f'--resume {where}: no {MANIFEST} there (not the --out of a fit or '
+                        f'sweep)') from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UserError(f'--resume {where / MANIFEST}: unreadable ({exc})') from None
+    if kind != command:
+        raise UserError(f'--resume {where}: holds a {kind} run, not a {command}')
+    if not (where / JOURNAL).exists():
+        raise UserError(f'--resume {where}: no {JOURNAL} there')
+    resumed = argparse.Namespace(**dict(blank, **stored))
+    for key in ENGINE_OPTIONS:
+        if key in blank and getattr(args, key, None) != blank[key]:
+            setattr(resumed, key, getattr(args, key))
+    resumed.out = str(where.resolve())
+    resumed.overwrite = True
+    resumed.resume = resumed.out
+    cwd = data.get('cwd')
+    if cwd and Path(cwd).is_dir():
+        os.chdir(cwd)
+    return resumed
+
+
+def stopped_status(command, lost, done, out) -> int:
+    """Exit status and stderr line of a run that stopped early (interrupted or cluster lost)."""
+    if lost:
+        print(f'hydraulic-axis {command}: error: {lost}; the {done} finished simulations are '
+              f'kept in {Path(out) / JOURNAL}, continue with --resume {out}', file=sys.stderr)
+        return EXIT_NODE_FAILURE
+    return EXIT_INTERRUPTED
 
 
 def _split(text):
@@ -168,11 +240,16 @@ def build_problem(args):
 
 def run(args) -> int:
     from hydraulic_axis.fit import report as fit_report
-    from hydraulic_axis.fit.engine import Engine
+    from hydraulic_axis.fit.engine import check_scheduler, Engine, hold, Interrupts, Journal
     from hydraulic_axis.fit.solve import fit
     from hydraulic_axis.fit.stats import uncertainty
     from hydraulic_axis.model import Params
 
+    resuming = bool(args.resume)
+    if resuming:
+        args = resume_arguments(args, 'fit', add_arguments)
+    if args.scheduler:
+        check_scheduler(args.scheduler)
     problem = build_problem(args)
     opts = dict(problem.options)
     method = args.method or opts.get('method', 'trf')
@@ -194,23 +271,40 @@ def run(args) -> int:
     if isinstance(smooth, bool) or not isinstance(smooth, (int, float)) or \
             not (0 <= smooth <= 1) or smooth != smooth:
         raise UserError(f'--smooth: expected a window 0 <= S <= 1 [s], got {smooth!r}')
-    out = prepare_out(args.out, args.overwrite)
+    out = prepare_out(args.out, args.overwrite, OUTPUTS, resuming)
+    if not resuming:
+        write_manifest(out, 'fit', args)
+    journal = Journal(out / JOURNAL, fresh=not resuming)
     started = time.perf_counter()
-    with Engine(args.scheduler, args.workers, not args.no_progress) as engine:
-        workers = engine.worker_count
-        result = fit(problem, engine, method, starts, seed, fd_step, max_evals, generations,
-                     popsize, (float(smooth),) if smooth > 0 else ())
-    elapsed = time.perf_counter() - started
-    unc = None
-    if not result.interrupted and result.jac_unit.size and \
-            bool((result.jac_unit == result.jac_unit).all()):
-        jac = result.jac_unit / problem.spans
-        unc = uncertainty(jac, result.residuals, result.x, problem.names, result.offsets,
-                          problem.spans)
-    base = Params.from_flat(problem.experiments[0].base_flat)
-    command = 'hydraulic-axis ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
-        if sys.argv and sys.argv[0].endswith('hydraulic-axis') else ''
-    rep, paths = fit_report.write(problem, result, unc, elapsed, workers, out, base, command)
+    try:
+        with Interrupts() as stop:
+            with Engine(args.scheduler, args.workers, not args.no_progress, stop,
+                        journal) as engine:
+                workers = engine.worker_count
+                result = fit(problem, engine, method, starts, seed, fd_step, max_evals,
+                             generations, popsize,
+                             (float(smooth),) if smooth > 0 else ())
+                lost = engine.lost
+            elapsed = time.perf_counter() - started
+            hold('write', stop)
+            if stop.requested:
+                result.interrupted = True
+            if lost or stop.requested:
+                result.stop_status = EXIT_NODE_FAILURE if lost else EXIT_INTERRUPTED
+            unc = None
+            if not result.interrupted and result.jac_unit.size and \
+                    bool((result.jac_unit == result.jac_unit).all()):
+                jac = result.jac_unit / problem.spans
+                unc = uncertainty(jac, result.residuals, result.x, problem.names,
+                                  result.offsets, problem.spans)
+            base = Params.from_flat(problem.experiments[0].base_flat)
+            command = 'hydraulic-axis ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
+                if sys.argv and sys.argv[0].endswith('hydraulic-axis') else ''
+            rep, paths = fit_report.write(problem, result, unc, elapsed, workers, out, base,
+                                          command)
+            interrupted = stop.requested
+    finally:
+        journal.close()
     for p in rep['parameters']:
         ci = (f'  95 % {p["ci95_low"]:.5g} .. {p["ci95_high"]:.5g}'
               if p.get('std_error') is not None and math.isfinite(p['std_error']) else '')
@@ -232,4 +326,6 @@ def run(args) -> int:
     for path in paths.values():
         print(f'wrote {path}')
     sys.stdout.flush()
+    if interrupted or lost:
+        return stopped_status('fit', '' if interrupted else lost, result.nfev, out)
     return rep['exit_code']

@@ -120,6 +120,8 @@ def build(problem, result, unc, elapsed, workers):
                                f'trusted')
     exit_code = 0 if (result.converged and within_all and not result.interrupted
                       and fits_data is not False and intervals_valid) else 1
+    if result.stop_status is not None:   # stopped early: the command's status (cli)
+        exit_code = result.stop_status
     return {'format': 'hydraulic_axis.fit_report', 'version': 1,
             'method': result.method, 'message': result.message,
             'converged': result.converged, 'interrupted': result.interrupted,

@@ -23,8 +23,11 @@ Every run is one simulation of the experiment (``--preset``/``--params``, ``--se
 ``--out``: ``table.csv`` and ``table.parquet`` (one row per run, in run order: run, block,
 parameters, features, ok, error), ``sensitivity.csv`` / ``sensitivity.json`` (per feature and
 parameter: the method's influence measure and the rank), ``sensitivity.png`` (ranking) and
-``scatter.png`` (features against parameters). Interrupted (Ctrl-C): the finished rows are
-written, marked, and the exit status is 1.
+``scatter.png`` (features against parameters); ``journal.pkl`` (every finished run as it
+completes) and ``run.json`` (the arguments) for ``--resume DIR``. Interrupted (SIGINT, at any
+phase): the finished rows are written, the others marked ``not run (interrupted)``, no
+figures, exit status 130; no Dask worker for 20 s: the same, one line on stderr, exit 3
+(doc/cluster.md).
 
 Influence measure per method: sobol - total index S_T (first-order S_1 beside it); lhs, mc,
 grid - |Spearman rank correlation| of feature and parameter; oat - the feature's range over
@@ -33,13 +36,15 @@ that parameter's sweep [feature unit].
 
 import json
 import math
+import sys
 import time
 
 import numpy as np
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.fit.cli import (add_engine_arguments, add_experiment_arguments,
-                                    parse_pairs, prepare_out, program_arguments)
+from hydraulic_axis.fit.cli import (add_engine_arguments, add_experiment_arguments, JOURNAL,
+                                    parse_pairs, prepare_out, program_arguments,
+                                    resume_arguments, stopped_status, write_manifest)
 from hydraulic_axis.fit.report import clean_json
 
 SWEEP_METHODS = ('grid', 'lhs', 'mc', 'oat', 'sobol')
@@ -152,7 +157,7 @@ def run_design(engine, exp, names, points, chunk=8, label='sweep'):
     return engine.map(run_point, items, shared=shared, chunk=chunk, label=label)
 
 
-def table_columns(names, features, points, blocks, results):
+def table_columns(names, features, points, blocks, results, reason='interrupted'):
     """Column dict of the table (numpy arrays / lists), one row per run in run order."""
     cols = {'run': np.arange(len(points)), 'block': list(blocks)}
     for i, name in enumerate(names):
@@ -161,7 +166,7 @@ def table_columns(names, features, points, blocks, results):
         cols[f] = np.array([r[0].get(f, math.nan) if r is not None else math.nan
                             for r in results], dtype=float)
     cols['ok'] = [bool(r[1]) if r is not None else False for r in results]
-    cols['error'] = [r[2] if r is not None else 'not run (interrupted)' for r in results]
+    cols['error'] = [r[2] if r is not None else f'not run ({reason})' for r in results]
     return cols
 
 
@@ -446,9 +451,14 @@ def plot_scatter(cols, names, features, path):
 
 def run(args) -> int:
     from hydraulic_axis.compare.features import FEATURES
-    from hydraulic_axis.fit.engine import Engine
+    from hydraulic_axis.fit.engine import check_scheduler, Engine, hold, Interrupts, Journal
     from hydraulic_axis.fit.problem import make_experiment, make_parameter, parse_parameter
 
+    resuming = bool(args.resume)
+    if resuming:
+        args = resume_arguments(args, 'sweep', add_arguments)
+    if args.scheduler:
+        check_scheduler(args.scheduler)
     exp = make_experiment('sweep', args.measurement, args.preset, args.params,
                           parse_pairs(args.overrides, '--set'), program_arguments(args.program),
                           args.duration, args.dt, where='command line')
@@ -478,37 +488,37 @@ def run(args) -> int:
                 raise UserError(f'--features: unknown feature {f!r} (known: '
                                 f'{", ".join(FEATURES)})')
     points, blocks = design(args.method, params, args.samples, args.levels, args.seed)
-    out = prepare_out(args.out, args.overwrite, OUTPUTS)
+    out = prepare_out(args.out, args.overwrite, OUTPUTS, resuming)
+    if not resuming:
+        write_manifest(out, 'sweep', args)
+    journal = Journal(out / JOURNAL, fresh=not resuming)
     started = time.perf_counter()
-    with Engine(args.scheduler, args.workers, not args.no_progress) as engine:
-        workers = engine.worker_count
-        results = run_design(engine, exp, names, points, args.chunk)
-    elapsed = time.perf_counter() - started
-    cols = table_columns(names, features, points, blocks, results)
-    write_tables(cols, out)
-    sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
-    write_sensitivity_csv(sens, out / 'sensitivity.csv')
-    unresolved = unresolved_indices(sens)
-    summary = {'format': 'hydraulic_axis.sweep', 'version': 1, 'method': args.method,
-               'parameters': [{'name': p.name, 'start': p.start, 'lower': p.lower,
-                               'upper': p.upper,
-                               'uncertainty': p.uncertainty if math.isfinite(p.uncertainty)
-                               else None} for p in params],
-               'runs': len(points), 'finished': results.done,
-               'failed': int(sum(not ok for ok in cols['ok'])),
-               'interrupted': results.interrupted, 'workers': workers,
-               'wall_time_s': elapsed, 'experiment': {'source': exp.source,
-                                                      'program': repr(exp.program),
-                                                      'duration_s': exp.duration,
-                                                      'dt_s': exp.dt},
-               'sensitivity': sens, 'unresolved': unresolved,
-               'base_points_to_resolve': max((u['base_points_to_resolve'] for u in unresolved),
-                                             default=None)}
-    (out / 'sensitivity.json').write_text(json.dumps(clean_json(summary), indent=2) + '\n',
-                                          encoding='utf-8')
-    if not results.interrupted:
-        plot_sensitivity(sens, names, out / 'sensitivity.png', args.method)
-        plot_scatter(cols, names, features, out / 'scatter.png')
+    workers = 0
+    try:
+        with Interrupts() as stop:
+            with Engine(args.scheduler, args.workers, not args.no_progress, stop,
+                        journal) as engine:
+                workers = engine.worker_count
+                results = run_design(engine, exp, names, points, args.chunk)
+                elapsed = time.perf_counter() - started
+                hold('write', stop)
+                # the tables before the cluster is closed (which takes seconds): after SIGINT
+                # the finished rows are on disk at once
+                cols = table_columns(names, features, points, blocks, results,
+                                     results.lost if results.lost and not stop.requested
+                                     else 'interrupted')
+                write_tables(cols, out)
+                sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
+                unresolved = unresolved_indices(sens)
+                summary = write_sensitivity(args, params, points, results, cols, sens,
+                                            unresolved, workers, elapsed, exp, out,
+                                            stop.requested)
+            if not (results.interrupted or stop.requested):
+                plot_sensitivity(sens, names, out / 'sensitivity.png', args.method)
+                plot_scatter(cols, names, features, out / 'scatter.png')
+            interrupted = stop.requested
+    finally:
+        journal.close()
     for feat, rows in sens.items():
         if rows and rows[0].get('constant'):
             print(f'{feat:<18} constant over the box (no parameter influences it)')
@@ -522,10 +532,43 @@ def run(args) -> int:
               + (f' and {len(unresolved) - 6} more' if len(unresolved) > 6 else '')
               + f'; about {summary["base_points_to_resolve"]} base points (--samples) would '
                 f'resolve them (now {unresolved[0]["runs_used"]})')
-    print(f'{args.method}: {results.done}/{len(points)} runs in {elapsed:.1f} s on {workers} '
-          f'workers ({results.done / elapsed:.1f} sims/s)'
-          + ('; INTERRUPTED, the finished rows are written' if results.interrupted else ''))
+    note = ''
+    if interrupted:
+        note = '; INTERRUPTED, the finished rows are written'
+    elif results.lost:
+        note = f'; STOPPED ({results.lost}), the finished rows are written'
+    resumed = f' ({results.resumed} from the journal)' if results.resumed else ''
+    print(f'{args.method}: {results.done}/{len(points)} runs{resumed} in {elapsed:.1f} s on '
+          f'{workers} workers ({(results.done - results.resumed) / elapsed:.1f} sims/s)' + note)
     for name in OUTPUTS:
         if (out / name).exists():
             print(f'wrote {out / name}')
-    return 1 if results.interrupted else 0
+    sys.stdout.flush()
+    if interrupted or results.lost:
+        return stopped_status('sweep', '' if interrupted else results.lost, results.done, out)
+    return 0
+
+
+def write_sensitivity(args, params, points, results, cols, sens, unresolved, workers, elapsed,
+                      exp, out, interrupted):
+    """sensitivity.csv and sensitivity.json; returns the JSON's summary."""
+    write_sensitivity_csv(sens, out / 'sensitivity.csv')
+    summary = {'format': 'hydraulic_axis.sweep', 'version': 1, 'method': args.method,
+               'parameters': [{'name': p.name, 'start': p.start, 'lower': p.lower,
+                               'upper': p.upper,
+                               'uncertainty': p.uncertainty if math.isfinite(p.uncertainty)
+                               else None} for p in params],
+               'runs': len(points), 'finished': results.done, 'resumed': results.resumed,
+               'failed': int(sum(not ok for ok in cols['ok'])) - (len(points) - results.done),
+               'interrupted': bool(interrupted),
+               'lost': results.lost or None, 'workers': workers,
+               'wall_time_s': elapsed, 'experiment': {'source': exp.source,
+                                                      'program': repr(exp.program),
+                                                      'duration_s': exp.duration,
+                                                      'dt_s': exp.dt},
+               'sensitivity': sens, 'unresolved': unresolved,
+               'base_points_to_resolve': max((u['base_points_to_resolve'] for u in unresolved),
+                                             default=None)}
+    (out / 'sensitivity.json').write_text(json.dumps(clean_json(summary), indent=2) + '\n',
+                                          encoding='utf-8')
+    return summary
