@@ -11,12 +11,19 @@ puts them), so a file cut short keeps them with the messages of its complete chu
 import struct
 import zlib
 
+from mcap.opcode import Opcode
 import numpy as np
 
+#: The package's one copy of the MCAP constants (the reader imports them): the magic, and the
+#: record opcodes of ``mcap``'s own :class:`mcap.opcode.Opcode` as plain ints (hot path).
 MAGIC = b'\x89MCAP0\r\n'
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 1, 2, 3, 4, 5, 6
-OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_STATISTICS = 7, 8, 11
-OP_METADATA, OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = 12, 13, 14, 15
+OP_HEADER, OP_FOOTER = int(Opcode.HEADER), int(Opcode.FOOTER)
+OP_SCHEMA, OP_CHANNEL = int(Opcode.SCHEMA), int(Opcode.CHANNEL)
+OP_MESSAGE, OP_CHUNK = int(Opcode.MESSAGE), int(Opcode.CHUNK)
+OP_MESSAGE_INDEX, OP_CHUNK_INDEX = int(Opcode.MESSAGE_INDEX), int(Opcode.CHUNK_INDEX)
+OP_STATISTICS, OP_METADATA = int(Opcode.STATISTICS), int(Opcode.METADATA)
+OP_METADATA_INDEX, OP_SUMMARY_OFFSET = int(Opcode.METADATA_INDEX), int(Opcode.SUMMARY_OFFSET)
+OP_DATA_END = int(Opcode.DATA_END)
 
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')   # opcode, length, channel, sequence, log, publish
 MESSAGE_HEAD_SIZE = _MESSAGE_HEAD.size      # 31 bytes

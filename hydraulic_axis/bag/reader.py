@@ -18,14 +18,10 @@ import numpy as np
 
 from hydraulic_axis.bag.errors import BagError
 from hydraulic_axis.bag.losses import losses
+from hydraulic_axis.bag.mcapfile import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_MESSAGE,
+                                         OP_MESSAGE_INDEX, OP_SCHEMA)
 from hydraulic_axis.bag.metadata import METADATA_FILE, read_metadata
 
-MAGIC = b'\x89MCAP0\r\n'
-OP_FOOTER = 0x02
-OP_SCHEMA = 0x03
-OP_CHANNEL = 0x04
-OP_MESSAGE = 0x05
-OP_CHUNK = 0x06
 _RECORD = struct.Struct('<BQ')
 _MESSAGE = struct.Struct('<HIQQ')
 _MESSAGE_RECORD = struct.Struct('<BQHIQQ')
@@ -288,7 +284,7 @@ class BagFile:
                 pos = 0
                 while pos + 15 <= len(block):
                     op, length = _RECORD.unpack_from(block, pos)
-                    if op == 0x07:
+                    if op == OP_MESSAGE_INDEX:
                         (cid,) = struct.unpack_from('<H', block, pos + 9)
                         (nbytes,) = _U32.unpack_from(block, pos + 11)
                         pairs = np.frombuffer(block, dtype='<u8', count=nbytes // 8,
