@@ -32,7 +32,6 @@ bag's file system (WARN < 1 GB, ERROR < 100 MB).
 
 import bisect
 import datetime
-import importlib
 import os
 import re
 import shutil
@@ -52,6 +51,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from hydraulic_axis import msgtypes
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 from hydraulic_axis.bag.losses import GRID_TOPICS, header_stamps, Losses, SEQUENCE_UNSUPPORTED
 from hydraulic_axis.bag.writer import unique_directory
@@ -69,16 +69,7 @@ class RecorderFailure(RuntimeError):
     """The bag cannot be written any more (full disk, unwritable directory, ...)."""
 
 
-def import_message_class(type_name):
-    """Python class of ``pkg/msg/Type``, or None when the package is not installed."""
-    parts = type_name.split('/')
-    if len(parts) != 3 or parts[1] != 'msg':
-        return None
-    try:
-        module = importlib.import_module(f'{parts[0]}.msg')
-        return getattr(module, parts[2])
-    except (ImportError, AttributeError):
-        return None
+import_message_class = msgtypes.import_message_class  # one importer for the package
 
 
 def subscription_qos(offered, depth):

@@ -15,10 +15,10 @@ every subscriber has acknowledged it, which a reader can only do once it has mat
 writer; the bag's time stands still meanwhile (and ``/clock`` with it).
 """
 
-import importlib
 import signal
 import time
 
+from hydraulic_axis import msgtypes
 from hydraulic_axis.errors import UserError
 
 DEFAULT_CLOCK_HZ = 40.0
@@ -87,12 +87,7 @@ def check_options(bag, rate, start_offset, clock_hz, topics, remap):
     return wanted
 
 
-def _message_class(type_name):
-    pkg, _, name = type_name.split('/')
-    try:
-        return getattr(importlib.import_module(f'{pkg}.msg'), name)
-    except (ImportError, AttributeError):
-        return None
+_message_class = msgtypes.import_message_class  # one importer for the package
 
 
 class Player:

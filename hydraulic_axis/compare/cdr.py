@@ -10,12 +10,12 @@ layout differs, big-endian payloads and types the walker does not know go throug
 ``rclpy.serialization.deserialize_message`` instead, so the result never depends on the path.
 """
 
-import importlib
 import re
 import struct
 
 import numpy as np
 
+from hydraulic_axis import msgtypes
 from hydraulic_axis.errors import UserError
 
 FIELD_RE = re.compile(r'^([A-Za-z_][A-Za-z0-9_.]*)(?:\[(-?\d+|[A-Za-z_][\w\-]*)\])?$')
@@ -132,15 +132,7 @@ def parse_field(text):
     return match.group(1), index
 
 
-def message_class(type_name):
-    """Import the rclpy message class of ``pkg/msg/Type`` (UserError when not installed)."""
-    parts = type_name.split('/')
-    if len(parts) != 3 or parts[1] != 'msg':
-        raise UserError(f'message type {type_name!r}: expected pkg/msg/Type')
-    try:
-        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
-    except (ImportError, AttributeError):
-        raise UserError(f'message type {type_name!r} is not installed; cannot decode it') from None
+message_class = msgtypes.message_class  # one importer for the package
 
 
 def _slow(datas, type_name, field, topic):
