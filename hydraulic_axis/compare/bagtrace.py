@@ -1,4 +1,4 @@
-"""Read a :class:`~hydraulic_axis.compare.traces.Trace` from a bag (directory or ``.mcap``).
+"""Read a :class:`~hydraulic_axis.compare.trace.Trace` from a bag (directory or ``.mcap``).
 
 Which topic and message field feeds which channel is configurable; the defaults are this
 package's plant topics in the namespace ``/hydraulic_axis``. A signal is given as
@@ -28,7 +28,7 @@ import dataclasses
 import numpy as np
 
 from hydraulic_axis.compare.cdr import decode_field, parse_field
-from hydraulic_axis.compare.traces import CHANNELS, Trace, UNITS
+from hydraulic_axis.compare.trace import CHANNELS, Trace, UNITS
 from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE, to_gauge
 from hydraulic_axis.errors import UserError
 

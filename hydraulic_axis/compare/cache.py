@@ -60,7 +60,7 @@ def _versions():
 
 def offline_key(params_file, measurement, presets, dt) -> str:
     """The cache key of ``offline_columns(params_file, measurement, presets, dt)``."""
-    from hydraulic_axis.compare import report_presets
+    from hydraulic_axis.compare.pipeline import report_presets
     from hydraulic_axis.compare.measurements import default_path
     from hydraulic_axis.model.params import preset_path
 
@@ -90,7 +90,7 @@ def cached_offline_columns(params_file, measurement=None, presets=None, dt=1e-3,
     Returns ``(columns, hit)``. ``use=False`` computes them and stores them (a fresh entry).
     Inputs that cannot be read are the computation's to report (UserError), not the cache's.
     """
-    from hydraulic_axis.compare import offline_columns
+    from hydraulic_axis.compare.pipeline import offline_columns
 
     root = cache_dir()
     try:

@@ -216,7 +216,7 @@ class SensorModel:
             Applied valve-opening edge on the trace's clock [s], the logger's phase; default:
             the trace's first sample.
         """
-        from hydraulic_axis.compare.traces import Trace
+        from hydraulic_axis.compare.trace import Trace
 
         notes = list(trace.notes)
         in_model = (self.matches(trace.sensor) and trace.has('p_a_sensor')
