@@ -241,7 +241,7 @@ def _prepare_out_dir(out):
 
 
 def _run_nodes(clock, params_file, bag_dir, log_dir, hold_time, plant_args=(), end_s=None):
-    from hydraulic_axis.testing import isolated_domain, NodeProcess
+    from hydraulic_axis.processes import isolated_domain, NodeProcess
 
     simulated = clock == 'simulated'
     sim_time = ['-p', f'use_sim_time:={"true" if simulated else "false"}']

@@ -11,146 +11,18 @@ Users import this to test their own controllers against the plant (see also
 
 Every test gets its own ``ROS_DOMAIN_ID`` (reserved across processes on this machine by
 ``domain_coordinator``) and discovery limited to localhost, so parallel runs never see each other.
+:func:`isolated_domain`, :class:`NodeProcess` and :func:`executable` live in
+:mod:`hydraulic_axis.processes` (``hydraulic-axis run`` uses them too) and are re-exported here.
 """
 
-import contextlib
-import os
-from pathlib import Path
-import select
-import shutil
-import signal
-import subprocess
-import sys
-import tempfile
 import threading
 import time
-from typing import Any, List, NamedTuple, Optional
+from typing import Any, List, NamedTuple
 
+from hydraulic_axis.processes import executable, isolated_domain, NodeProcess
 
-@contextlib.contextmanager
-def isolated_domain():
-    """Reserve a free ROS domain ID; yield an environment dict for child processes.
-
-    The current process's ``os.environ`` is switched to the same domain for the duration, so an
-    rclpy context created inside the block talks to the children (call ``rclpy.init`` inside).
-    """
-    import domain_coordinator
-
-    # domain_coordinator's generator catches OSError (TimeoutError among them) around its
-    # yield and would retry instead of propagating: leave it always without an exception.
-    reservation = domain_coordinator.domain_id()
-    domain = reservation.__enter__()
-    try:
-        saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-        os.environ['ROS_DOMAIN_ID'] = str(domain)
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        env = dict(os.environ)
-        env['PYTHONUNBUFFERED'] = '1'
-        env['RCUTILS_COLORIZED_OUTPUT'] = '0'
-        try:
-            yield env
-        finally:
-            for key, value in saved.items():
-                if value is None:
-                    os.environ.pop(key, None)
-                else:
-                    os.environ[key] = value
-    finally:
-        reservation.__exit__(None, None, None)
-
-
-def executable(name: str) -> str:
-    """Path of one of the package's console scripts, next to the running interpreter first."""
-    candidate = Path(sys.executable).parent / name
-    if candidate.exists():
-        return str(candidate)
-    found = shutil.which(name)
-    if found is None:
-        raise FileNotFoundError(
-            f'executable {name!r} not found next to {sys.executable} or on PATH')
-    return found
-
-
-class NodeProcess:
-    """One of the package's executables in a child process, its output kept in a log file.
-
-    ``stop()`` sends SIGINT (as Ctrl-C would) and returns the exit status; a process that does
-    not end within ``timeout`` is killed and the status is reported as such.
-    """
-
-    def __init__(self, name, ros_args=(), args=(), env=None, log_dir=None):
-        self.name = name
-        self._log_dir = Path(log_dir or tempfile.mkdtemp(prefix=f'{name}_'))
-        self.log_path = self._log_dir / f'{name}.log'
-        command = [executable(name), *args]
-        if ros_args:
-            command += ['--ros-args', *ros_args]
-        self.command = command
-        self._log = open(self.log_path, 'wb')
-        self.process = subprocess.Popen(
-            command, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL)
-        self.returncode = None
-        self._pidfd = None
-
-    @property
-    def pid(self) -> int:
-        return self.process.pid
-
-    def alive(self) -> bool:
-        return self.process.poll() is None
-
-    def stop(self, sig=signal.SIGINT, timeout=10.0) -> int:
-        if self.process.poll() is None:
-            self.process.send_signal(sig)
-            if self.wait_exit(timeout) is None:
-                self.process.kill()
-                self.process.wait()
-        self.returncode = self.process.returncode
-        self._log.close()
-        if self._pidfd is not None:
-            os.close(self._pidfd)
-            self._pidfd = None
-        return self.returncode
-
-    def wait(self, timeout=None) -> int:
-        """The exit status; raises ``subprocess.TimeoutExpired`` after ``timeout`` [s]."""
-        if timeout is not None and self.wait_exit(timeout) is None:
-            raise subprocess.TimeoutExpired(self.command, timeout)
-        self.returncode = self.process.wait()
-        return self.returncode
-
-    def wait_exit(self, timeout) -> Optional[int]:
-        """The exit status if the process ends within ``timeout`` [s], else None.
-
-        Returns as soon as the process has ended: it waits on a pidfd (Linux), where
-        ``Popen.wait(timeout)`` polls at intervals growing to 50 ms.
-        """
-        if self.process.poll() is not None:
-            return self.process.returncode
-        if self._pidfd is None and hasattr(os, 'pidfd_open'):
-            try:
-                self._pidfd = os.pidfd_open(self.process.pid)
-            except OSError:   # no pidfd on this kernel: poll
-                pass
-        if self._pidfd is None:
-            try:
-                return self.process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                return None
-        select.select([self._pidfd], [], [], timeout)
-        return self.process.poll()
-
-    def output(self) -> str:
-        if not self._log.closed:
-            self._log.flush()
-        return self.log_path.read_text(errors='replace')
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.stop()
+__all__ = ['executable', 'gauge_pressure', 'isolated_domain', 'NodeProcess', 'Observer',
+           'plant_topics', 'Received', 'stamp_ns', 'start_plant', 'wait_for']
 
 
 def wait_for(predicate, timeout=10.0, interval=0.02, what='condition'):
@@ -392,31 +264,6 @@ def start_plant(env, namespace='/hydraulic_axis', clock_mode='realtime', params_
         text = ('true' if value else 'false') if isinstance(value, bool) else str(value)
         ros_args += ['-p', f'{name}:={text}']
     return NodeProcess('plant_node', ros_args=ros_args, env=env, log_dir=log_dir)
-
-
-def check_png_figure(path, size=None, min_colours=4, min_ink=0.02):
-    """Decode the PNG at ``path`` and check it is a drawn figure; its (height, width).
-
-    Raises AssertionError when the file does not decode as PNG, is not ``size`` =
-    (height, width) [px] (when given), has fewer than ``min_colours`` distinct colours, or
-    less than ``min_ink`` of its pixels differ from the background (its most common colour).
-    """
-    import matplotlib.image
-    import numpy as np
-
-    with open(path, 'rb') as f:
-        assert f.read(8) == b'\x89PNG\r\n\x1a\n', f'{path}: not a PNG file'
-    image = matplotlib.image.imread(str(path), format='png')
-    assert image.ndim == 3 and image.shape[2] in (3, 4), (path, image.shape)
-    shape = image.shape[:2]
-    if size is not None:
-        assert tuple(shape) == tuple(size), (path, shape, size)
-    pixels = (image[..., :3].reshape(-1, 3) * 255).round().astype(np.uint8)
-    colours, counts = np.unique(pixels, axis=0, return_counts=True)
-    assert len(colours) >= min_colours, (path, len(colours))
-    ink = 1.0 - counts.max() / counts.sum()
-    assert ink >= min_ink, (path, ink)
-    return shape
 
 
 def gauge_pressure(msg, atmospheric_pressure=None):

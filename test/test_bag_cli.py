@@ -12,8 +12,8 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
 import yaml
 
+from helpers import sample_messages, write_bag
 from hydraulic_axis.bag import open_bag
-from test_bag_writer import sample_messages, write_bag
 
 CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
 

@@ -8,12 +8,12 @@ from mcap.reader import make_reader
 import pytest
 import yaml
 
+from helpers import sample_messages, T0, TOPICS, write_bag
 from hydraulic_axis.bag import BagError, BagWriter, open_bag
 from hydraulic_axis.bag.cli_info import format_info
 from hydraulic_axis.bag.losses import (header_stamp, header_stamps, Losses, LOSSES_KEY,
                                        LOST_KEY, TopicLosses)
 from hydraulic_axis.errors import UserError
-from test_bag_writer import sample_messages, T0, TOPICS, write_bag
 
 MS = 1_000_000
 

@@ -12,8 +12,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64
 
+from helpers import HASH, sample_messages, TOPICS, write_bag
 from hydraulic_axis.bag import BagError, BagWriter, open_bag
-from test_bag_writer import HASH, sample_messages, TOPICS, write_bag
 
 CLASSES = {'sensor_msgs/msg/JointState': JointState,
            'sensor_msgs/msg/FluidPressure': FluidPressure,

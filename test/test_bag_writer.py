@@ -5,7 +5,6 @@ import signal
 import subprocess
 import sys
 
-from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
@@ -13,22 +12,13 @@ from mcap_ros2.decoder import DecoderFactory
 import pytest
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, JointState
-from std_msgs.msg import Float64, Header
+from std_msgs.msg import Float64
 import yaml
 
+from helpers import HASH, sample_messages, T0, TOPICS, write_bag
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 
 SHARE = os.path.join(sys.prefix, 'share')
-T0 = 1_700_000_000_000_000_000
-HASH = 'RIHS01_' + 'ab' * 32
-TOPICS = {
-    '/hydraulic_axis/joint_states': 'sensor_msgs/msg/JointState',
-    '/hydraulic_axis/pressure_a': 'sensor_msgs/msg/FluidPressure',
-    '/hydraulic_axis/flow_a': 'std_msgs/msg/Float64',
-    '/clock': 'rosgraph_msgs/msg/Clock',
-}
 
 
 def msg_text(pkg, name):
@@ -39,41 +29,6 @@ def msg_text(pkg, name):
 def section(dep):
     pkg, name = dep.split('/')
     return '\n' + '=' * 80 + '\n' + f'MSG: {dep}\n' + msg_text(pkg, name)
-
-
-def stamp(ns):
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def sample_messages(n, t0=T0, dt=1_000_000):
-    """(topic, ros message, log_time, publish_time, cdr) for n steps of all four topics.
-
-    The CDR bytes are kept: rclpy leaves alignment padding uninitialised, so serialising the
-    same message twice need not give the same bytes.
-    """
-    out = []
-    for k in range(n):
-        t = t0 + k * dt
-        out.append(('/hydraulic_axis/joint_states', JointState(
-            header=Header(stamp=stamp(t), frame_id='base'),
-            name=['piston'], position=[0.001 * k], velocity=[-0.5 + k * 1e-3],
-            effort=[1e4 + k]), t + 1000, t))
-        out.append(('/hydraulic_axis/pressure_a', FluidPressure(
-            header=Header(stamp=stamp(t), frame_id=''),
-            fluid_pressure=1e5 + 17.25 * k, variance=0.0), t + 2000, t))
-        out.append(('/hydraulic_axis/flow_a', Float64(data=1e-5 * k - 3e-4), t + 3000, t + 5))
-        out.append(('/clock', Clock(clock=stamp(t)), t + 4000, t))
-    return [(topic, msg, log, pub, serialize_message(msg)) for topic, msg, log, pub in out]
-
-
-def write_bag(path, messages, **kwargs):
-    qos = qos_profiles_to_yaml([QoSProfile(depth=100)])
-    with BagWriter(path, **kwargs) as writer:
-        for topic, type_name in TOPICS.items():
-            writer.add_topic(topic, type_name, qos, HASH)
-        for topic, _, log_time, pub_time, data in messages:
-            writer.write(topic, data, log_time, pub_time)
-    return writer
 
 
 def assert_same(decoded, msg):

@@ -10,9 +10,9 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 import yaml
 
+from helpers import check_png_figure
 from hydraulic_axis.bag import BagWriter
 from hydraulic_axis.compare.measurements import default_path
-from hydraulic_axis.testing import check_png_figure
 
 EXE = str(Path(sys.executable).parent / 'hydraulic-axis')
 

@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
+from helpers import check_png_figure
 from hydraulic_axis.bag import open_bag
-from hydraulic_axis.testing import check_png_figure
 
 CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
 AXIS = '/hydraulic_axis/'

@@ -128,7 +128,7 @@ def test_the_png_check_decodes_and_refuses_blank_or_broken_figures(tmp_path):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from hydraulic_axis.testing import check_png_figure
+    from helpers import check_png_figure
 
     fig, ax = plt.subplots(figsize=(4, 3))
     ax.plot([0, 1, 2], [0, 1, 0])

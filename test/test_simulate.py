@@ -7,7 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from hydraulic_axis.testing import check_png_figure, executable
+from helpers import check_png_figure
+from hydraulic_axis.testing import executable
 
 
 def run_cli(*args, cwd=None):
