@@ -151,7 +151,7 @@ def hosted(workdir, steps):
     from rclpy.qos import QoSProfile
     from rclpy.serialization import serialize_message
 
-    import load_publisher
+    from hydraulic_axis import traffic as load_publisher
     from hydraulic_axis.recorder_node import import_message_class, RecorderNode
 
     topics = load_publisher.topic_list('plant')
@@ -214,7 +214,7 @@ def run_level(env, workdir, name, publisher_args, publishers=1, sim_time=False):
         wait_for(lambda: b'recording into' in Path(log.name).read_bytes(), 30,
                  what='the recorder to start')
         pubs = [subprocess.Popen(
-            [sys.executable, str(HERE / 'load_publisher.py'), '--namespace',
+            [sys.executable, '-m', 'hydraulic_axis.traffic', '--namespace',
              f'/hydraulic_axis/p{k}' if publishers > 1 else '/hydraulic_axis',
              *map(str, publisher_args)], env=env, stdout=subprocess.PIPE, text=True)
             for k in range(publishers)]

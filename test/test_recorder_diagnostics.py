@@ -1,7 +1,6 @@
 """The recorder's /diagnostics against a real recorder_node and publisher over DDS."""
 
 import json
-from pathlib import Path
 import subprocess
 import sys
 
@@ -12,8 +11,7 @@ from hydraulic_axis.bag import open_bag
 from hydraulic_axis.diagnostics import level, OK, values, WARN
 from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer
 
-ROOT = Path(__file__).resolve().parents[1]
-LOAD_PUBLISHER = ROOT / 'bench' / 'load_publisher.py'
+LOAD_PUBLISHER = ['-m', 'hydraulic_axis.traffic']   # the deterministic load publisher
 NS = '/recorder_diag_test'
 START = 60.0
 LIVE = 120.0   # [s] liveness bound on a loaded machine (not a measurement)
@@ -39,7 +37,7 @@ def test_counts_match_the_bag_and_a_grid_gap_is_a_loss(tmp_path):
             first = obs.wait_for('/diagnostics', lambda m: _status(m) is not None,
                                  timeout=START, what='a recorder report')
             publisher = subprocess.run(
-                [sys.executable, str(LOAD_PUBLISHER), '--namespace', NS, '--count', '1000',
+                [sys.executable, *LOAD_PUBLISHER, '--namespace', NS, '--count', '1000',
                  '--rate', '1000', '--skip', '100-104,500'],
                 env=env, capture_output=True, text=True, timeout=LIVE)
             assert publisher.returncode == 0, publisher.stderr

@@ -1,6 +1,5 @@
 """recorder_node against real publishers over DDS, bags written to disk and read back with mcap."""
 
-import importlib.util
 import json
 from pathlib import Path
 import resource
@@ -17,19 +16,15 @@ from mcap_ros2.decoder import DecoderFactory
 import pytest
 import yaml
 
+from hydraulic_axis import traffic as load_publisher
 from hydraulic_axis.bag import message_definition, open_bag, qos_profiles_from_yaml
 from hydraulic_axis.bag.losses import header_stamp, LOST_KEY
 from hydraulic_axis.testing import executable, isolated_domain, NodeProcess, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
-LOAD_PUBLISHER = ROOT / 'bench' / 'load_publisher.py'
+LOAD_PUBLISHER = ['-m', 'hydraulic_axis.traffic']   # the deterministic load publisher
 # Not the package's namespace: a stray node of another test in a reused domain cannot mix in.
 NS = '/recorder_test'
-
-_spec = importlib.util.spec_from_file_location('load_publisher', LOAD_PUBLISHER)
-load_publisher = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(load_publisher)
-
 
 _started = []
 
@@ -50,7 +45,7 @@ class start_publisher(subprocess.Popen):
     """The load publisher in its own process (stdout: one JSON line with the counts)."""
 
     def __init__(self, env, *args):
-        super().__init__([sys.executable, str(LOAD_PUBLISHER), '--namespace', NS,
+        super().__init__([sys.executable, *LOAD_PUBLISHER, '--namespace', NS,
                           *map(str, args)], env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         _started.append(self)

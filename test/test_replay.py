@@ -1,7 +1,5 @@
 """hydraulic-axis replay: a bag published again over DDS into real subscribers."""
 
-import importlib.util
-from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -10,15 +8,11 @@ import time
 import numpy as np
 import pytest
 
+from hydraulic_axis import traffic as load_publisher
 from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
 from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
 
-ROOT = Path(__file__).resolve().parents[1]
 NS = '/replay_test'  # not the package's: stray nodes in a reused domain cannot mix in
-_spec = importlib.util.spec_from_file_location('load_publisher',
-                                               ROOT / 'bench' / 'load_publisher.py')
-load_publisher = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(load_publisher)
 
 TOPICS = [(f'{NS}/{name}', type_name) for name, type_name in load_publisher.PLANT_TOPICS[:3]]
 TOPICS.append((f'{NS}/{load_publisher.PLANT_TOPICS[4][0]}', 'std_msgs/msg/Float64'))

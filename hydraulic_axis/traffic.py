@@ -1,4 +1,6 @@
-"""Publish deterministic test traffic at a fixed rate, for recorder tests and benchmarks.
+"""Publish deterministic traffic at a fixed rate: ``python -m hydraulic_axis.traffic``.
+
+The recorder's tests and benchmarks use it, and so can a test of a recorder of your own.
 
 Every message is a pure function of (topic index, message index), so a reader can check every
 field of every recorded message without a log of what was sent (:func:`expected_message`).
