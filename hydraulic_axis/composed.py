@@ -50,7 +50,7 @@ def main(args=None):
         # The stepping thread and the recorder's drain share the GIL. In real time the step
         # must not wait long for it (hand it over every 0.1 ms); under the simulated clock only
         # throughput counts, and Python's default 5 ms spares a handover every 0.1 ms
-        # (bench_plant, composed, sync 100 ms: 22.8-28.3x real time against 16.5-24.2x).
+        # (the figures: doc/ros.md, "Where the time goes").
         sys.setswitchinterval(SIMULATED_SWITCH_INTERVAL if plant.simulated else 1e-4)
         plant.on_exit = stop.set
         tap = plant.attach_tap()

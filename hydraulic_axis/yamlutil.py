@@ -1,4 +1,4 @@
-"""``safe_load`` through libyaml where PyYAML has it (about 10x faster than its Python parser).
+"""``safe_load`` through libyaml where PyYAML has it (faster than its Python parser).
 
 Same YAML, same Python values (the constructor and the tag resolution are PyYAML's either
 way); the recorder parses every topic's QoS profiles back and the run parses two files

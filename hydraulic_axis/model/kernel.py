@@ -5,7 +5,7 @@ extended by transmission lines between the valve ports and the chambers, land ov
 four valve edges and mass-conserving cavitation.
 
 Why numba: one 1 ms plant step needs a few dozen RK4 substeps and, with transmission lines,
-some ten line time steps over a few dozen line nodes. Pure Python spends about 10 us on one
+some ten line time steps over a few dozen line nodes. Pure Python spends microseconds on one
 evaluation of the right-hand side, so one step would cost milliseconds; numpy vectorisation
 does not help a 7-state ODE. ``numba.njit(cache=True)`` compiles the scalar code to machine
 code once (the cache in ``__pycache__`` makes later starts cheap).
