@@ -299,7 +299,7 @@ def _range(runs, key, fmt='.0f'):
 
 
 def table(result) -> str:
-    """The README's benchmark table (markdown) from a result dict (ranges over the runs)."""
+    """bench/README.md's benchmark table (markdown) from a result dict (ranges over the runs)."""
     lines = ['| case | steps/s | lateness p50 / p99 / max [µs] | period jitter p99 [µs] | '
              'overruns | plant CPU [% of a core] | real-time factor |',
              '| --- | --- | --- | --- | --- | --- | --- |']

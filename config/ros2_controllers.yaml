@@ -1,5 +1,5 @@
 # ros2_control for the simulated axis behind joint_state_topic_hardware_interface/JointStateTopicSystem
-# (URDF: config/hydraulic_axis_ros2_control.urdf; how to run it: README, "The axis behind ros2_control").
+# (URDF: config/hydraulic_axis_ros2_control.urdf; how to run it: doc/servo.md, "The axis behind ros2_control").
 # The hardware plugin publishes the joint_trajectory_controller's position command on
 # /hydraulic_axis/joint_commands and reads /hydraulic_axis/joint_states; position_controller_node
 # closes the valve loop at 1 kHz beside it.

@@ -82,7 +82,7 @@ owner waits for like a command answer (``clock_followers``: how many to wait for
 Modules
 -------
 ``node`` (:class:`PlantNode`: construction, services, the stepping thread, statistics;
-:func:`main`), ``parameters`` (descriptors, the README table, set-parameter callbacks),
+:func:`main`), ``parameters`` (descriptors, the doc table, set-parameter callbacks),
 ``frames`` (pre-serialized CDR outputs, QoS, the raw publish path), ``commands`` (valve
 command input and watchdog), ``realtime`` (the real-time loop), ``lockstep`` (the
 simulated-clock loop and its sync), ``stats`` (:class:`StepStats`), ``health``

@@ -1,4 +1,4 @@
-"""Parameters of the plant node: descriptors, the README table, and the set-parameter callbacks.
+"""Parameters of the plant node: descriptors, the doc table, and the set-parameter callbacks.
 
 Every model parameter (``PARAM_SPECS``) is a ROS parameter; :data:`NODE_PARAMETERS` adds the
 node's own (clock mode, watchdog, frame, lockstep and real-time settings).
@@ -121,7 +121,7 @@ def _range_text(d):
 
 
 def parameter_table_markdown() -> str:
-    """The README's parameter table, generated from the node's ParameterDescriptors."""
+    """doc/ros.md's parameter table, generated from the node's ParameterDescriptors."""
     names = {v: k for k, v in _TYPES.items()}
     lines = ['| parameter | type | default | range | read-only | description |',
              '| --- | --- | --- | --- | --- | --- |']
