@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # Isolated discovery by default; tests reserve their own domain IDs on top of this.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test lint bench simulate clean venv soak
+.PHONY: run test test-quick lint bench simulate clean venv soak
 
 venv: $(STAMP)
 
@@ -40,6 +40,16 @@ simulate: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+# the edit-test loop: model, bags, comparison and fit units without DDS, without the tests marked
+# slow (a CLI in a subprocess, a fit, a reference solve); `make test` runs everything
+QUICK_TESTS := $(wildcard test/test_model_*.py test/test_bag_*.py) test/test_signals.py \
+	test/test_presets.py test/test_sensor_in_model.py test/test_compare_features.py \
+	test/test_compare_loaders.py test/test_compare_sensor.py test/test_compare_alignment.py \
+	test/test_pressure_convention.py test/test_offline_cache.py test/test_fit.py \
+	test/test_sweep.py test/test_servo_control.py test/test_readme.py
+test-quick: $(STAMP)
+	$(PY) -m pytest -m 'not slow' $(QUICK_TESTS)
 
 # also part of `make test` (test/test_flake8.py)
 lint: $(STAMP)

@@ -8,6 +8,7 @@ import sys
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import pytest
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
 import yaml
@@ -131,6 +132,7 @@ def test_reindex_killed_bag_into_complete_bag(tmp_path):
     assert open_bag(out).complete
 
 
+@pytest.mark.slow
 def test_reindex_refuses_to_overwrite(tmp_path):
     bag = killed_bag(tmp_path, 500)
     (tmp_path / 'taken').mkdir()
@@ -165,6 +167,7 @@ def test_reindex_single_truncated_file(tmp_path):
     assert fixed.definitions == open_bag(tmp_path / 'bag').definitions
 
 
+@pytest.mark.slow
 def test_reindex_in_place_when_asked(tmp_path):
     bag = killed_bag(tmp_path)
     recovered = open_bag(bag)

@@ -17,6 +17,7 @@ def model_trace():
     return from_model(simulate(load_preset('paper_simulation'), ValveProgram(), 3.0))
 
 
+@pytest.mark.slow
 def test_valve_state_gives_the_applied_edge_whatever_the_delay(tmp_path, model_trace):
     direct = compare(model_trace).to_dict()
     for i, latency in enumerate((0, 3_700_000, 11_000_000)):
@@ -55,6 +56,7 @@ def test_bag_without_valve_state_compares_with_a_loud_note(tmp_path, model_trace
     assert RECEPTION_EDGE_NOTE in report.markdown()
 
 
+@pytest.mark.slow
 def test_run_comparison_has_a_column_per_preset(tmp_path, model_trace):
     write_bag(model_trace, tmp_path / 'bag')
     report = compare_run(tmp_path / 'bag', config_dir() / 'paper_simulation.yaml',

@@ -316,6 +316,7 @@ def test_measurement_in_pa_is_converted(tmp_path):
     assert (f.value, f.uncertainty, f.unit) == (10.0, 1.0, 'bar')
 
 
+@pytest.mark.slow
 def test_compare_paths_api_writes_the_three_files(tmp_path, model_trace):
     from hydraulic_axis.compare import compare_paths
     write_bag(model_trace, tmp_path / 'bag')

@@ -39,6 +39,7 @@ def test_first_order_is_exact_on_a_ramp(uniform):
                                rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_first_order_rise_time_and_second_order_overshoot():
     t = np.arange(0, 20001) * 1e-6           # a 1 us ramp: a step for both filters
     u = np.clip(t / 1e-6, 0.0, 1.0)

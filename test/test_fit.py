@@ -77,6 +77,7 @@ def recovered(tmp_path_factory):
     return tmp, out, result
 
 
+@pytest.mark.slow
 def test_known_parameters_lie_inside_the_reported_95_percent_intervals(recovered):
     tmp, out, result = recovered
     assert result.returncode in (0, 1), result.stderr
@@ -105,6 +106,7 @@ def test_known_parameters_lie_inside_the_reported_95_percent_intervals(recovered
         assert line in result.stdout
 
 
+@pytest.mark.slow
 def test_fitted_params_file_holds_every_parameter_and_loads_back(recovered):
     _, out, _ = recovered
     path = out / 'fitted_params.yaml'
@@ -122,6 +124,7 @@ def test_fitted_params_file_holds_every_parameter_and_loads_back(recovered):
             assert value == base[name], name
 
 
+@pytest.mark.slow
 def test_fitted_params_file_runs_unchanged_in_simulate(recovered, tmp_path):
     _, out, _ = recovered
     result = subprocess.run([executable('hydraulic-axis'), 'simulate', '--params',
@@ -132,6 +135,7 @@ def test_fitted_params_file_runs_unchanged_in_simulate(recovered, tmp_path):
     assert (tmp_path / 'sim' / 'trace.csv').stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_fitted_params_file_runs_unchanged_in_plant_node(recovered):
     _, out, _ = recovered
     path = out / 'fitted_params.yaml'
@@ -149,6 +153,7 @@ def test_fitted_params_file_runs_unchanged_in_plant_node(recovered):
     assert all(math.isfinite(m.position[0]) for m in obs.values('joint_states'))
 
 
+@pytest.mark.slow
 def test_a_non_identifiable_pair_is_flagged(tmp_path):
     # the steady motion features see the friction only at the one velocity of the stroke,
     # F_c0 + sigma * v (the Stribeck term has decayed): Coulomb and viscous friction cannot be
@@ -168,6 +173,7 @@ def test_a_non_identifiable_pair_is_flagged(tmp_path):
     assert 'warning: friction.coulomb and friction.viscous' in result.stdout
 
 
+@pytest.mark.slow
 def test_features_fit_exit_status_and_outputs(tmp_path):
     # one feature, one parameter: p_B during motion is set by the B->T edge (c_v4)
     out = tmp_path / 'feat'
@@ -245,6 +251,7 @@ def test_problem_file_paths_options_and_mistakes(tmp_path):
             load_problem(bad)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('method', ['multistart', 'global'])
 def test_multistart_and_global_methods(tmp_path, method):
     out = tmp_path / method

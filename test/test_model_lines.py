@@ -117,6 +117,7 @@ def test_steady_laminar_drop_along_the_lines(dt):
     assert np.median(drop_b) / BAR == pytest.approx(1.31, abs=0.01)     # ~1.3 bar
 
 
+@pytest.mark.slow
 def test_short_line_is_the_lumped_limit_of_the_solve_ivp_reference():
     # the paper's line volume in a 0.1 m long line (35.8 mm bore): 70 us wave delay, 27 Pa of
     # laminar loss; against the lumped model's stiff reference
@@ -193,6 +194,7 @@ def test_chamber_cavitation_keeps_the_oil_and_refills_before_the_pressure_rises(
     assert trace[-1].void_a == 0.0 and trace[-1].p_a > 1 * BAR
 
 
+@pytest.mark.slow
 def test_lumped_cavitation_matches_reference_with_voids():
     prm = RIG.replace(load__force=-300.0, initial__position=0.05, friction__stribeck=0.0,
                       friction__coulomb=10.0)
@@ -253,6 +255,7 @@ def test_overlap_delays_the_opening_with_a_lagging_spool():
     assert first[0.3] - first[0.0] == pytest.approx(0.01 * math.log(1 / 0.7), abs=1.5e-3)
 
 
+@pytest.mark.slow
 def test_underlap_leaks_at_centre_and_steady_centre_pressures():
     # underlapped (open) centre: with the spool at 0 all four edges pass oil; symmetric edges
     # hold both ports at p_S/2 with the piston held

@@ -5,8 +5,11 @@ import os
 
 from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
+import pytest
 
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
+
+pytestmark = pytest.mark.slow   # seconds each: not in make test-quick
 
 
 def value_strategy(spec):

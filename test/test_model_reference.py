@@ -7,6 +7,8 @@ from hydraulic_axis.model import load_preset, simulate
 from hydraulic_axis.model.reference import solve_reference
 from hydraulic_axis.signals import ValveProgram
 
+pytestmark = pytest.mark.slow   # seconds each: not in make test-quick
+
 BAR = 1e5
 
 

@@ -58,6 +58,7 @@ def test_a_bag_of_absolute_pressures_reads_back_as_gauge(tmp_path):
     np.testing.assert_allclose(default['p_a'], 5e5 + 90000.0 - 101325.0, rtol=0, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_compare_atmospheric_pressure_option(tmp_path, model_trace):
     write_bag(model_trace, tmp_path / 'bag')  # absolute with the default 101325 Pa
 

@@ -174,6 +174,7 @@ def test_in_model_sensor_beats_the_post_filter_on_1ms_outputs():
     assert fine['p_a_peak_bar'] - after['p_a_peak_bar'] > 0.3
 
 
+@pytest.mark.slow
 def test_simulate_cli_writes_the_sensor_columns(tmp_path):
     cli = str(Path(sys.executable).parent / 'hydraulic-axis')
     out = tmp_path / 'sim'

@@ -44,6 +44,7 @@ def one_and_two(tmp_path_factory):
     return results
 
 
+@pytest.mark.slow
 def test_two_workers_give_the_same_table_as_one(one_and_two):
     (out1, r1), (out2, r2) = one_and_two[1], one_and_two[2]
     assert (out1 / 'table.csv').read_bytes() == (out2 / 'table.csv').read_bytes()
@@ -55,6 +56,7 @@ def test_two_workers_give_the_same_table_as_one(one_and_two):
     assert s2['workers'] == 2 and s2['finished'] == 24 and not s2['interrupted']
 
 
+@pytest.mark.slow
 def test_table_csv_and_parquet_hold_the_same_rows(one_and_two):
     out, _ = one_and_two[2]
     head, rows = read_csv(out / 'table.csv')
@@ -77,6 +79,7 @@ def test_table_csv_and_parquet_hold_the_same_rows(one_and_two):
     assert all(v is not None and 1 < v < 20 for v in table['p_a_motion_bar'])
 
 
+@pytest.mark.slow
 def test_ranking_names_the_parameter_that_sets_each_feature(one_and_two):
     out, r = one_and_two[2]
     sens = json.loads((out / 'sensitivity.json').read_text())['sensitivity']
@@ -156,6 +159,7 @@ def test_designs_grid_oat_mc():
     assert pts[:, 1].min() >= 100.0 and pts[:, 1].max() <= 300.0
 
 
+@pytest.mark.slow
 def test_sobol_sweep_end_to_end_and_bad_input(tmp_path):
     out = tmp_path / 'sobol'
     r = run_sweep('--method', 'sobol', '--samples', '8', *PARAMS, *SHORT, '--workers', '2',
@@ -175,6 +179,7 @@ def test_sobol_sweep_end_to_end_and_bad_input(tmp_path):
     assert again.returncode == 2 and '--overwrite' in again.stderr
 
 
+@pytest.mark.slow
 def test_interruption_keeps_the_finished_rows(tmp_path):
     out = tmp_path / 'int'
     proc = subprocess.Popen(
@@ -202,6 +207,7 @@ def test_interruption_keeps_the_finished_rows(tmp_path):
     assert summary['interrupted'] and summary['finished'] == len(done)
 
 
+@pytest.mark.slow
 def test_a_running_scheduler_is_used_with_the_same_table(one_and_two, tmp_path):
     from distributed import LocalCluster
     out1, _ = one_and_two[1]

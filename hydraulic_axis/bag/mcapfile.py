@@ -25,26 +25,26 @@ OP_STATISTICS, OP_METADATA = int(Opcode.STATISTICS), int(Opcode.METADATA)
 OP_METADATA_INDEX, OP_SUMMARY_OFFSET = int(Opcode.METADATA_INDEX), int(Opcode.SUMMARY_OFFSET)
 OP_DATA_END = int(Opcode.DATA_END)
 
-_MESSAGE_HEAD = struct.Struct('<BQHIQQ')   # opcode, length, channel, sequence, log, publish
-MESSAGE_HEAD_SIZE = _MESSAGE_HEAD.size      # 31 bytes
-_OP_LEN = struct.Struct('<BQ')
+MESSAGE_HEAD = struct.Struct('<BQHIQQ')   # opcode, length, channel, sequence, log, publish
+MESSAGE_HEAD_SIZE = MESSAGE_HEAD.size      # 31 bytes
+RECORD_HEAD = struct.Struct('<BQ')
 _U16 = struct.Struct('<H')
-_U32 = struct.Struct('<I')
-_U64 = struct.Struct('<Q')
+U32 = struct.Struct('<I')
+U64 = struct.Struct('<Q')
 
 
 def _string(text):
     raw = text.encode('utf-8')
-    return _U32.pack(len(raw)) + raw
+    return U32.pack(len(raw)) + raw
 
 
 def _string_map(mapping):
     body = b''.join(_string(k) + _string(v) for k, v in mapping.items())
-    return _U32.pack(len(body)) + body
+    return U32.pack(len(body)) + body
 
 
 def _record(op, body):
-    return _OP_LEN.pack(op, len(body)) + body
+    return RECORD_HEAD.pack(op, len(body)) + body
 
 
 _ZSTD = []
@@ -115,7 +115,7 @@ class McapFileWriter:
     def register_schema(self, name, encoding, data):
         """A new schema id (1, 2, ...); its record goes into the open chunk."""
         sid = len(self._schemas) + 1
-        body = _U16.pack(sid) + _string(name) + _string(encoding) + _U32.pack(len(data)) + data
+        body = _U16.pack(sid) + _string(name) + _string(encoding) + U32.pack(len(data)) + data
         self._schemas.append(body)
         self._add_to_chunk(_record(OP_SCHEMA, body))
         return sid
@@ -137,8 +137,8 @@ class McapFileWriter:
             index = self._index[channel_id] = ([], [])
         index[0].append(log_time)
         index[1].append(self._size)
-        self._parts.append(_MESSAGE_HEAD.pack(OP_MESSAGE, 22 + len(data), channel_id, sequence,
-                                              log_time, publish_time))
+        self._parts.append(MESSAGE_HEAD.pack(OP_MESSAGE, 22 + len(data), channel_id, sequence,
+                                             log_time, publish_time))
         self._parts.append(data)
         self._size += MESSAGE_HEAD_SIZE + len(data)
         self._chunk_messages += 1
@@ -153,7 +153,7 @@ class McapFileWriter:
         if index is None:
             index = self._index[channel_id] = ([], [])
         times, offsets = index
-        pack = _MESSAGE_HEAD.pack
+        pack = MESSAGE_HEAD.pack
         parts = self._parts
         size = self._size
         for log_time, data, publish_time in zip(log_times, datas, publish_times):
@@ -179,7 +179,7 @@ class McapFileWriter:
         compressed = _compress(self.compression, data)
         start, end = self._chunk_start, self._chunk_end
         chunk = _record(OP_CHUNK, struct.pack('<QQQI', start, end, len(data), zlib.crc32(data))
-                        + _string(self.compression) + _U64.pack(len(compressed)) + compressed)
+                        + _string(self.compression) + U64.pack(len(compressed)) + compressed)
         offset = self._stream.tell()
         self._write(chunk)
         index_start = offset + len(chunk)
@@ -191,7 +191,7 @@ class McapFileWriter:
             pairs = np.empty((len(times), 2), dtype='<u8')
             pairs[:, 0] = times
             pairs[:, 1] = offsets
-            record = _record(OP_MESSAGE_INDEX, _U16.pack(cid) + _U32.pack(pairs.nbytes)
+            record = _record(OP_MESSAGE_INDEX, _U16.pack(cid) + U32.pack(pairs.nbytes)
                              + pairs.tobytes())
             index_offsets[cid] = pos
             pos += len(record)
@@ -199,10 +199,10 @@ class McapFileWriter:
             self.channel_counts[cid] = self.channel_counts.get(cid, 0) + len(times)
         block = b''.join(records)
         self._write(block)
-        offsets_body = b''.join(_U16.pack(c) + _U64.pack(o) for c, o in index_offsets.items())
+        offsets_body = b''.join(_U16.pack(c) + U64.pack(o) for c, o in index_offsets.items())
         self._chunk_indexes.append(
-            struct.pack('<QQQQ', start, end, offset, len(chunk)) + _U32.pack(len(offsets_body))
-            + offsets_body + _U64.pack(len(block)) + _string(self.compression)
+            struct.pack('<QQQQ', start, end, offset, len(chunk)) + U32.pack(len(offsets_body))
+            + offsets_body + U64.pack(len(block)) + _string(self.compression)
             + struct.pack('<QQ', len(compressed), len(data)))
         if not self.message_count or start < self.message_start:
             self.message_start = start
@@ -217,14 +217,14 @@ class McapFileWriter:
         record = _record(OP_METADATA, _string(name) + _string_map(metadata))
         offset = self._stream.tell()
         self._write(record)
-        self._metadata_indexes.append(_U64.pack(offset) + _U64.pack(len(record)) + _string(name))
+        self._metadata_indexes.append(U64.pack(offset) + U64.pack(len(record)) + _string(name))
         self._metadata_count += 1
 
     def finish(self):
         """Close the open chunk; write data end, summary (with offsets) and footer."""
         self.flush_chunk()
         self._reset_chunk()   # schemas/channels without messages after them: in the summary
-        self._write(_record(OP_DATA_END, _U32.pack(self._crc)))
+        self._write(_record(OP_DATA_END, U32.pack(self._crc)))
         summary_start = self._stream.tell()
         groups = []
         parts = []
@@ -239,12 +239,12 @@ class McapFileWriter:
             parts.append(block)
             pos += len(block)
 
-        counts = b''.join(_U16.pack(c) + _U64.pack(n) for c, n in self.channel_counts.items()
+        counts = b''.join(_U16.pack(c) + U64.pack(n) for c, n in self.channel_counts.items()
                           if n)
         stats = (struct.pack('<QHIIIIQQ', self.message_count, len(self._schemas),
                              len(self._channels), 0, self._metadata_count,
                              len(self._chunk_indexes), self.message_start, self.message_end)
-                 + _U32.pack(len(counts)) + counts)
+                 + U32.pack(len(counts)) + counts)
         group(OP_SCHEMA, self._schemas)
         group(OP_CHANNEL, self._channels)
         group(OP_STATISTICS, [stats])
@@ -252,6 +252,7 @@ class McapFileWriter:
         group(OP_METADATA_INDEX, self._metadata_indexes)
         offset_start = pos
         summary = b''.join(parts) + b''.join(_record(OP_SUMMARY_OFFSET, g) for g in groups)
-        footer_head = _OP_LEN.pack(OP_FOOTER, 20) + struct.pack('<QQ', summary_start, offset_start)
+        footer_head = (RECORD_HEAD.pack(OP_FOOTER, 20)
+                       + struct.pack('<QQ', summary_start, offset_start))
         crc = zlib.crc32(footer_head, zlib.crc32(summary))
-        self._stream.write(summary + footer_head + _U32.pack(crc) + MAGIC)
+        self._stream.write(summary + footer_head + U32.pack(crc) + MAGIC)

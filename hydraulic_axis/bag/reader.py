@@ -18,16 +18,13 @@ import numpy as np
 
 from hydraulic_axis.bag.errors import BagError
 from hydraulic_axis.bag.losses import losses
-from hydraulic_axis.bag.mcapfile import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_MESSAGE,
-                                         OP_MESSAGE_INDEX, OP_SCHEMA)
+from hydraulic_axis.bag.mcapfile import MAGIC, MESSAGE_HEAD as _MESSAGE_RECORD
+from hydraulic_axis.bag.mcapfile import OP_CHANNEL, OP_CHUNK, OP_MESSAGE, OP_MESSAGE_INDEX
+from hydraulic_axis.bag.mcapfile import OP_SCHEMA, RECORD_HEAD as _RECORD, U32 as _U32, U64 as _U64
 from hydraulic_axis.bag.metadata import METADATA_FILE, read_metadata
 
-_RECORD = struct.Struct('<BQ')
 _MESSAGE = struct.Struct('<HIQQ')
-_MESSAGE_RECORD = struct.Struct('<BQHIQQ')
 _CHUNK_HEAD = struct.Struct('<QQQII')
-_U32 = struct.Struct('<I')
-_U64 = struct.Struct('<Q')
 
 
 class TopicInfo(NamedTuple):
