@@ -189,6 +189,7 @@ def test_features_fit_exit_status_and_outputs(tmp_path):
     assert again.returncode == 2 and 'overwrite' in again.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('args, message', [
     (['--param', 'friction.nonsense'], "unknown parameter 'friction.nonsense'"),
     (['--param', 'friction.coulomb=10:50:40'], 'expected lower < upper'),
