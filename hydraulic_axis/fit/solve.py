@@ -59,8 +59,6 @@ class FitResult:
     method: str
     starts: list
     interrupted: bool = False
-    #: the command's exit status when it stopped early (130 interrupted, 3 no worker left)
-    stop_status: int = None
     failed_runs: int = 0
     #: the profiled lags at the optimum (experiments with ``align: offset``): dicts with
     #: name, lag_s, curvature (sum (dr/dL)^2), reference_time_s and lag_gradient_unit
@@ -72,6 +70,8 @@ class FitResult:
     probes_ok: bool = True
     probe_message: str = ''
     stages: list = dataclasses.field(default_factory=list)
+    #: the command's exit status when it stopped early (130 interrupted, 3 no worker left)
+    stop_status: int = None
 
 
 class Evaluator:
