@@ -74,10 +74,11 @@ import numpy as np
 from hydraulic_axis.model.jit import njit
 
 # state indices
-(X, V, PA, PB, PSUP, VOID_A, VOID_B, SPOOL, STUCK, DIRECTION, CEND_A, CEND_B,
- SEN_A, SEN_A_RATE, SEN_B, SEN_B_RATE) = range(16)
-N_STATE = 16
-N_ODE = 7
+(X, V, PA, PB, PSUP, VOID_A, VOID_B, QIN_A, QIN_B, SPOOL, STUCK, DIRECTION, CEND_A, CEND_B,
+ SEN_A, SEN_A_RATE, SEN_B, SEN_B_RATE, PORT_A, PORT_B, LOIL_A, LOIL_B, LCAV_A, LCAV_B,
+ LINE_PMIN) = range(25)
+N_STATE = 25
+N_ODE = 9
 
 # parameter indices
 (MODE, P_SUPPLY, P_RELIEF, RELIEF_OVERRIDE, Q_PUMP, V_SUPPLY,
@@ -88,8 +89,11 @@ N_ODE = 7
  LINE_MODEL, LINE_STEPS) = range(34)
 LINE0 = 34
 # per line j (0: A, 1: B), at LINE0 + j * LINE_STRIDE + field
-(L_NSEG, L_BP, L_BM, L_RH, L_RU, L_E1, L_E2, L_E3, L_W1, L_W2, L_W3) = range(11)
-LINE_STRIDE = 11
+# (L_NEXP exponentials of the unsteady-friction weighting: decay factors at L_EXP + i, weights
+# at L_EXP + N_EXP_MAX + i)
+N_EXP_MAX = 12
+(L_NSEG, L_BP, L_BM, L_RU, L_NEXP, L_EXP) = range(6)
+LINE_STRIDE = L_EXP + 2 * N_EXP_MAX
 SENSOR0 = LINE0 + 2 * LINE_STRIDE
 # transducers: model (0 none, 1 first, 2 second order), location (0 cylinder, 1 valve), the
 # substep h [s], and (Phi 2x2 row-major, D 2) of the exact update over a substep / line step
@@ -101,9 +105,10 @@ SEN_SNAP = 1e-6    # [Pa], [Pa/s]: a reading this close to rest is at rest (no u
 P_ATM = 1.0e5      # absolute pressure of gauge 0 [Pa]
 KAPPA = 1.4        # polytropic exponent of entrained air (adiabatic)
 
-# line fields
-LP, LQU, LQD, LY1, LY2, LY3, LVC = range(7)
-N_LFIELD = 7
+# line fields: pressure, flows on the valve and the chamber side, cavity volume, the sum of
+# the unsteady-friction integrals and the N_EXP_MAX integrals (LY + i)
+LP, LQU, LQD, LVC, LYS, LY = range(6)
+N_LFIELD = LY + N_EXP_MAX
 
 # output indices of ``outputs``
 OUT_QA, OUT_QB, OUT_PS, OUT_FORCE, OUT_END, OUT_PVA, OUT_PVB = range(7)
@@ -288,7 +293,9 @@ def _liquid_pressure(p_ch, void, vol, p):
 
 @njit(cache=True, inline='always')
 def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction, p):
-    """Time derivatives of (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s].
+    """Time derivatives of (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s], and
+    the flows into the chambers through their ports (line ends or valve ports) [m^3/s], whose
+    integrals QIN_A, QIN_B the oil balance keeps.
 
     Cavitation: the oil deficit d = void - (p - p_cav)*V/E' has d' = -(net inflow) on both
     sides of the floor; above it the pressure moves, at it the void does.
@@ -320,8 +327,8 @@ def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction,
         cb = ctx[CX_CB0] + (ctx[CX_CB1] - ctx[CX_CB0]) * f
         ja = LINE0
         jb = LINE0 + LINE_STRIDE
-        qin_a = (ca - p_a) / (p[ja + L_BP] + p[ja + L_RH])
-        qin_b = (cb - p_b) / (p[jb + L_BP] + p[jb + L_RH])
+        qin_a = (ca - p_a) / p[ja + L_BP]
+        qin_b = (cb - p_b) / p[jb + L_BP]
     if stuck != 0.0:
         vel = 0.0
         acc = 0.0
@@ -346,12 +353,13 @@ def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction,
     else:
         dpb = bulk_modulus(p_b, p) / vol_b * net_b
         dvb = 0.0
-    return vel, acc, dpa, dpb, dps, dva, dvb
+    return vel, acc, dpa, dpb, dps, dva, dvb, qin_a, qin_b
 
 
 @njit(cache=True)
 def rhs(y, tau, ctx, stuck, direction, p, dy):
-    """:func:`derivatives` of the array y = (x, v, p_a, p_b, p_s, void_a, void_b) into dy."""
+    """:func:`derivatives` of the array y = (x, v, p_a, p_b, p_s, void_a, void_b) into dy
+    (and the two port flows into dy[7], dy[8])."""
     d = derivatives(y[0], y[1], y[2], y[3], y[4], y[5], y[6], tau, ctx, stuck, direction, p)
     for i in range(N_ODE):
         dy[i] = d[i]
@@ -382,7 +390,7 @@ def _rk4(s, t, h, ctx, p):
     direction = s[DIRECTION]
     hh = 0.5 * h
     k0 = k1 = k2 = k3 = k4 = k5 = k6 = 0.0
-    a0 = a1 = a2 = a3 = a4 = a5 = a6 = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
     for stage in range(4):
         if stage == 0:
             c, tau = 0.0, t
@@ -390,18 +398,23 @@ def _rk4(s, t, h, ctx, p):
             c, tau = h, t + h
         else:
             c, tau = hh, t + hh
-        k0, k1, k2, k3, k4, k5, k6 = derivatives(
+        k0, k1, k2, k3, k4, k5, k6, k7, k8 = derivatives(
             y0 + c * k0, y1 + c * k1, y2 + c * k2, y3 + c * k3, y4 + c * k4, y5 + c * k5,
             y6 + c * k6, tau, ctx, stuck, direction, p)
         if stage == 0:
             a0, a1, a2, a3, a4, a5, a6 = k0, k1, k2, k3, k4, k5, k6
+            a7, a8 = k7, k8
         elif stage == 3:
             a0, a1, a2, a3 = a0 + k0, a1 + k1, a2 + k2, a3 + k3
             a4, a5, a6 = a4 + k4, a5 + k5, a6 + k6
+            a7, a8 = a7 + k7, a8 + k8
         else:
             a0, a1, a2, a3 = a0 + 2.0 * k0, a1 + 2.0 * k1, a2 + 2.0 * k2, a3 + 2.0 * k3
             a4, a5, a6 = a4 + 2.0 * k4, a5 + 2.0 * k5, a6 + 2.0 * k6
+            a7, a8 = a7 + 2.0 * k7, a8 + 2.0 * k8
     h6 = h / 6.0
+    s[QIN_A] += h6 * a7
+    s[QIN_B] += h6 * a8
     s[0] = y0 + h6 * a0
     s[1] = y1 + h6 * a1
     s[2] = y2 + h6 * a2
@@ -520,8 +533,8 @@ def _line_end_c(ln, j, p):
     b = LINE0 + j * LINE_STRIDE
     n = int(p[b + L_NSEG])
     i = n - 1
-    y = ln[j, LY1, i] + ln[j, LY2, i] + ln[j, LY3, i]
-    return ln[j, LP, i] + p[b + L_BM] * ln[j, LQD, i] - p[b + L_RU] * y
+    f = 0.5 * p[b + L_RU] * (ln[j, LYS, i] + ln[j, LYS, n])
+    return ln[j, LP, i] + p[b + L_BM] * ln[j, LQD, i] - f
 
 
 @njit(cache=True)
@@ -529,51 +542,58 @@ def _line_interior(ln, j, p, dtl, new):
     """MOC update of the interior nodes 1..N-1 of line j into new[(LP, LQU, LQD, LVC), i].
 
     Also returns C_M arriving at the valve-end node 0 from node 1 (old values).
+
+    Unsteady friction enters both characteristics of a reach with the mean of the two nodes'
+    integrals, so that it moves no oil (see :func:`line_oil`). Cavities (discrete vapour
+    cavity model, Wylie & Streeter; Bergant & Simpson with psi = 1): the cavity volume
+    changes by dtl * (q_d - q_u) at the new time level; where it would fall to <= 0, the node
+    pressure is set so that the flows close exactly what was left of the cavity
+    (q_d - q_u = -V/dtl), so collapsing cavities neither create nor lose oil.
     """
     b = LINE0 + j * LINE_STRIDE
     n = int(p[b + L_NSEG])
     bp = p[b + L_BP]
     bm = p[b + L_BM]
-    ru = p[b + L_RU]
+    hr = 0.5 * p[b + L_RU]
     p_v = p[P_CAV]
     lp = ln[j, LP]
     lqu = ln[j, LQU]
     lqd = ln[j, LQD]
     lvc = ln[j, LVC]
-    y1 = ln[j, LY1]
-    y2 = ln[j, LY2]
-    y3 = ln[j, LY3]
+    ys = ln[j, LYS]
     for i in range(1, n):
-        cp = lp[i - 1] + bm * lqd[i - 1] - ru * (y1[i - 1] + y2[i - 1] + y3[i - 1])
-        cm = lp[i + 1] - bm * lqu[i + 1] + ru * (y1[i + 1] + y2[i + 1] + y3[i + 1])
-        pp = 0.5 * (cp + cm)
+        cp = lp[i - 1] + bm * lqd[i - 1] - hr * (ys[i - 1] + ys[i])
+        cm = lp[i + 1] - bm * lqu[i + 1] + hr * (ys[i] + ys[i + 1])
         vc = lvc[i]
-        if vc > 0.0 or pp < p_v:
+        pp = 0.5 * (cp + cm)
+        if vc > 0.0:
+            pp -= 0.5 * bp * vc / dtl     # the liquid solution that closes the cavity
+        if pp >= p_v:
+            qu = (cp - pp) / bp
+            qd = (pp - cm) / bp
+            vcn = 0.0
+        else:
+            pp = p_v
             qu = (cp - p_v) / bp
             qd = (p_v - cm) / bp
-            vcn = vc + 0.5 * dtl * ((qd - qu) + (lqd[i] - lqu[i]))
-            if vcn > 0.0:
-                pp = p_v
-            else:
-                vcn = 0.0
-                if pp >= p_v:
-                    qu = qd = (cp - cm) / (2.0 * bp)
-                else:
-                    pp = p_v
-        else:
-            qu = qd = (cp - cm) / (2.0 * bp)
-            vcn = 0.0
+            vcn = vc + dtl * (qd - qu)
         new[0, i] = pp
         new[1, i] = qu
         new[2, i] = qd
         new[3, i] = vcn
-    c_m = lp[1] - bm * lqu[1] + ru * (y1[1] + y2[1] + y3[1])
+    c_m = lp[1] - bm * lqu[1] + hr * (ys[0] + ys[1])
     return c_m
 
 
 @njit(cache=True)
 def _port(ln, j, p, c_m, spool, p_sup, dtl, new):
-    """Valve-end node 0 of line j at the new time level into new[:, 0]; returns q_in (P edge)."""
+    """Valve-end node 0 of line j at the new time level into new[:, 0]; returns
+    (q_in, q_valve): the inflow edge's flow and the net flow through the valve port.
+
+    A cavity at the port as at the interior nodes: it changes by dtl * (q_line - q_valve);
+    a collapsing one is closed exactly by the port pressure (the orifice law solved with the
+    characteristic shifted by -bp * V/dtl).
+    """
     b = LINE0 + j * LINE_STRIDE
     bp = p[b + L_BP]
     p_v = p[P_CAV]
@@ -581,46 +601,56 @@ def _port(ln, j, p, c_m, spool, p_sup, dtl, new):
     g1, g2, g3, g4 = edge_gains(spool, p)
     g_in = g1 if j == 0 else g3
     g_out = g2 if j == 0 else g4
-    p0 = port_solve(c_m, bp, p_sup, g_in, g_out, p_tr, ln[j, LP, 0])
     vc = ln[j, LVC, 0]
-    if vc > 0.0 or p0 < p_v:
+    c = c_m - bp * vc / dtl if vc > 0.0 else c_m
+    p0 = port_solve(c, bp, p_sup, g_in, g_out, p_tr, ln[j, LP, 0])
+    if p0 >= p_v:
+        q_valve, q_in = port_flow(p0, p_sup, g_in, g_out, p_tr)
+        q_line = (p0 - c_m) / bp
+        vcn = 0.0
+    else:
+        p0 = p_v
         q_line = (p_v - c_m) / bp
         q_valve, q_in = port_flow(p_v, p_sup, g_in, g_out, p_tr)
-        vcn = vc + 0.5 * dtl * ((q_line - q_valve) + (ln[j, LQD, 0] - ln[j, LQU, 0]))
-        if vcn > 0.0:
-            p0 = p_v
-        else:
-            vcn = 0.0
-            if p0 >= p_v:
-                q_line, q_in = port_flow(p0, p_sup, g_in, g_out, p_tr)
-                q_valve = q_line
-            else:
-                p0 = p_v
-    else:
-        q_line, q_in = port_flow(p0, p_sup, g_in, g_out, p_tr)
-        q_valve = q_line
-        vcn = 0.0
+        vcn = vc + dtl * (q_line - q_valve)
+        if vcn < 0.0:
+            vcn = 0.0     # only by rounding: p0 < p_v means the cavity grows
     new[0, 0] = p0
     new[1, 0] = q_valve
     new[2, 0] = q_line
     new[3, 0] = vcn
-    return q_in
+    return q_in, q_valve
 
 
 @njit(cache=True)
-def _line_commit(ln, j, p, new, c_p, p_ch):
-    """Chamber-end node N from C_P and the chamber pressure; friction integrals; copy new."""
+def _line_commit(ln, j, p, new, c_p, p_ch, q_mean):
+    """Chamber-end node N from C_P and the chamber pressure; friction integrals; copy new.
+
+    The chamber-end node is the chamber (the half reach and its oil are lumped into it, the
+    line's resistance spread over the N reaches): p_N = p_ch, q_N = (C_P - p_ch)/B_P, so it
+    never goes below the floor, and the chamber's void is the cavity at this end.
+
+    q_mean: the chamber's inflow over the line step as its substeps integrated it [m^3/s].
+    The line gives up exactly that: the wave that node N sends back (p_N - B_M q_u) carries,
+    besides q_N, the difference between q_mean and the trapezoid of q_N over the step (the
+    substeps' quadrature error, a few ppm of the flow), so no oil is made or lost between
+    the line and its chamber. q_d of node N is the physical q_N. Returns the lowest node
+    pressure at the new time level [Pa].
+    """
     b = LINE0 + j * LINE_STRIDE
     n = int(p[b + L_NSEG])
     bp = p[b + L_BP]
-    q_n = (c_p - p_ch) / (bp + p[b + L_RH])
-    new[0, n] = c_p - bp * q_n
-    new[1, n] = q_n
+    bm = p[b + L_BM]
+    q_n = (c_p - p_ch) / bp
+    delta = q_mean - 0.5 * (q_n + ln[j, LQD, n])
+    new[0, n] = p_ch
+    new[1, n] = q_n + (bp + bm) / bm * delta
     new[2, n] = q_n
     new[3, n] = 0.0
-    unsteady = p[b + L_RU] != 0.0
-    e1, e2, e3 = p[b + L_E1], p[b + L_E2], p[b + L_E3]
-    w1, w2, w3 = p[b + L_W1], p[b + L_W2], p[b + L_W3]
+    m = int(p[b + L_NEXP]) if p[b + L_RU] != 0.0 else 0
+    e0 = b + L_EXP
+    w0 = e0 + N_EXP_MAX
+    p_min = p_ch
     for i in range(n + 1):
         qu = new[1, i]
         qd = new[2, i]
@@ -628,15 +658,52 @@ def _line_commit(ln, j, p, new, c_p, p_ch):
             qu = 0.0
         if abs(qd) < 1e-30:
             qd = 0.0
-        if unsteady:
-            dq = 0.5 * ((qu + qd) - (ln[j, LQU, i] + ln[j, LQD, i]))
-            ln[j, LY1, i] = e1 * ln[j, LY1, i] + w1 * dq
-            ln[j, LY2, i] = e2 * ln[j, LY2, i] + w2 * dq
-            ln[j, LY3, i] = e3 * ln[j, LY3, i] + w3 * dq
+        if m > 0:
+            if i < n:
+                dq = 0.5 * ((qu + qd) - (ln[j, LQU, i] + ln[j, LQD, i]))
+            else:
+                dq = qd - ln[j, LQD, i]
+            total = 0.0
+            for e in range(m):
+                y = p[e0 + e] * ln[j, LY + e, i] + p[w0 + e] * dq
+                ln[j, LY + e, i] = y
+                total += y
+            ln[j, LYS, i] = total
         ln[j, LP, i] = new[0, i]
         ln[j, LQU, i] = qu
         ln[j, LQD, i] = qd
         ln[j, LVC, i] = new[3, i]
+        if new[0, i] < p_min:
+            p_min = new[0, i]
+    return p_min
+
+
+@njit(cache=True)
+def line_oil(ln, j, p, dtl):
+    """(oil, cavity) of line j [m^3]: the oil the discrete line holds, as a volume
+    at gauge 0 relative to the line at 0 Pa, and the total volume of its cavities.
+
+    oil = dtl/(2 Z) * sum over reaches (i-1, i) of the two characteristics leaving the reach's
+    ends into it, (p + B_M q_d)_{i-1} + (p - B_M q_u)_i, minus the cavities, plus dtl/2 * q_N
+    (the half line step of chamber inflow that the chamber's substeps integrate between line
+    steps). Every line step changes it by exactly dtl * q_valve (valve port flow in) minus
+    the chamber's inflow over the step, the discrete scheme's own continuity equation; see
+    test/test_model_oil.py.
+    """
+    b = LINE0 + j * LINE_STRIDE
+    n = int(p[b + L_NSEG])
+    bp = p[b + L_BP]
+    bm = p[b + L_BM]
+    z2 = bp + bm
+    total = 0.0
+    cav = 0.0
+    for i in range(n + 1):
+        cav += ln[j, LVC, i]
+        if i < n:
+            total += ln[j, LP, i] + bm * ln[j, LQD, i]
+        if i > 0:
+            total += ln[j, LP, i] - bm * ln[j, LQU, i]
+    return dtl / z2 * total - cav + 0.5 * dtl * ln[j, LQD, n], cav
 
 
 @njit(cache=True)
@@ -701,11 +768,14 @@ def _lines_at_rest(s, ln, p, spool):
         p_ch = s[PA] if j == 0 else s[PB]
         if s[CEND_A + j] != p_ch:
             return False
+        m = int(p[LINE0 + j * LINE_STRIDE + L_NEXP])
         for i in range(int(p[LINE0 + j * LINE_STRIDE + L_NSEG]) + 1):
             if (ln[j, LP, i] != p_ch or ln[j, LQU, i] != 0.0 or ln[j, LQD, i] != 0.0
-                    or ln[j, LVC, i] != 0.0 or ln[j, LY1, i] != 0.0 or ln[j, LY2, i] != 0.0
-                    or ln[j, LY3, i] != 0.0):
+                    or ln[j, LVC, i] != 0.0 or ln[j, LYS, i] != 0.0):
                 return False
+            for e in range(m):
+                if ln[j, LY + e, i] != 0.0:
+                    return False
     return True
 
 
@@ -748,6 +818,9 @@ def advance(s, ln, y0, y1, p, dt, n):
                     _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
                     _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
         s[SPOOL] = y1
+        s[PORT_A] = s[QIN_A]      # lumped: the chamber's port is the valve port
+        s[PORT_B] = s[QIN_B]
+        s[LINE_PMIN] = min(s[PA], s[PB])
         return
     at_chamber = sensing and p[SEN_LOCATION] == 0.0
     at_port = sensing and p[SEN_LOCATION] != 0.0
@@ -767,10 +840,12 @@ def advance(s, ln, y0, y1, p, dt, n):
                 for j in range(m):
                     _supply_step(s, p, dtl, 0.0, 0.0)
             s[SPOOL] = y1
+            s[LINE_PMIN] = min(s[PA], s[PB])
             return
     nodes = ln.shape[2]
     new_a = np.empty((4, nodes))
     new_b = np.empty((4, nodes))
+    p_min = min(s[PA], s[PB])
     for j in range(m):
         t0 = j * dtl
         t1 = t0 + dtl
@@ -784,6 +859,8 @@ def advance(s, ln, y0, y1, p, dt, n):
         ctx[CX_CB1] = c_pb
         ctx[CX_T0] = t0
         ctx[CX_DTL] = dtl
+        qin_a = s[QIN_A]
+        qin_b = s[QIN_B]
         for i in range(k):
             ua = s[PA]
             ub = s[PB]
@@ -795,16 +872,23 @@ def advance(s, ln, y0, y1, p, dt, n):
         s[CEND_B] = c_pb
         spool = y0 + (y1 - y0) * (t1 / dt)
         p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else s[PSUP]
-        q1 = _port(ln, 0, p, c_ma, spool, p_sup, dtl, new_a)
-        q3 = _port(ln, 1, p, c_mb, spool, p_sup, dtl, new_b)
+        q1, qva = _port(ln, 0, p, c_ma, spool, p_sup, dtl, new_a)
+        q3, qvb = _port(ln, 1, p, c_mb, spool, p_sup, dtl, new_b)
+        s[PORT_A] += dtl * qva
+        s[PORT_B] += dtl * qvb
         if at_port:
             _sense(s, SEN_A, ln[0, LP, 0], new_a[0, 0], p, SEN_LINE)
             _sense(s, SEN_B, ln[1, LP, 0], new_b[0, 0], p, SEN_LINE)
-        _line_commit(ln, 0, p, new_a, c_pa, s[PA])
-        _line_commit(ln, 1, p, new_b, c_pb, s[PB])
+        low = min(_line_commit(ln, 0, p, new_a, c_pa, s[PA], (s[QIN_A] - qin_a) / dtl),
+                  _line_commit(ln, 1, p, new_b, c_pb, s[PB], (s[QIN_B] - qin_b) / dtl))
+        if low < p_min:
+            p_min = low
         if p[MODE] != 0.0:
             _supply_step(s, p, dtl, q1, q3)
     s[SPOOL] = y1
+    s[LINE_PMIN] = p_min
+    s[LOIL_A], s[LCAV_A] = line_oil(ln, 0, p, dtl)
+    s[LOIL_B], s[LCAV_B] = line_oil(ln, 1, p, dtl)
 
 
 @njit(cache=True)

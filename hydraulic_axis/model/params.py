@@ -187,8 +187,10 @@ PARAM_SPECS = (
        'same model [s]', True),
     ParamSpec('line.friction', str, 'unsteady', '', None, None,
               'line friction (transmission): steady laminar, or laminar plus '
-              'frequency-dependent (Zielke, Trikha approximation)',
-              ('steady', 'unsteady'), True),
+              "frequency-dependent after Zielke ('unsteady': his weighting function fitted "
+              "with up to 10 exponentials for the line grid; 'trikha': Trikha's 3, ~20 % "
+              'too much damping of the ringing)',
+              ('steady', 'unsteady', 'trikha'), True),
     _f('fluid.bulk_modulus', 1.8e9, 'Pa', 1e8, 1e10,
        "effective bulk modulus E' in the chambers [Pa]"),
     _f('fluid.density', 870.0, 'kg/m^3', 500.0, 2000.0, 'oil density rho [kg/m^3]', True),
@@ -288,9 +290,6 @@ class Stiffness(NamedTuple):
                    0.5 * self.supply, 0.5 * self.viscous, 1.0 * self.stribeck, self.line_end)
 
 
-# Trikha (1975): Zielke's weighting function W(tau) ~ sum m_i exp(-n_i tau), tau = nu t / R^2
-TRIKHA_M = (40.0, 8.1, 1.0)
-TRIKHA_N = (8000.0, 200.0, 26.4)
 LINE_MIN_SEGMENTS = 4       # fewest MOC reaches per line
 LINE_SPEED_TOLERANCE = 0.02  # largest relative change of the wave speed to fit the grid
 LINE_MAX_STEPS = 200        # most line time steps per plant step
@@ -452,8 +451,8 @@ class Params:
         if self.line.model == 'transmission':
             grid = self.line_grid(dt)
             va_min, vb_min = self._end_volumes(grid)
-            g_a = 1.0 / (grid.impedance[0] + grid.resistance[0] * 1.5 / (grid.segments[0] + 0.5))
-            g_b = 1.0 / (grid.impedance[1] + grid.resistance[1] * 1.5 / (grid.segments[1] + 0.5))
+            g_a = 1.0 / (grid.impedance[0] + 0.5 * grid.resistance[0] / grid.segments[0])
+            g_b = 1.0 / (grid.impedance[1] + 0.5 * grid.resistance[1] / grid.segments[1])
             g_a += leak.internal + leak.external_a
             g_b += leak.internal + leak.external_b
         else:
@@ -533,7 +532,7 @@ class Params:
 
     def to_array(self, dt: float = 1e-3) -> np.ndarray:
         """Parameter vector of the compiled kernel for plant step dt [s] (layout: kernel.py)."""
-        from hydraulic_axis.model import kernel as k
+        from hydraulic_axis.model import kernel as k, zielke
         p = np.zeros(k.N_PARAM)
         s, v, c, f = self.supply, self.valve, self.cylinder, self.friction
         p[k.MODE] = 0.0 if s.mode == 'constant' else 1.0
@@ -580,21 +579,25 @@ class Params:
         p[k.LINE_MODEL] = 1.0
         p[k.LINE_STEPS] = float(grid.steps)
         nu = self.fluid.viscosity / self.fluid.density
-        unsteady = self.line.friction == 'unsteady'
+        friction = self.line.friction
         for j, d in enumerate((self.line.diameter_a, self.line.diameter_b)):
             b = k.LINE0 + j * k.LINE_STRIDE
             n = grid.segments[j]
-            r_seg = grid.resistance[j] / (n + 0.5)      # laminar resistance of one reach
+            # the whole line's laminar resistance over the N reaches (the half reach lumped
+            # into the chamber holds oil, no resistance: the chamber-end node is the chamber)
+            r_seg = grid.resistance[j] / n
             z = grid.impedance[j]
             p[b + k.L_NSEG] = float(n)
             p[b + k.L_BP] = z + 0.5 * r_seg
             p[b + k.L_BM] = z - 0.5 * r_seg
-            p[b + k.L_RH] = 0.5 * r_seg
-            p[b + k.L_RU] = 0.5 * r_seg if unsteady else 0.0
-            rate = nu * grid.time_step / (0.5 * d) ** 2
-            for i, (m_i, n_i) in enumerate(zip(TRIKHA_M, TRIKHA_N)):
-                p[b + k.L_E1 + i] = math.exp(-n_i * rate)
-                p[b + k.L_W1 + i] = m_i * math.exp(-0.5 * n_i * rate)
+            p[b + k.L_RU] = 0.5 * r_seg if friction != 'steady' else 0.0
+            dtau = nu * grid.time_step / (0.5 * d) ** 2
+            decay, weights = (zielke.trikha_weights(dtau) if friction == 'trikha'
+                              else zielke.fitted_weights(dtau))
+            p[b + k.L_NEXP] = float(len(decay))
+            for i, (e_i, w_i) in enumerate(zip(decay, weights)):
+                p[b + k.L_EXP + i] = e_i
+                p[b + k.L_EXP + k.N_EXP_MAX + i] = w_i
         return p
 
     def sensor_state_space(self):

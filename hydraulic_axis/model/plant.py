@@ -105,6 +105,7 @@ class Plant:
         """Back to the initial state (see :func:`initial_state`), t = 0."""
         self._s[:] = initial_state(self.params)
         self._ln = initial_lines(self.params, self.dt)
+        self._line0 = (0.0, 0.0)
         self._spool = SpoolModel(self.params, self.dt)
         self._u = 0.0
         self._k = 0
@@ -134,6 +135,14 @@ class Plant:
             self._ln = initial_lines(params, self.dt, s)
             s[k.CEND_A] = s[k.PA]
             s[k.CEND_B] = s[k.PB]
+            if params.line.model == 'transmission':
+                dtl = params.line_grid(self.dt).time_step
+                s[k.LOIL_A], s[k.LCAV_A] = k.line_oil(self._ln, 0, self._p, dtl)
+                s[k.LOIL_B], s[k.LCAV_B] = k.line_oil(self._ln, 1, self._p, dtl)
+            else:
+                s[k.LOIL_A] = s[k.LOIL_B] = s[k.LCAV_A] = s[k.LCAV_B] = 0.0
+            s[k.PORT_A], s[k.PORT_B] = s[k.QIN_A], s[k.QIN_B]
+            self._line0 = (s[k.LOIL_A], s[k.LOIL_B])
         if (params.sensor.model, params.sensor.location) != (old.sensor.model,
                                                              old.sensor.location):
             self._sensor_at_rest()     # a new transducer; new time constants keep the reading
@@ -182,6 +191,11 @@ class Plant:
         row[k.R_END] = int(row[k.R_END])
         return Sample._make(row)
 
+    def oil_balance(self) -> 'OilBalance':
+        """The oil balance since the last reset (:class:`OilBalance`, scalars [m^3]); after
+        a set_params that restarts the lines the balance starts again there."""
+        return oil_balance(self._s, self._line0)
+
     def sample(self) -> Sample:
         """Outputs at the current time (no integration)."""
         k.plant_sample(self._w, self._ln, self.t, self._u)
@@ -205,12 +219,52 @@ CSV_COLUMNS = (('t', 't [s]'), ('u', 'valve [-]'), ('x', 'x [m]'), ('v', 'v [m/s
                ('q_b', 'q_b [m^3/s]'))
 
 
-class Trace:
-    """Result of :func:`simulate`: numpy arrays named like the Sample fields."""
+class OilBalance(NamedTuple):
+    """Oil balance of sides A and B [m^3] (scalars or arrays over a Trace's samples).
 
-    def __init__(self, params: Params, dt: float, **arrays):
+    port_x: oil that entered the side through its valve port since t = 0 (the line's own
+    per-step flow at the port; lumped lines: the chamber's port flow), chamber_x: oil that
+    entered the chamber through its port (integrated by the chamber's substeps), line_x: the
+    oil the transmission line holds as a volume at 0 Pa (kernel.line_oil: compression, its
+    cavities taken off; 0 with lumped lines), cavity_x: total volume of the line's cavities,
+    balance_x = line_x - line_x(0) + chamber_x - port_x: oil created (> 0) or lost by the
+    numerics; 0 up to rounding and the substeps' quadrature of the chamber-end flow.
+    """
+
+    port_a: object
+    port_b: object
+    chamber_a: object
+    chamber_b: object
+    line_a: object
+    line_b: object
+    cavity_a: object
+    cavity_b: object
+    balance_a: object
+    balance_b: object
+
+
+def oil_balance(states, line0=(0.0, 0.0)) -> OilBalance:
+    """:class:`OilBalance` from kernel state vector(s) (one state, or rows of states);
+    line0: the lines' oil at t = 0 (0 for lines that start at rest at 0 Pa)."""
+    s = np.asarray(states)
+    get = (lambda i: s[..., i])
+    port_a, port_b = get(k.PORT_A), get(k.PORT_B)
+    ch_a, ch_b = get(k.QIN_A), get(k.QIN_B)
+    line_a, line_b = get(k.LOIL_A), get(k.LOIL_B)
+    return OilBalance(port_a, port_b, ch_a, ch_b, line_a, line_b, get(k.LCAV_A), get(k.LCAV_B),
+                      line_a - line0[0] + ch_a - port_a, line_b - line0[1] + ch_b - port_b)
+
+
+class Trace:
+    """Result of :func:`simulate`: numpy arrays named like the Sample fields, plus ``oil``
+    (:class:`OilBalance` arrays) and ``p_line_min`` (lowest pressure of any line node or
+    chamber over the step that ends at each sample [Pa]; the first sample: its chambers)."""
+
+    def __init__(self, params: Params, dt: float, oil=None, p_line_min=None, **arrays):
         self.params = params
         self.dt = dt
+        self.oil = oil
+        self.p_line_min = p_line_min
         for name in Sample._fields:
             setattr(self, name, arrays[name])
 
@@ -258,7 +312,10 @@ def simulate(params: Params, command: Callable[[float], float], duration: float,
     sen_a, sen_b = sensor_readings(params, states[:, k.SEN_A], states[:, k.SEN_B],
                                    states[:, k.PA], states[:, k.PB], outs[:, k.OUT_PVA],
                                    outs[:, k.OUT_PVB])
-    return Trace(params, dt, t=t, u=commands, spool=states[:, k.SPOOL], x=states[:, k.X],
+    p_min = np.empty(m)
+    p_min[0] = min(states[0, k.PA], states[0, k.PB])
+    p_min[1:] = states[1:, k.LINE_PMIN]
+    return Trace(params, dt, oil=oil_balance(states), p_line_min=p_min, t=t, u=commands, spool=states[:, k.SPOOL], x=states[:, k.X],
                  v=states[:, k.V], p_a=states[:, k.PA], p_b=states[:, k.PB],
                  q_a=outs[:, k.OUT_QA], q_b=outs[:, k.OUT_QB], p_s=outs[:, k.OUT_PS],
                  force=outs[:, k.OUT_FORCE], end_stop=outs[:, k.OUT_END].astype(int),
