@@ -76,8 +76,8 @@ from hydraulic_axis.model.jit import njit
 # state indices
 (X, V, PA, PB, PSUP, VOID_A, VOID_B, QIN_A, QIN_B, SPOOL, STUCK, DIRECTION, CEND_A, CEND_B,
  SEN_A, SEN_A_RATE, SEN_B, SEN_B_RATE, PORT_A, PORT_B, LOIL_A, LOIL_B, LCAV_A, LCAV_B,
- LINE_PMIN) = range(25)
-N_STATE = 25
+ COUPLE_A, COUPLE_B, LINE_PMIN) = range(27)
+N_STATE = 27
 N_ODE = 9
 
 # parameter indices
@@ -623,28 +623,20 @@ def _port(ln, j, p, c_m, spool, p_sup, dtl, new):
 
 
 @njit(cache=True)
-def _line_commit(ln, j, p, new, c_p, p_ch, q_mean):
+def _line_commit(ln, j, p, new, c_p, p_ch):
     """Chamber-end node N from C_P and the chamber pressure; friction integrals; copy new.
 
     The chamber-end node is the chamber (the half reach and its oil are lumped into it, the
     line's resistance spread over the N reaches): p_N = p_ch, q_N = (C_P - p_ch)/B_P, so it
-    never goes below the floor, and the chamber's void is the cavity at this end.
-
-    q_mean: the chamber's inflow over the line step as its substeps integrated it [m^3/s].
-    The line gives up exactly that: the wave that node N sends back (p_N - B_M q_u) carries,
-    besides q_N, the difference between q_mean and the trapezoid of q_N over the step (the
-    substeps' quadrature error, a few ppm of the flow), so no oil is made or lost between
-    the line and its chamber. q_d of node N is the physical q_N. Returns the lowest node
-    pressure at the new time level [Pa].
+    never goes below the floor, and the chamber's void is the cavity at this end. Returns
+    the lowest node pressure at the new time level [Pa].
     """
     b = LINE0 + j * LINE_STRIDE
     n = int(p[b + L_NSEG])
     bp = p[b + L_BP]
-    bm = p[b + L_BM]
     q_n = (c_p - p_ch) / bp
-    delta = q_mean - 0.5 * (q_n + ln[j, LQD, n])
     new[0, n] = p_ch
-    new[1, n] = q_n + (bp + bm) / bm * delta
+    new[1, n] = q_n
     new[2, n] = q_n
     new[3, n] = 0.0
     m = int(p[b + L_NEXP]) if p[b + L_RU] != 0.0 else 0
@@ -684,11 +676,13 @@ def line_oil(ln, j, p, dtl):
     at gauge 0 relative to the line at 0 Pa, and the total volume of its cavities.
 
     oil = dtl/(2 Z) * sum over reaches (i-1, i) of the two characteristics leaving the reach's
-    ends into it, (p + B_M q_d)_{i-1} + (p - B_M q_u)_i, minus the cavities, plus dtl/2 * q_N
-    (the half line step of chamber inflow that the chamber's substeps integrate between line
-    steps). Every line step changes it by exactly dtl * q_valve (valve port flow in) minus
-    the chamber's inflow over the step, the discrete scheme's own continuity equation; see
-    test/test_model_oil.py.
+    ends into it, (p + B_M q_d)_{i-1} + (p - B_M q_u)_i, minus the cavities. Every line step
+    changes that by exactly dtl * (q_valve - q_N) at the new time level (valve port flow in,
+    chamber-end flow out; the discrete scheme's own continuity equation). The chamber's
+    substeps take in the integral of q_N(t) over the step instead, for which the line
+    counts the trapezoid dtl/2 * (q_N(t) + q_N(t + dtl)): so dtl/2 * q_N, the oil between
+    the two, is counted here, and what the substeps took in beyond the trapezoid is kept
+    apart in the state (COUPLE_A, COUPLE_B; test/test_model_oil.py).
     """
     b = LINE0 + j * LINE_STRIDE
     n = int(p[b + L_NSEG])
@@ -846,6 +840,8 @@ def advance(s, ln, y0, y1, p, dt, n):
     new_a = np.empty((4, nodes))
     new_b = np.empty((4, nodes))
     p_min = min(s[PA], s[PB])
+    na = int(p[LINE0 + L_NSEG])
+    nb = int(p[LINE0 + LINE_STRIDE + L_NSEG])
     for j in range(m):
         t0 = j * dtl
         t1 = t0 + dtl
@@ -879,8 +875,12 @@ def advance(s, ln, y0, y1, p, dt, n):
         if at_port:
             _sense(s, SEN_A, ln[0, LP, 0], new_a[0, 0], p, SEN_LINE)
             _sense(s, SEN_B, ln[1, LP, 0], new_b[0, 0], p, SEN_LINE)
-        low = min(_line_commit(ln, 0, p, new_a, c_pa, s[PA], (s[QIN_A] - qin_a) / dtl),
-                  _line_commit(ln, 1, p, new_b, c_pb, s[PB], (s[QIN_B] - qin_b) / dtl))
+        qe_a = ln[0, LQD, na]
+        qe_b = ln[1, LQD, nb]
+        low = min(_line_commit(ln, 0, p, new_a, c_pa, s[PA]),
+                  _line_commit(ln, 1, p, new_b, c_pb, s[PB]))
+        s[COUPLE_A] += (s[QIN_A] - qin_a) - 0.5 * dtl * (qe_a + ln[0, LQD, na])
+        s[COUPLE_B] += (s[QIN_B] - qin_b) - 0.5 * dtl * (qe_b + ln[1, LQD, nb])
         if low < p_min:
             p_min = low
         if p[MODE] != 0.0:

@@ -142,6 +142,7 @@ class Plant:
             else:
                 s[k.LOIL_A] = s[k.LOIL_B] = s[k.LCAV_A] = s[k.LCAV_B] = 0.0
             s[k.PORT_A], s[k.PORT_B] = s[k.QIN_A], s[k.QIN_B]
+            s[k.COUPLE_A] = s[k.COUPLE_B] = 0.0
             self._line0 = (s[k.LOIL_A], s[k.LOIL_B])
         if (params.sensor.model, params.sensor.location) != (old.sensor.model,
                                                              old.sensor.location):
@@ -228,7 +229,11 @@ class OilBalance(NamedTuple):
     oil the transmission line holds as a volume at 0 Pa (kernel.line_oil: compression, its
     cavities taken off; 0 with lumped lines), cavity_x: total volume of the line's cavities,
     balance_x = line_x - line_x(0) + chamber_x - port_x: oil created (> 0) or lost by the
-    numerics; 0 up to rounding and the substeps' quadrature of the chamber-end flow.
+    numerics. coupling_x: the part of balance_x made between a line and its chamber: what the
+    chamber's substeps took in through its port beyond the trapezoid of the line's
+    chamber-end flow over each line step (a quadrature difference of the two time grids,
+    bounded; 0 with lumped lines). balance_x - coupling_x is what the line itself made
+    (its cavities included): 0 up to rounding.
     """
 
     port_a: object
@@ -241,6 +246,8 @@ class OilBalance(NamedTuple):
     cavity_b: object
     balance_a: object
     balance_b: object
+    coupling_a: object
+    coupling_b: object
 
 
 def oil_balance(states, line0=(0.0, 0.0)) -> OilBalance:
@@ -252,7 +259,8 @@ def oil_balance(states, line0=(0.0, 0.0)) -> OilBalance:
     ch_a, ch_b = get(k.QIN_A), get(k.QIN_B)
     line_a, line_b = get(k.LOIL_A), get(k.LOIL_B)
     return OilBalance(port_a, port_b, ch_a, ch_b, line_a, line_b, get(k.LCAV_A), get(k.LCAV_B),
-                      line_a - line0[0] + ch_a - port_a, line_b - line0[1] + ch_b - port_b)
+                      line_a - line0[0] + ch_a - port_a, line_b - line0[1] + ch_b - port_b,
+                      get(k.COUPLE_A), get(k.COUPLE_B))
 
 
 class Trace:
