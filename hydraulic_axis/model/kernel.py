@@ -835,6 +835,8 @@ def advance(s, ln, y0, y1, p, dt, n):
                     _supply_step(s, p, dtl, 0.0, 0.0)
             s[SPOOL] = y1
             s[LINE_PMIN] = min(s[PA], s[PB])
+            s[LOIL_A], s[LCAV_A] = line_oil(ln, 0, p, dtl)
+            s[LOIL_B], s[LCAV_B] = line_oil(ln, 1, p, dtl)
             return
     nodes = ln.shape[2]
     new_a = np.empty((4, nodes))

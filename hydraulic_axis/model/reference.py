@@ -270,3 +270,56 @@ def _events(model, stuck, direction, stroke, breakaway):
     upper.terminal, upper.direction = True, 1
     reverse.terminal, reverse.direction = True, -1
     return [lower, upper, reverse]
+
+
+def line_chamber_step(t, length, diameter, density, viscosity, speed, end_volume,
+                      end_bulk_modulus, friction='zielke', terms=None):
+    """Pressure at the closed end of a line after a unit pressure step at its open end [-].
+
+    An independent reference for the transmission lines (written apart from the kernel): the
+    line as the exact Laplace-domain two-port, the far end a rigid chamber of ``end_volume``
+    [m^3] with ``end_bulk_modulus`` [Pa], the near end held at 1 (a step at t = 0):
+
+        P_end(s) = 1 / (s (cosh(G L) + Z_c sinh(G L) s V/E)),
+        G = sqrt(Z Y), Z_c = sqrt(Z/Y), Y = s A / (rho c^2),
+        Z = (rho s / A) I_0(b) / I_2(b), b = R sqrt(s/nu)     friction 'zielke' (exact laminar)
+        Z = rho s / A + 8 mu / (pi R^4)                         friction 'steady'
+
+    (``speed`` c [m/s] of the lossless line, ``viscosity`` mu [Pa*s]). Inverted numerically
+    at the times ``t`` [s] (equally spaced from 0) by the Fourier series of
+    Dubner & Abate / Crump (damping a = 10/T over the period 2T = 4 t_max, Lanczos sigma
+    factors, ``terms`` frequencies up to the Nyquist frequency of ``t``'s spacing).
+    """
+    from scipy import special
+
+    t = np.asarray(t, dtype=float)
+    dt = t[1] - t[0]
+    if not np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0) or t[0] != 0.0:
+        raise ValueError('line_chamber_step: t must be equally spaced from 0')
+    half = 2.0 * t[-1]                        # T: the series has period 2T
+    m = int(round(2.0 * half / dt)) if terms is None else int(terms)
+    a = 10.0 / half
+    k = np.arange(m)
+    s = a + 1j * np.pi * k / half
+    area = 0.25 * math.pi * diameter ** 2
+    radius = 0.5 * diameter
+    nu = viscosity / density
+    if friction == 'zielke':
+        b = radius * np.sqrt(s / nu)
+        z = density * s / area * special.ive(0, b) / special.ive(2, b)
+    elif friction == 'steady':
+        z = density * s / area + 8.0 * viscosity / (math.pi * radius ** 4)
+    else:
+        raise ValueError(f'line_chamber_step: friction zielke or steady, got {friction!r}')
+    y = s * area / (density * speed ** 2)
+    g = np.sqrt(z * y)
+    zc = np.sqrt(z / y)
+    e = np.exp(-2.0 * g * length)
+    cap = zc * s * end_volume / end_bulk_modulus
+    f = 2.0 * np.exp(-g * length) / ((1.0 + e) + cap * (1.0 - e)) / s
+    sigma = np.sinc(k / m)                    # Lanczos: tames Gibbs at the wave fronts
+    series = f * sigma
+    series[0] *= 0.5
+    total = np.fft.ifft(series) * m           # sum_k series_k exp(i pi k t_j / T)
+    n = len(t)
+    return np.exp(a * t) / half * total.real[:n]

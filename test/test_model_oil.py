@@ -1,0 +1,111 @@
+"""Oil conservation of the transmission lines and the floor of every line node.
+
+The oil balance (plant.OilBalance, kept by the kernel): per side, the oil that came in through
+the valve port equals the oil the line holds (its cavities taken off) plus the oil its chamber
+took in. Cavities that collapse must give their volume back to the liquid (the discrete vapour
+cavity model with the collapse closed exactly), which an oil gain of the order of the cavities
+(issue 19: +0.5 ... +0.9 cm^3 on 1.6 cm^3 of cavity) would show.
+"""
+
+import numpy as np
+import pytest
+
+from hydraulic_axis.model import kernel as k, list_presets, load_preset, Plant, simulate
+from hydraulic_axis.signals import ValveProgram
+
+PAPER = load_preset('paper_simulation')
+# the sealed transient of issue 19: 200 kg extending, valve shut at 0.35 s during the motion;
+# line A cavitates at its valve end while the piston runs on, the cavity collapses again
+SEALED = PAPER.replace(load__mass=200.0, line__model='transmission')
+P_CAV = PAPER.fluid.cavitation_pressure
+
+
+def sealed_command(t):
+    return 1.0 if 0.05 <= t < 0.35 else 0.0
+
+
+def worst(trace):
+    """(largest |balance|, largest |balance - coupling|, largest cavity) over both sides."""
+    o = trace.oil
+    bal = max(np.max(np.abs(o.balance_a)), np.max(np.abs(o.balance_b)))
+    line = max(np.max(np.abs(o.balance_a - o.coupling_a)),
+               np.max(np.abs(o.balance_b - o.coupling_b)))
+    return bal, line, max(np.max(o.cavity_a), np.max(o.cavity_b))
+
+
+# line steps of 250, 50 and 10 us: 5, 27 and 139 reaches per 2 m line (issue 19's grids).
+# The whole balance on the coarsest grid is 1.4e-3 (steady) / 1.0e-3 (unsteady) of the
+# largest cavity: the chamber-line coupling's quadrature over a 250 us line step, which the
+# coupling term shows; the line itself closes to rounding on every grid.
+@pytest.mark.parametrize('friction', ['steady', 'unsteady'])
+@pytest.mark.parametrize('time_step, reaches, bound', [(2.5e-4, 5, 2e-3), (5e-5, 27, 1e-3),
+                                                       (1e-5, 139, 1e-3)])
+def test_sealed_transient_with_cavities_conserves_oil(friction, time_step, reaches, bound):
+    params = SEALED.replace(line__friction=friction, line__time_step=time_step)
+    assert params.line_grid(1e-3).segments == (reaches, reaches)
+    trace = simulate(params, sealed_command, 0.8)
+    o = trace.oil
+    cav = o.cavity_a
+    assert cav.max() > 1e-6                      # > 1 cm^3 of cavity in line A ...
+    peak = int(np.argmax(cav))
+    assert np.any(cav[peak:] == 0.0)             # ... that collapses again
+    bal, line, largest = worst(trace)
+    assert line <= 1e-9 * largest               # the line: exact but for rounding
+    assert bal <= bound * largest
+    # sealed after the switch-off: no port flow, so side A's oil only moves between its line
+    # and its chamber
+    shut = trace.t >= 0.36
+    assert np.ptp(o.port_a[shut]) < 1e-12
+    assert trace.p_line_min.min() >= P_CAV
+
+
+def test_lab_rig_flowing_conserves_oil():
+    params = load_preset('lab_rig')
+    trace = simulate(params, ValveProgram(), 3.0)
+    bal, line, largest = worst(trace)
+    assert largest > 1e-6
+    assert line <= 1e-9 * largest
+    assert bal <= 1e-3 * largest
+    # the port flows are the oil that moved: the stroke's volume and its compression
+    o = trace.oil
+    stroke = params.cylinder.stroke * params.cylinder.piston_area
+    assert o.port_a[-1] == pytest.approx(stroke, rel=0.05)
+    assert -o.port_b[-1] == pytest.approx(params.cylinder.area_ratio * stroke, rel=0.05)
+
+
+def test_oil_balance_from_the_plant_and_from_its_lines():
+    # the stepped Plant keeps the same balance as simulate, and the line oil is what the
+    # public line state says (kernel.line_oil recomputed here from plant.lines)
+    params = SEALED.replace(line__time_step=5e-5)
+    plant = Plant(params)
+    for i in range(500):
+        plant.step(sealed_command(i * 1e-3))
+    ob = plant.oil_balance()
+    trace = simulate(params, sealed_command, 0.5)
+    assert ob.balance_a == trace.oil.balance_a[-1]
+    assert ob.port_a == trace.oil.port_a[-1]
+    grid = params.line_grid(1e-3)
+    ln = plant.lines
+    n = grid.segments[0]
+    z = grid.impedance[0]
+    r = grid.resistance[0] / n
+    bm = z - 0.5 * r
+    p, qu, qd, vc = ln[0, k.LP, :n + 1], ln[0, k.LQU, :n + 1], ln[0, k.LQD, :n + 1], ln[0, k.LVC]
+    dtl = grid.time_step
+    outgoing = np.sum(p[:-1] + bm * qd[:-1]) + np.sum(p[1:] - bm * qu[1:])
+    oil = dtl / (2 * z) * outgoing - np.sum(vc) + 0.5 * dtl * qd[n]
+    assert ob.line_a == pytest.approx(oil, rel=1e-12, abs=1e-18)
+    assert ob.cavity_a == np.sum(vc)
+
+
+@pytest.mark.parametrize('name', list_presets())
+def test_no_node_below_the_floor_in_any_preset_experiment(name):
+    params = load_preset(name)
+    trace = simulate(params, ValveProgram(), 3.0)
+    floor = params.fluid.cavitation_pressure
+    assert trace.p_line_min.min() >= floor
+    assert min(trace.p_a.min(), trace.p_b.min(), trace.p_a_valve.min(),
+               trace.p_b_valve.min()) >= floor
+    if params.line.model == 'transmission':
+        # the floor is reached (cavitation happens in these experiments), never crossed
+        assert trace.p_line_min.min() == floor
