@@ -640,8 +640,8 @@ def _line_commit(ln, j, p, new, c_p, p_ch):
     new[2, n] = q_n
     new[3, n] = 0.0
     m = int(p[b + L_NEXP]) if p[b + L_RU] != 0.0 else 0
-    e0 = b + L_EXP
-    w0 = e0 + N_EXP_MAX
+    dq = new[4]
+    ys = ln[j, LYS]
     p_min = p_ch
     for i in range(n + 1):
         qu = new[1, i]
@@ -650,23 +650,24 @@ def _line_commit(ln, j, p, new, c_p, p_ch):
             qu = 0.0
         if abs(qd) < 1e-30:
             qd = 0.0
-        if m > 0:
-            if i < n:
-                dq = 0.5 * ((qu + qd) - (ln[j, LQU, i] + ln[j, LQD, i]))
-            else:
-                dq = qd - ln[j, LQD, i]
-            total = 0.0
-            for e in range(m):
-                y = p[e0 + e] * ln[j, LY + e, i] + p[w0 + e] * dq
-                ln[j, LY + e, i] = y
-                total += y
-            ln[j, LYS, i] = total
+        if i < n:
+            dq[i] = 0.5 * ((qu + qd) - (ln[j, LQU, i] + ln[j, LQD, i]))
+        else:
+            dq[i] = qd - ln[j, LQD, i]
+        ys[i] = 0.0
         ln[j, LP, i] = new[0, i]
         ln[j, LQU, i] = qu
         ln[j, LQD, i] = qd
         ln[j, LVC, i] = new[3, i]
         if new[0, i] < p_min:
             p_min = new[0, i]
+    for e in range(m):      # one exponential at a time along the nodes (contiguous, SIMD)
+        decay = p[b + L_EXP + e]
+        weight = p[b + L_EXP + N_EXP_MAX + e]
+        y = ln[j, LY + e]
+        for i in range(n + 1):
+            y[i] = decay * y[i] + weight * dq[i]
+            ys[i] += y[i]
     return p_min
 
 
@@ -839,8 +840,8 @@ def advance(s, ln, y0, y1, p, dt, n):
             s[LOIL_B], s[LCAV_B] = line_oil(ln, 1, p, dtl)
             return
     nodes = ln.shape[2]
-    new_a = np.empty((4, nodes))
-    new_b = np.empty((4, nodes))
+    new_a = np.empty((5, nodes))
+    new_b = np.empty((5, nodes))
     p_min = min(s[PA], s[PB])
     na = int(p[LINE0 + L_NSEG])
     nb = int(p[LINE0 + LINE_STRIDE + L_NSEG])

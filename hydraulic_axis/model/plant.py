@@ -323,7 +323,8 @@ def simulate(params: Params, command: Callable[[float], float], duration: float,
     p_min = np.empty(m)
     p_min[0] = min(states[0, k.PA], states[0, k.PB])
     p_min[1:] = states[1:, k.LINE_PMIN]
-    return Trace(params, dt, oil=oil_balance(states), p_line_min=p_min, t=t, u=commands, spool=states[:, k.SPOOL], x=states[:, k.X],
+    return Trace(params, dt, oil=oil_balance(states), p_line_min=p_min, t=t, u=commands,
+                 spool=states[:, k.SPOOL], x=states[:, k.X],
                  v=states[:, k.V], p_a=states[:, k.PA], p_b=states[:, k.PB],
                  q_a=outs[:, k.OUT_QA], q_b=outs[:, k.OUT_QB], p_s=outs[:, k.OUT_PS],
                  force=outs[:, k.OUT_FORCE], end_stop=outs[:, k.OUT_END].astype(int),
