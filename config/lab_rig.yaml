@@ -86,7 +86,7 @@
       diameter_a: 0.008           # paper: d_pl = 8 mm
       diameter_b: 0.008           # paper: d_pl = 8 mm
       bulk_modulus: 517000000.0   # datasheet S6: effective 75 000 psi, hose wall and air incl.
-      friction: unsteady          # assumed: laminar + frequency-dependent (Zielke/Trikha)
+      friction: unsteady          # assumed: laminar + frequency-dependent (Zielke, fitted)
       time_step: 0.0001           # assumed: one line grid (100 us, 25 reaches) for 1 ms and 0.1 ms
                                   # outputs, so the output rate does not change the model
     fluid:

@@ -93,8 +93,8 @@ def test_unsteady_friction_lowers_and_damps_the_resonance_as_womersley_theory_sa
     nu = LINES.fluid.viscosity / LINES.fluid.density
     womersley = 0.5 * LINES.line.diameter_a * math.sqrt(2 * math.pi * f_steady / nu)  # ~20
     expected = 1.0 / (math.sqrt(2.0) * womersley)    # first order in 1/alpha: 3.6 %
-    # 25 %: second-order terms (~1/alpha^2, 7 % of the shift) and Trikha's 3-term fit of
-    # Zielke's weighting function (a few % at these times)
+    # 25 %: second-order terms (~1/alpha^2, 7 % of the shift); measured -3.66 % (Trikha's 3
+    # exponentials: -3.0 %)
     assert 1.0 - f / f_steady == pytest.approx(expected, rel=0.25)
     late = trace.t > 0.08
     amp = np.max(np.abs(trace.p_a - LINES.supply.pressure)[late])

@@ -28,20 +28,23 @@ Lines (``line.model``):
   lumped (0)        the line is a volume added to its chamber (the paper's model; its volume
                     pi/4 d^2 L counts with the compressibility E'/B_line of the line oil).
   transmission (1)  method of characteristics on a fixed grid (Courant number 1): the line of
-                    length L is N reaches dx = c*dt_l plus a half reach dx/2 lumped into the
-                    chamber (its volume and laminar resistance; this keeps the chamber node
-                    soft enough for the substeps), with c adjusted so that (N + 1/2) dx = L.
-                    Friction: laminar R' = 128 mu/(pi d^4) per metre, trapezoidal along each
-                    characteristic (exact in steady flow); optional frequency-dependent
-                    friction after Zielke with Trikha's three-exponential weighting function,
-                    updated recursively. The valve end couples the characteristic
-                    p = C_M + B q to the orifice law of the two edges of that port (safeguarded
-                    Newton on one scalar); the chamber end couples p = C_P - B q to the chamber
-                    ODE, integrated with the mechanics by RK4 substeps inside each line step,
-                    C_P interpolated linearly over the line step. Line cavitation: discrete
-                    vapour cavity model (a void volume at every node where the pressure would
-                    fall below the cavitation pressure; the node stays at that pressure until
-                    the void has been refilled).
+                    length L is N reaches dx = c*dt_l plus a half reach dx/2 whose oil is
+                    lumped into the chamber (this keeps the chamber node soft enough for the
+                    substeps), with c adjusted so that (N + 1/2) dx = L; the chamber-end node
+                    is the chamber (its pressure, its void as the cavity at that end).
+                    Friction: laminar R' = 128 mu/(pi d^4) per metre (the whole line's over
+                    the N reaches), trapezoidal along each characteristic (exact in steady
+                    flow); optional frequency-dependent friction after Zielke, his weighting
+                    function as up to N_EXP_MAX exponentials (zielke.py: fitted to the grid,
+                    or Trikha's three), updated recursively. The valve end couples the
+                    characteristic p = C_M + B q to the orifice law of the two edges of that
+                    port (safeguarded Newton on one scalar); the chamber end couples
+                    p = C_P - B q to the chamber ODE, integrated with the mechanics by RK4
+                    substeps inside each line step, C_P interpolated linearly over the line
+                    step. Line cavitation: discrete vapour cavity model (a cavity volume at
+                    every node where the pressure would fall below the cavitation pressure;
+                    the node stays at that pressure until the cavity is refilled, and a
+                    collapse is closed exactly, so the oil balance holds: line_oil).
 
 Chamber cavitation is mass-conserving: at the floor the chamber pressure stays at the
 cavitation pressure and a void volume takes the missing oil; the pressure rises again only
@@ -53,7 +56,11 @@ State vector ``s`` (float64[N_STATE]):
     position at the end of the last step, stuck (1.0: piston at rest, held by static friction
     or an end stop), direction (+1/-1: sign of the sliding friction while sliding), C_P of
     lines A and B at the chamber end [Pa] (transmission), the transducer readings of A and B
-    [Pa] and their rates [Pa/s] (second order; 0 otherwise).
+    [Pa] and their rates [Pa/s] (second order; 0 otherwise). The oil balance
+    (plant.OilBalance) [m^3]: QIN_A/B oil into the chambers through their ports (integrated
+    with the substeps, after void_b), PORT_A/B oil into the lines at the valve ports, LOIL_A/B
+    the lines' oil and LCAV_A/B their cavities (line_oil), COUPLE_A/B the chamber-line
+    coupling's quadrature difference; LINE_PMIN the lowest node pressure of the last step.
 
 Transducers (``sensor.*``): a linear low-pass per pressure, integrated exactly (ramp-invariant
 update: the input taken linear between the ends of each RK4 substep, or, for valve-end sensors
@@ -62,7 +69,8 @@ pressure is that of the continuous model whatever the plant's output step.
 
 Line state ``ln`` (float64[2, N_LFIELD, nodes]): per line (A, B) and node 0 (valve port) ..
 N (chamber end): pressure, flow on the valve side and on the chamber side of the node (equal
-unless a vapour cavity sits at the node), the three unsteady-friction integrals, cavity volume.
+unless a vapour cavity sits at the node), cavity volume, the sum of the unsteady-friction
+integrals and the N_EXP_MAX integrals.
 
 Parameter vector ``p`` (float64[N_PARAM]): built by ``params.Params.to_array``; indices below.
 """
