@@ -64,6 +64,9 @@
       overlap_at: 0.1             # assumed: as P->A (no overlap figure found)
       overlap_pb: 0.1             # assumed: as P->A
       overlap_bt: 0.1             # assumed: as P->A
+      tank_pressure: 0.0          # assumed: return line to the tank taken free (no filter or check-valve data; issue 19 study in doc/model.md)
+      cv_pt: 0.0                  # assumed: closed centre (the rig's spool type is not printed; tandem studied in doc/model.md)
+      pt_closing: 0.1             # assumed: unused with a closed centre (cv_pt 0)
       model: solenoid             # paper: ATOS 4/3 on/off solenoid valve switched by a PLC
       time_constant: 0.0          # assumed: unused by the solenoid model (model lag only)
       dead_time_on: 0.01          # derived: 1/3 of a 30 ms DC switch-on time (S1 split; S2 range)

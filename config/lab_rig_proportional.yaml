@@ -42,6 +42,9 @@
       overlap_at: 0.0             # assumed: zero lap (S7)
       overlap_pb: 0.0             # assumed: zero lap (S7)
       overlap_bt: 0.0             # assumed: zero lap (S7)
+      tank_pressure: 0.0          # assumed: return line to the tank taken free, as config/lab_rig.yaml
+      cv_pt: 0.0                  # assumed: closed centre, as config/lab_rig.yaml
+      pt_closing: 0.1             # assumed: unused with a closed centre (cv_pt 0)
       model: proportional         # assumed: the paper's proposed proportional valve
       time_constant: 0.0          # assumed: unused by the proportional model (model lag only)
       dead_time_on: 0.01          # assumed: unused by the proportional model (solenoid only)

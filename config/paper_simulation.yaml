@@ -57,6 +57,9 @@
       overlap_at: 0.0             # paper: critical centre
       overlap_pb: 0.0             # paper: critical centre
       overlap_bt: 0.0             # paper: critical centre
+      tank_pressure: 0.0          # paper: tank at 0 bar (eq. 3)
+      cv_pt: 0.0                  # paper: closed centre (no P->T path in eqs. 2-3)
+      pt_closing: 0.1             # assumed: unused with a closed centre (cv_pt 0)
       model: ideal                # paper: ideal switching in the simulation
       time_constant: 0.0          # paper: no spool lag (used by model lag only)
       dead_time_on: 0.01          # assumed: unused by the ideal valve (solenoid model only)

@@ -94,8 +94,8 @@ N_ODE = 9
  AREA, ALPHA, STROKE, V_A0, V_B0,
  BULK, P_CAV, C_LI, C_LEA, C_LEB,
  SIGMA, F_C, F_S, C_S, MASS, F_EXT, AIR,
- LINE_MODEL, LINE_STEPS) = range(34)
-LINE0 = 34
+ LINE_MODEL, LINE_STEPS, P_TANK, CV_PT, PT_CLOSE) = range(37)
+LINE0 = 37
 # per line j (0: A, 1: B), at LINE0 + j * LINE_STRIDE + field
 # (L_NEXP exponentials of the unsteady-friction weighting: decay factors at L_EXP + i, weights
 # at L_EXP + N_EXP_MAX + i)
@@ -228,27 +228,54 @@ def valve_flows(spool, p_sup, p_a, p_b, p):
     p_a, p_b are the pressures at the valve ports.
     """
     p_tr = p[P_TRANSITION]
+    p_t = p[P_TANK]
     g1, g2, g3, g4 = edge_gains(spool, p)
     q1 = g1 * orifice(p_sup - p_a, p_tr) if g1 > 0.0 else 0.0
-    q2 = g2 * orifice(p_a, p_tr) if g2 > 0.0 else 0.0
+    q2 = g2 * orifice(p_a - p_t, p_tr) if g2 > 0.0 else 0.0
     q3 = g3 * orifice(p_sup - p_b, p_tr) if g3 > 0.0 else 0.0
-    q4 = g4 * orifice(p_b, p_tr) if g4 > 0.0 else 0.0
+    q4 = g4 * orifice(p_b - p_t, p_tr) if g4 > 0.0 else 0.0
     return q1, q2, q3, q4
 
 
 @njit(cache=True)
-def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
-    """Port pressure p [Pa] with p = c + bp*q and q = g_in*f(p_sup - p) - g_out*f(p).
+def centre_flow(spool, p_sup, p):
+    """Flow P->T through a tandem centre [m^3/s]: valve.cv_pt times an opening that falls
+    linearly from 1 at the centre to 0 at |y| = valve.pt_closing."""
+    g = p[CV_PT]
+    if g == 0.0:
+        return 0.0
+    a = 1.0 - abs(spool) / p[PT_CLOSE]
+    if a <= 0.0:
+        return 0.0
+    return g * a * orifice(p_sup - p[P_TANK], p[P_TRANSITION])
 
-    g(p) = p - c - bp*q(p) is strictly increasing; its root lies in [min(c, 0, p_sup),
-    max(c, 0, p_sup)]. Newton from ``guess`` (the port's pressure at the last line step),
+
+@njit(cache=True)
+def centre_slope(spool, p_sup, p):
+    """d centre_flow / d p_sup [m^3/(s*Pa)]."""
+    g = p[CV_PT]
+    if g == 0.0:
+        return 0.0
+    a = 1.0 - abs(spool) / p[PT_CLOSE]
+    if a <= 0.0:
+        return 0.0
+    return g * a * orifice_slope(p_sup - p[P_TANK], p[P_TRANSITION])
+
+
+@njit(cache=True)
+def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess, p_t):
+    """Port pressure p [Pa] with p = c + bp*q and q = g_in*f(p_sup - p) - g_out*f(p - p_t)
+    (p_t: the tank port's back-pressure).
+
+    g(p) = p - c - bp*q(p) is strictly increasing; its root lies in [min(c, p_t, p_sup),
+    max(c, p_t, p_sup)]. Newton from ``guess`` (the port's pressure at the last line step),
     done when the Newton step is below 1e-4 Pa (+1e-12 relative); bisection of the bracket as
     the safeguard where a step would leave it.
     """
     if g_in == 0.0 and g_out == 0.0:
         return c
-    lo = min(c, 0.0, p_sup)
-    hi = max(c, 0.0, p_sup)
+    lo = min(c, p_t, p_sup)
+    hi = max(c, p_t, p_sup)
     x = min(max(guess, lo), hi)
     for _ in range(60):
         q = 0.0
@@ -257,8 +284,8 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
             q += g_in * orifice(p_sup - x, p_tr)
             dq += g_in * orifice_slope(p_sup - x, p_tr)
         if g_out > 0.0:
-            q -= g_out * orifice(x, p_tr)
-            dq += g_out * orifice_slope(x, p_tr)
+            q -= g_out * orifice(x - p_t, p_tr)
+            dq += g_out * orifice_slope(x - p_t, p_tr)
         g = x - c - bp * q
         step = g / (1.0 + bp * dq)
         if abs(step) < 1e-4 + 1e-12 * abs(x):
@@ -277,10 +304,10 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess):
 
 
 @njit(cache=True)
-def port_flow(p_port, p_sup, g_in, g_out, p_tr):
+def port_flow(p_port, p_sup, g_in, g_out, p_tr, p_t):
     """Net flow into the line at a valve port [m^3/s] and the inflow edge's part."""
     q_in = g_in * orifice(p_sup - p_port, p_tr) if g_in > 0.0 else 0.0
-    q_out = g_out * orifice(p_port, p_tr) if g_out > 0.0 else 0.0
+    q_out = g_out * orifice(p_port - p_t, p_tr) if g_out > 0.0 else 0.0
     return q_in - q_out, q_in
 
 
@@ -326,7 +353,8 @@ def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction,
         qin_a = q1 - q2
         qin_b = q3 - q4
         if p[MODE] != 0.0:
-            dps = bulk_modulus(p_s, p) / p[V_SUPPLY] * (p[Q_PUMP] - relief_flow(p_s, p) - q1 - q3)
+            dps = bulk_modulus(p_s, p) / p[V_SUPPLY] * (p[Q_PUMP] - relief_flow(p_s, p) - q1 - q3
+                                                        - centre_flow(spool, p_s, p))
             if p_s <= p[P_CAV] and dps < 0.0:
                 dps = 0.0
     else:
@@ -611,15 +639,15 @@ def _port(ln, j, p, c_m, spool, p_sup, dtl, new):
     g_out = g2 if j == 0 else g4
     vc = ln[j, LVC, 0]
     c = c_m - bp * vc / dtl if vc > 0.0 else c_m
-    p0 = port_solve(c, bp, p_sup, g_in, g_out, p_tr, ln[j, LP, 0])
+    p0 = port_solve(c, bp, p_sup, g_in, g_out, p_tr, ln[j, LP, 0], p[P_TANK])
     if p0 >= p_v:
-        q_valve, q_in = port_flow(p0, p_sup, g_in, g_out, p_tr)
+        q_valve, q_in = port_flow(p0, p_sup, g_in, g_out, p_tr, p[P_TANK])
         q_line = (p0 - c_m) / bp
         vcn = 0.0
     else:
         p0 = p_v
         q_line = (p_v - c_m) / bp
-        q_valve, q_in = port_flow(p_v, p_sup, g_in, g_out, p_tr)
+        q_valve, q_in = port_flow(p_v, p_sup, g_in, g_out, p_tr, p[P_TANK])
         vcn = vc + dtl * (q_line - q_valve)
         if vcn < 0.0:
             vcn = 0.0     # only by rounding: p0 < p_v means the cavity grows
@@ -783,13 +811,14 @@ def _lines_at_rest(s, ln, p, spool):
 
 
 @njit(cache=True)
-def _supply_step(s, p, dtl, q1, q3):
+def _supply_step(s, p, dtl, q1, q3, spool):
     """Supply pressure (pump mode) over one line step dtl [s] with P-edge flows q1, q3
-    [m^3/s]: linearly implicit in the relief valve."""
+    [m^3/s] and the tandem centre's P->T flow at ``spool``: linearly implicit in the relief
+    valve."""
     ps = s[PSUP]
     gain = bulk_modulus(ps, p) / p[V_SUPPLY]
-    f = gain * (p[Q_PUMP] - relief_flow(ps, p) - q1 - q3)
-    ps += dtl * f / (1.0 + dtl * gain * relief_slope(ps, p))
+    f = gain * (p[Q_PUMP] - relief_flow(ps, p) - q1 - q3 - centre_flow(spool, ps, p))
+    ps += dtl * f / (1.0 + dtl * gain * (relief_slope(ps, p) + centre_slope(spool, ps, p)))
     s[PSUP] = max(ps, p[P_CAV])
 
 
@@ -841,7 +870,7 @@ def advance(s, ln, y0, y1, p, dt, n):
                 s[PSUP] = p[P_SUPPLY]
             else:
                 for j in range(m):
-                    _supply_step(s, p, dtl, 0.0, 0.0)
+                    _supply_step(s, p, dtl, 0.0, 0.0, y0)
             s[SPOOL] = y1
             s[LINE_PMIN] = min(s[PA], s[PB])
             s[LOIL_A], s[LCAV_A] = line_oil(ln, 0, p, dtl)
@@ -895,7 +924,7 @@ def advance(s, ln, y0, y1, p, dt, n):
         if low < p_min:
             p_min = low
         if p[MODE] != 0.0:
-            _supply_step(s, p, dtl, q1, q3)
+            _supply_step(s, p, dtl, q1, q3, spool)
     s[SPOOL] = y1
     s[LINE_PMIN] = p_min
     s[LOIL_A], s[LCAV_A] = line_oil(ln, 0, p, dtl)
@@ -915,9 +944,9 @@ def _port_now(ln, j, p, spool, p_sup):
         p0 = p[P_CAV]
     else:
         c_m = ln[j, LP, 0] - bp * ln[j, LQD, 0]
-        p0 = port_solve(c_m, bp, p_sup, g_in, g_out, p_tr, ln[j, LP, 0])
+        p0 = port_solve(c_m, bp, p_sup, g_in, g_out, p_tr, ln[j, LP, 0], p[P_TANK])
         p0 = max(p0, p[P_CAV])
-    q, _ = port_flow(p0, p_sup, g_in, g_out, p_tr)
+    q, _ = port_flow(p0, p_sup, g_in, g_out, p_tr, p[P_TANK])
     return p0, q
 
 

@@ -140,6 +140,15 @@ PARAM_SPECS = (
        'land overlap of edge P->B, fraction of full spool travel (> 0 overlap, < 0 underlap) [-]'),
     _f('valve.overlap_bt', 0.0, '', -0.5, 0.5,
        'land overlap of edge B->T, fraction of full spool travel (> 0 overlap, < 0 underlap) [-]'),
+    _f('valve.tank_pressure', 0.0, 'Pa', 0.0, 2e6,
+       'back-pressure at the valve tank port T (return line, filter, check valve; gauge), '
+       'constant; 0 = the paper\'s tank at 0 Pa [Pa]'),
+    _f('valve.cv_pt', 0.0, 'm^3/(s*sqrt(Pa))', 0.0, 1e-5,
+       'flow coefficient of a tandem centre P->T at the centre position; 0 = closed centre '
+       '(with the overlaps: open or float centres) [m^3/(s*sqrt(Pa))]'),
+    _f('valve.pt_closing', 0.1, '', 0.01, 1.0,
+       'spool travel (fraction of full) at which the tandem centre P->T is shut; it opens '
+       'linearly towards the centre [-]'),
     ParamSpec('valve.model', str, 'ideal', '', None, None,
               'spool dynamics: ideal switching (paper), first-order lag, solenoid valve with '
               'dead and travel times, proportional valve (2nd order)',
@@ -479,7 +488,7 @@ class Params:
         t_s = inf
         if self.supply.mode == 'pump' and self.line.model == 'lumped':
             g_lam = 1.25 / math.sqrt(v.transition_pressure)
-            g_s = (g_lam * (v.cv_pa + v.cv_pb)
+            g_s = (g_lam * (v.cv_pa + v.cv_pb + v.cv_pt)
                    + self.pump_flow / self.supply.relief_override)
             t_s = self.supply.volume / e / g_s if g_s > 0 else inf
         t_visc = self.load.mass / f.viscous if f.viscous > 0 else inf
@@ -550,6 +559,9 @@ class Params:
         p[k.OV_PB] = v.overlap_pb
         p[k.OV_BT] = v.overlap_bt
         p[k.P_TRANSITION] = v.transition_pressure
+        p[k.P_TANK] = v.tank_pressure
+        p[k.CV_PT] = v.cv_pt
+        p[k.PT_CLOSE] = v.pt_closing
         p[k.AREA] = c.piston_area
         p[k.ALPHA] = c.area_ratio
         p[k.STROKE] = c.stroke
