@@ -109,3 +109,36 @@ def test_no_node_below_the_floor_in_any_preset_experiment(name):
     if params.line.model == 'transmission':
         # the floor is reached (cavitation happens in these experiments), never crossed
         assert trace.p_line_min.min() == floor
+
+
+def test_return_line_back_pressure_shifts_the_steady_pressures():
+    # valve.tank_pressure: B->T drains against p_T, so in steady motion at the pump's flow
+    # (lab_rig, lumped lines) p_B rises by p_T and, by the force balance, p_A by alpha * p_T
+    rig = load_preset('lab_rig').replace(line__model='lumped')
+    base = simulate(rig, ValveProgram(), 1.9)
+    back = simulate(rig.replace(valve__tank_pressure=3e5), ValveProgram(), 1.9)
+    steady = (base.t > 1.3) & (base.t < 1.9)
+    np.testing.assert_allclose(back.p_b[steady] - base.p_b[steady], 3e5, atol=50.0)
+    alpha = rig.cylinder.area_ratio
+    np.testing.assert_allclose(back.p_a[steady] - base.p_a[steady], alpha * 3e5, atol=50.0)
+
+
+@pytest.mark.parametrize('line_model', ['lumped', 'transmission'])
+def test_tandem_centre_unloads_the_pump(line_model):
+    # valve.cv_pt: at the centre the pump's flow goes P->T, so the supply settles at
+    # p_T + (Q_pump/c_v,PT)^2 instead of the relief pressure; the solve_ivp reference agrees
+    cv = 1.12e-6        # 30 l/min at 2 bar (tandem centre, doc/model.md)
+    params = load_preset('lab_rig').replace(valve__cv_pt=cv, valve__tank_pressure=1e5,
+                                            line__model=line_model)
+    trace = simulate(params, ValveProgram(), 0.9)
+    expected = 1e5 + (params.pump_flow / cv) ** 2
+    assert trace.p_s[-1] == pytest.approx(expected, rel=1e-6)
+    assert expected < 5e5
+    if line_model == 'lumped':
+        from hydraulic_axis.model.reference import solve_reference
+        ref = solve_reference(params.replace(valve__model='ideal', valve__dead_time_on=0.0,
+                                             valve__travel_time_on=0.0,
+                                             valve__dead_time_off=0.0,
+                                             valve__travel_time_off=0.0),
+                              [], 0.9, trace.t)
+        assert ref.p_s[-1] == pytest.approx(expected, rel=1e-6)

@@ -107,11 +107,20 @@ class _Model:
         s = y[5]
         p_tr = va.transition_pressure
         p_a, p_b = self.pressures(y)
+        p_t = va.tank_pressure
         q1 = va.cv_pa * _opening(s, va.overlap_pa) * _orifice(p_sup - p_a, p_tr)
-        q2 = va.cv_at * _opening(-s, va.overlap_at) * _orifice(p_a, p_tr)
+        q2 = va.cv_at * _opening(-s, va.overlap_at) * _orifice(p_a - p_t, p_tr)
         q3 = va.cv_pb * _opening(-s, va.overlap_pb) * _orifice(p_sup - p_b, p_tr)
-        q4 = va.cv_bt * _opening(s, va.overlap_bt) * _orifice(p_b, p_tr)
+        q4 = va.cv_bt * _opening(s, va.overlap_bt) * _orifice(p_b - p_t, p_tr)
         return q1, q2, q3, q4
+
+    def centre(self, y):
+        """P->T flow of a tandem centre [m^3/s]."""
+        va = self.prm.valve
+        a = 1.0 - abs(y[5]) / va.pt_closing
+        if va.cv_pt == 0.0 or a <= 0.0:
+            return 0.0
+        return va.cv_pt * a * _orifice(y[4] - va.tank_pressure, va.transition_pressure)
 
     def rhs(self, t, y, u, stuck, direction):
         self.n_rhs += 1
@@ -146,7 +155,7 @@ class _Model:
         dps = 0.0
         if prm.supply.mode == 'pump':
             dps = _bulk(p_s, prm) / prm.supply.volume * (
-                prm.pump_flow - _relief(p_s, prm) - q1 - q3)
+                prm.pump_flow - _relief(p_s, prm) - q1 - q3 - self.centre(y))
             if p_s <= p_cav and dps < 0:
                 dps = 0.0
         tau = _tau(prm)
