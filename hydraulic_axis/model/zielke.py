@@ -24,7 +24,7 @@ step: y_k <- e_k y_k + w_k dQ, friction term (R'/2 dx) sum_k y_k.
   function sum_k w_k (1 - z^-1)/(1 - e_k z^-1), z = exp(i omega dtau), matches the exact
   sigma W^(i omega) for omega up to 0.1 pi/dtau (a twentieth of the line grid's Nyquist
   frequency; the grid's waves are not resolved much beyond it). Largest relative error of the
-  fit in that band: <= 0.5 % on the presets' grids (:func:`fit_error`).
+  fit in that band: 0.5 ... 0.8 % for dtau 3e-5 ... 1e-2 (:func:`fit_error`; Trikha: 15 ... 41 %).
 - :func:`trikha_weights` (``line.friction: trikha``): Trikha's (1975) three exponentials,
   m = (40, 8.1, 1), n = (8000, 200, 26.4), weights m_k exp(-n_k dtau/2). Its error against
   exact Zielke friction on the lab_rig line (doc/model.md): logarithmic decrement of the
