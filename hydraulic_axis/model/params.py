@@ -142,7 +142,7 @@ PARAM_SPECS = (
        'land overlap of edge B->T, fraction of full spool travel (> 0 overlap, < 0 underlap) [-]'),
     _f('valve.tank_pressure', 0.0, 'Pa', 0.0, 2e6,
        'back-pressure at the valve tank port T (return line, filter, check valve; gauge), '
-       'constant; 0 = the paper\'s tank at 0 Pa [Pa]'),
+       "constant; 0 = the paper's tank at 0 Pa [Pa]"),
     _f('valve.cv_pt', 0.0, 'm^3/(s*sqrt(Pa))', 0.0, 1e-5,
        'flow coefficient of a tandem centre P->T at the centre position; 0 = closed centre '
        '(with the overlaps: open or float centres) [m^3/(s*sqrt(Pa))]'),
