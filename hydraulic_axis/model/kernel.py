@@ -883,8 +883,7 @@ def advance(s, ln, y0, y1, p, dt, n):
     na = int(p[LINE0 + L_NSEG])
     nb = int(p[LINE0 + LINE_STRIDE + L_NSEG])
     for j in range(m):
-        t0 = j * dtl
-        t1 = t0 + dtl
+        t1 = (j + 1) * dtl
         c_ma = _line_interior(ln, 0, p, dtl, new_a)
         c_mb = _line_interior(ln, 1, p, dtl, new_b)
         c_pa = _line_end_c(ln, 0, p)
@@ -893,14 +892,15 @@ def advance(s, ln, y0, y1, p, dt, n):
         ctx[CX_CA1] = c_pa
         ctx[CX_CB0] = s[CEND_B]
         ctx[CX_CB1] = c_pb
-        ctx[CX_T0] = t0
+        ctx[CX_T0] = 0.0    # substep times from the line step's start: the same bits for a
+        # line step whatever the plant step it falls in (the spool enters only at the port)
         ctx[CX_DTL] = dtl
         qin_a = s[QIN_A]
         qin_b = s[QIN_B]
         for i in range(k):
             ua = s[PA]
             ub = s[PB]
-            substep(s, t0 + i * h, h, ctx, p, save)
+            substep(s, i * h, h, ctx, p, save)
             if at_chamber:
                 _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
                 _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
