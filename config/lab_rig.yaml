@@ -64,6 +64,9 @@
       overlap_at: 0.1             # assumed: as P->A (no overlap figure found)
       overlap_pb: 0.1             # assumed: as P->A
       overlap_bt: 0.1             # assumed: as P->A
+      tank_pressure: 0.0          # assumed: return line to the tank taken free (no filter or check-valve data; issue 19 study in doc/model.md)
+      cv_pt: 0.0                  # assumed: closed centre (the rig's spool type is not printed; tandem studied in doc/model.md)
+      pt_closing: 0.1             # assumed: unused with a closed centre (cv_pt 0)
       model: solenoid             # paper: ATOS 4/3 on/off solenoid valve switched by a PLC
       time_constant: 0.0          # assumed: unused by the solenoid model (model lag only)
       dead_time_on: 0.01          # derived: 1/3 of a 30 ms DC switch-on time (S1 split; S2 range)
@@ -86,7 +89,7 @@
       diameter_a: 0.008           # paper: d_pl = 8 mm
       diameter_b: 0.008           # paper: d_pl = 8 mm
       bulk_modulus: 517000000.0   # datasheet S6: effective 75 000 psi, hose wall and air incl.
-      friction: unsteady          # assumed: laminar + frequency-dependent (Zielke/Trikha)
+      friction: unsteady          # assumed: laminar + frequency-dependent (Zielke, fitted)
       time_step: 0.0001           # assumed: one line grid (100 us, 25 reaches) for 1 ms and 0.1 ms
                                   # outputs, so the output rate does not change the model
     fluid:
