@@ -78,6 +78,8 @@ def _run_plant(params_file, out, log_dir):
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
+    from rclpy.duration import Duration
+
     from hydraulic_axis.plant_node.constants import TIME_RUNS
     from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
                                         wait_for)
@@ -94,7 +96,8 @@ def _run_plant(params_file, out, log_dir):
             '-p', f'stats_file:={log_dir / "plant_stats.json"}'])
         try:
             try:
-                wait_for(lambda: obs.node.count_subscribers(pub.topic_name) > 0 or
+                # matched by this writer (the graph alone can show the subscription earlier)
+                wait_for(lambda: pub.get_subscription_count() > 0 or
                          plant.returncode is not None or not plant.alive(),
                          START_TIMEOUT, what='the controller')
             except TimeoutError:
@@ -102,6 +105,12 @@ def _run_plant(params_file, out, log_dir):
             if not plant.alive():
                 return plant.wait(timeout=1.0), plant
             pub.publish(_message())
+            # acknowledged: in the controller's queue before time may run (a reader whose side
+            # of the match came late would otherwise miss it, and the loop would run without it)
+            deadline = time.monotonic() + START_TIMEOUT
+            while not pub.wait_for_all_acked(Duration(seconds=0.1)):
+                if time.monotonic() > deadline or not plant.alive():
+                    break
             outputs = {**plant_topics(), 'valve_state': JointState}
             for topic, msg_type in outputs.items():
                 obs.subscribe(topic, msg_type, qos=qos_profile_sensor_data, raw=True)

@@ -56,6 +56,17 @@ def _traces(out):
     return (data[f'{NS}/joint_states'].data, data[f'{NS}/valve_command'].data, stats)
 
 
+def _publish_acknowledged(obs, pub, msg):
+    """Publish once the controller matched, and wait until it acknowledged: in its queue before
+    simulated time may run (a reader whose side of the match came late would miss it)."""
+    from rclpy.duration import Duration
+
+    obs.wait_for_matched(pub, timeout=START)
+    pub.publish(msg)
+    wait_for(lambda: pub.wait_for_all_acked(Duration(seconds=0.1)), START,
+             what='the trajectory acknowledged by the controller')
+
+
 def _run_separate(tmp_path, controller):
     out = tmp_path / 'separate'
     out.mkdir()
@@ -69,8 +80,7 @@ def _run_separate(tmp_path, controller):
                 ctl = NodeProcess('position_controller_node', env=env, log_dir=out, ros_args=[
                     '-r', f'__ns:={NS}', '-p', 'use_sim_time:=true',
                     '-p', 'wait_for_subscribers:=3'])
-                obs.wait_for_matched(pub, timeout=START)
-                pub.publish(_step_trajectory())
+                _publish_acknowledged(obs, pub, _step_trajectory())
                 obs.subscribe('valve_command', Float64)
             else:
                 ctl = NodeProcess('python', env=env, log_dir=out, args=[
@@ -95,8 +105,7 @@ def _run_composed(tmp_path, controller):
         plant = _plant(env, out, f'controller:={controller}', 'sync_min_subscribers:=2')
         try:
             if controller == 'position_controller':
-                obs.wait_for_matched(pub, timeout=START)
-                pub.publish(_step_trajectory())
+                _publish_acknowledged(obs, pub, _step_trajectory())
             for topic, msg_type in OUTPUTS.items():
                 obs.subscribe(topic, msg_type, qos=qos_profile_sensor_data)
             assert plant.wait(timeout=10 * START) == 0, plant.output()
