@@ -370,9 +370,23 @@ class Journal:
         return journal.done
 
 
-def item_key(func, item) -> bytes:
-    """The journal key of ``func(item, shared)``: SHA-256 of the function's name and item."""
-    blob = pickle.dumps((func.__module__, func.__qualname__, item), protocol=4)
+def item_key(func, item, shared_digest=b'') -> bytes:
+    """The journal key of ``func(item, shared)``: SHA-256 of the function's name, the item and
+    the digest of ``shared`` (:func:`content_digest`): the same point of two fit stages (other
+    residuals, another shared problem) is two simulations, not one."""
+    blob = pickle.dumps((func.__module__, func.__qualname__, item, shared_digest), protocol=4)
+    return hashlib.sha256(blob).digest()
+
+
+def content_digest(obj) -> bytes:
+    """SHA-256 of ``obj``'s pickle (cloudpickle where plain pickle cannot); b'' for None."""
+    if obj is None:
+        return b''
+    try:
+        blob = pickle.dumps(obj, protocol=4)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        import cloudpickle
+        blob = cloudpickle.dumps(obj, protocol=4)
     return hashlib.sha256(blob).digest()
 
 
@@ -424,6 +438,7 @@ class Engine:
         self._own_interrupts = interrupts is None
         self.interrupts = interrupts or Interrupts()
         self.journal = journal
+        self._shared = {}   # id(what scatter returned) -> (it, content digest of the object)
         self.no_worker_timeout = float(no_worker_timeout or NO_WORKER_TIMEOUT)
         self.lost = ''
         self.start_time = math.nan
@@ -518,9 +533,16 @@ class Engine:
         so when the worker holding ``obj`` is lost it is computed again on another worker
         (scattered data would be lost, and every task needing it cancelled).
         """
-        if self.client is None:
-            return obj
-        return self.client.submit(_identity, obj, pure=False)
+        digest = content_digest(obj) if self.journal is not None else b''
+        shared = obj if self.client is None else self.client.submit(_identity, obj, pure=False)
+        self._shared[id(shared)] = (shared, digest)
+        return shared
+
+    def _shared_digest(self, shared) -> bytes:
+        entry = self._shared.get(id(shared))
+        if entry is not None and entry[0] is shared:
+            return entry[1]
+        return content_digest(shared)
 
     def map(self, func, items, shared=None, label='simulations', chunk=DEFAULT_CHUNK,
             unit='sims', bar=None) -> MapResult:
@@ -542,7 +564,10 @@ class Engine:
         if not items:
             return result
         bar = bar or Progress(label, len(items), unit, enabled=self.progress)
-        keys = [item_key(func, item) for item in items] if self.journal is not None else None
+        keys = None
+        if self.journal is not None:
+            digest = self._shared_digest(shared)
+            keys = [item_key(func, item, digest) for item in items]
         todo = list(range(len(items)))
         if keys is not None:
             todo = []
