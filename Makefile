@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # Isolated discovery by default; tests reserve their own domain IDs on top of this.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test lint bench simulate clean venv
+.PHONY: run test lint bench simulate clean venv ros-tools
 
 venv: $(STAMP)
 
@@ -18,6 +18,31 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $(STAMP)
+
+# ROS 2 Jazzy's command-line and launch tools (ros2 launch/run/param/topic/service, launch_testing,
+# launch_pytest, colcon-bash) into .venv where a directory of their wheels exists: they have no
+# PyPI release (ROS_TOOLS/README.md). Not a dependency of the package: a Jazzy machine has them
+# from its ROS installation, and the tests that need them skip where they are absent.
+# ROS_TOOLS: ../shared/ros-tools beside the checkout, else /work/shared/ros-tools (this machine).
+ROS_TOOLS ?= $(firstword $(wildcard ../shared/ros-tools /work/shared/ros-tools))
+ROS_TOOLS_STAMP := $(VENV)/.ros-tools-installed
+ROS_TOOLS_WHEELS := $(wildcard $(ROS_TOOLS)/wheels/*.whl $(ROS_TOOLS)/wheels/pytest-below-9.1/*.whl)
+
+ifeq ($(ROS_TOOLS),)
+ros-tools: $(STAMP)
+	@echo "make ros-tools: no ../shared/ros-tools (set ROS_TOOLS=DIR): the tests that run" \
+	     "ros2 / colcon / launch_testing will skip"
+else
+ros-tools: $(ROS_TOOLS_STAMP)
+endif
+
+# pytest-below-9.1/: launch_testing's pytest plugin needs pytest <= 9.0 (pinned in requirements.txt)
+# (a ROS_TOOLS without wheels/: "No rule to make target 'DIR/wheels'")
+$(ROS_TOOLS_STAMP): $(STAMP) requirements-ros-tools.txt $(ROS_TOOLS)/wheels $(ROS_TOOLS_WHEELS)
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps \
+	    $(ROS_TOOLS)/wheels/*.whl $(ROS_TOOLS)/wheels/pytest-below-9.1/*.whl
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-ros-tools.txt
+	touch $(ROS_TOOLS_STAMP)
 
 # `hydraulic-axis run` exits 0 or 1 with the comparison's verdict: 1 (features outside the
 # measurement's tolerance) is a finding of the experiment (explained in report.md and the README),
@@ -38,7 +63,8 @@ run: $(STAMP)
 simulate: $(STAMP)
 	$(VENV)/bin/hydraulic-axis simulate $(SIM_ARGS)
 
-test: $(STAMP)
+# with the ROS 2 tools where they are at hand (ros-tools), as CI runs it
+test: $(STAMP) ros-tools
 	$(PY) -m pytest
 
 # also part of `make test` (test/test_flake8.py)

@@ -1,0 +1,281 @@
+"""What a ROS 2 Jazzy user does, with the real tools: ``colcon build`` in a fresh workspace,
+``source install/setup.bash``, then the ``ros2 launch`` / ``ros2 run`` commands of the README and
+doc/ros.md, ``ros2 param``, ``ros2 topic``, ``ros2 service``, ``ros2 pkg``.
+
+Each launch file in both clock modes, twice in a row in the same directory; every bag is read
+back with the package's reader and checked complete and lossless (under the simulated clock:
+each output from step 0, one message per step). Every command runs in bash in an isolated ROS
+domain. Where the tools are not installed (``make ros-tools`` installs them where
+../shared/ros-tools exists) the tests skip. Wall times are in bench/bench_launch.py, not here.
+"""
+
+import os
+from pathlib import Path
+import re
+import sys
+
+import pytest
+
+from hydraulic_axis.testing import isolated_domain
+from ros2_tools import (bags_closed, check_bag, commands_published, plant_steps, programs,
+                        skip_reason, snapshot, Workspace)
+
+SKIP = skip_reason()
+pytestmark = pytest.mark.skipif(bool(SKIP), reason=SKIP or 'tools installed')
+
+LAUNCH_TIMEOUT = 240   # a cold first start compiles numba kernels (issue 17: 41 s when quiet)
+BAG_NAME = re.compile(r'rosbag2_\d{4}_\d\d_\d\d-\d\d_\d\d_\d\d')
+
+
+@pytest.fixture(scope='module')
+def workspace(tmp_path_factory):
+    return Workspace.build(tmp_path_factory.mktemp('ws'), os.environ)
+
+
+@pytest.fixture
+def fresh_workspace(workspace, tmp_path_factory):
+    """The module's workspace if nothing has run in it yet, else one built anew."""
+    if workspace.launches == 0:
+        return workspace
+    return Workspace.build(tmp_path_factory.mktemp('fresh_ws'), os.environ)
+
+
+@pytest.fixture
+def domain():
+    with isolated_domain() as env:
+        yield env
+
+
+def launched(result):
+    """Assert that a ``ros2 launch`` ended cleanly by itself; its output."""
+    out = result.output
+    assert result.returncode == 0, out
+    assert not result.leftover, f'a process outlived the launch:\n{out}'
+    assert 'process has died' not in out, out
+    assert 'Traceback' not in out, out
+    recorders = len(re.findall(r'\.recorder\]: bag closed:', out))
+    assert recorders and len(re.findall(r'\.recorder\]: losses: none detected', out)) \
+        == recorders, out
+    return out
+
+
+def check_launch_bags(result, run_dir, simulated):
+    """Every bag of one launch complete and lossless; namespace -> bag path."""
+    out = launched(result)
+    bags = bags_closed(out)
+    steps, commands, program = plant_steps(out), commands_published(out), programs(out)
+    assert bags and set(bags) == set(steps) == set(commands), out
+    for namespace, path in bags.items():
+        assert Path(path).parent == run_dir, path
+        check_bag(path, namespace, steps=steps[namespace] if simulated else None,
+                  commands=commands[namespace],
+                  program=None if simulated else program[namespace])
+    return bags
+
+
+def launch_twice(ws, line, run_dir, env, simulated):
+    """``line`` twice in a row in ``run_dir``: two sets of bags, the first left as it was."""
+    first = check_launch_bags(ws.run(line, run_dir, env, LAUNCH_TIMEOUT), run_dir, simulated)
+    before = {ns: snapshot(path) for ns, path in first.items()}
+    second = check_launch_bags(ws.run(line, run_dir, env, LAUNCH_TIMEOUT), run_dir, simulated)
+    assert set(first.values()).isdisjoint(second.values()), (first, second)
+    assert {ns: snapshot(path) for ns, path in first.items()} == before
+    assert sorted(p.name for p in run_dir.iterdir()) == sorted(
+        Path(p).name for p in [*first.values(), *second.values()])
+    return first, second
+
+
+def test_first_launch_after_colcon_build_then_again_in_the_same_directory(
+        fresh_workspace, domain, tmp_path):
+    """README: ``ros2 launch hydraulic_axis lab_bench.launch.py``, right after the build."""
+    assert fresh_workspace.launches == 0
+    first, second = launch_twice(fresh_workspace, 'ros2 launch hydraulic_axis lab_bench.launch.py',
+                                 tmp_path, domain, simulated=False)
+    for bags in (first, second):
+        assert list(bags) == ['hydraulic_axis']
+        assert BAG_NAME.fullmatch(Path(bags['hydraulic_axis']).name)
+
+
+def test_lab_bench_simulated_twice_every_step_from_step_0(workspace, domain, tmp_path):
+    launch_twice(workspace, 'ros2 launch hydraulic_axis lab_bench.launch.py clock_mode:=simulated',
+                 tmp_path, domain, simulated=True)
+
+
+def test_readme_lab_rig_command_refuses_its_existing_bag(workspace, domain, tmp_path):
+    """README: ``... preset:=lab_rig clock_mode:=simulated bag:=/tmp/run``; run twice, the
+    second launch's recorder refuses the existing bag and the launch ends, the bag untouched.
+    Then doc/ros.md's variant in namespace rig_2."""
+    bag = tmp_path / 'run'
+    line = (f'ros2 launch hydraulic_axis lab_bench.launch.py preset:=lab_rig '
+            f'clock_mode:=simulated bag:={bag}')
+    first = check_launch_bags(workspace.run(line, tmp_path, domain, LAUNCH_TIMEOUT), tmp_path,
+                              simulated=True)
+    assert first == {'hydraulic_axis': str(bag)}
+    assert 'supply_pressure' in check_bag(bag, 'hydraulic_axis')   # lab_rig: pump supply
+    before = snapshot(bag)
+    again = workspace.run(line, tmp_path, domain, LAUNCH_TIMEOUT)
+    assert not again.leftover, again.output
+    refusals = [line for line in again.output.splitlines() if str(bag) in line
+                and 'exists' in line and 'recorder' in line]
+    assert len(refusals) == 1, again.output
+    assert re.search(r'\[ERROR\] \[recorder_node-\d+\]: process has died \[pid \d+, '
+                     r'exit code 2,', again.output), again.output
+    assert 'Traceback' not in again.output, again.output
+    assert snapshot(bag) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['run']
+
+    rig = tmp_path / 'lab_rig_run'
+    result = workspace.run(
+        'ros2 launch hydraulic_axis lab_bench.launch.py preset:=lab_rig clock_mode:=simulated '
+        f'namespace:=rig_2 bag:={rig}', tmp_path, domain, LAUNCH_TIMEOUT)
+    assert check_launch_bags(result, tmp_path, simulated=True) == {'rig_2': str(rig)}
+
+
+def test_two_axes_realtime_twice(workspace, domain, tmp_path):
+    first, second = launch_twice(workspace, 'ros2 launch hydraulic_axis two_axes.launch.py',
+                                 tmp_path, domain, simulated=False)
+    for bags in (first, second):
+        assert sorted(bags) == ['axis_1', 'axis_2']
+        stamp = Path(bags['axis_1']).name[:-len('_axis_1')]
+        assert BAG_NAME.fullmatch(stamp) and Path(bags['axis_2']).name == f'{stamp}_axis_2'
+
+
+def test_two_axes_simulated_twice_every_step_from_step_0(workspace, domain, tmp_path):
+    first, second = launch_twice(
+        workspace, 'ros2 launch hydraulic_axis two_axes.launch.py clock_mode:=simulated',
+        tmp_path, domain, simulated=True)
+    for bags in (first, second):
+        assert sorted(bags) == ['axis_1', 'axis_2']
+
+
+def test_two_axes_named_axes_and_presets(workspace, domain, tmp_path):
+    """doc/ros.md: ``two_axes.launch.py axis_1:=left axis_2:=right preset_2:=lab_rig bag:=...``"""
+    prefix = tmp_path / 'two_axes'
+    result = workspace.run(
+        f'ros2 launch hydraulic_axis two_axes.launch.py axis_1:=left axis_2:=right '
+        f'preset_2:=lab_rig bag:={prefix}', tmp_path, domain, LAUNCH_TIMEOUT)
+    bags = check_launch_bags(result, tmp_path, simulated=False)
+    assert bags == {'left': f'{prefix}_left', 'right': f'{prefix}_right'}
+    assert 'supply_pressure' not in check_bag(bags['left'], 'left')
+    assert 'supply_pressure' in check_bag(bags['right'], 'right')
+
+
+def test_launch_arguments_listed(workspace, domain, tmp_path):
+    """doc/ros.md: ``ros2 launch hydraulic_axis lab_bench.launch.py -s``."""
+    result = workspace.run('ros2 launch hydraulic_axis lab_bench.launch.py -s', tmp_path,
+                           domain, 60)
+    assert result.returncode == 0, result.output
+    listed = re.findall(r"^\s+'(\w+)':", result.output, re.M)
+    assert listed == ['namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
+                      'bag'], result.output
+    assert "(default: 'realtime')" in result.output
+    result = workspace.run('ros2 launch hydraulic_axis two_axes.launch.py -s', tmp_path,
+                           domain, 60)
+    assert result.returncode == 0, result.output
+    assert set(re.findall(r"^\s+'(\w+)':", result.output, re.M)) == {
+        'bag', 'clock_mode', 'axis_1', 'preset_1', 'axis_2', 'preset_2'}, result.output
+
+
+def test_installed_launch_files_with_the_real_launch_api(workspace, monkeypatch):
+    """Both installed launch files build their launch descriptions with launch / launch_ros."""
+    import launch
+    from launch.launch_description_sources import get_launch_description_from_python_launch_file
+
+    monkeypatch.setenv('AMENT_PREFIX_PATH',
+                       f'{workspace.install / "hydraulic_axis"}{os.pathsep}{sys.prefix}')
+    lab_bench = get_launch_description_from_python_launch_file(
+        str(workspace.share / 'launch' / 'lab_bench.launch.py'))
+    assert isinstance(lab_bench, launch.LaunchDescription)
+    assert {a.name for a in lab_bench.get_launch_arguments()} == {
+        'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag'}
+    two_axes = get_launch_description_from_python_launch_file(
+        str(workspace.share / 'launch' / 'two_axes.launch.py'))
+    assert {a.name for a in two_axes.get_launch_arguments()} >= {
+        'bag', 'clock_mode', 'axis_1', 'axis_2', 'preset_1', 'preset_2'}
+
+
+def test_ros2_pkg_finds_the_installed_package(workspace, domain, tmp_path):
+    result = workspace.run('ros2 pkg prefix hydraulic_axis', tmp_path, domain, 60)
+    assert (result.returncode, result.output.strip()) == (
+        0, str(workspace.install / 'hydraulic_axis'))
+    result = workspace.run('ros2 pkg executables hydraulic_axis', tmp_path, domain, 60)
+    assert result.returncode == 0, result.output
+    assert set(result.output.split()) >= {'hydraulic_axis', 'plant_node', 'valve_command_node',
+                                          'recorder_node', 'position_controller_node'}
+
+
+def test_ros2_run_the_nodes_and_talk_to_them_with_the_cli(workspace, domain):
+    """doc/ros.md's ``ros2 run`` commands (plant with the installed preset, valve program,
+    recorder), then ``ros2 param describe/set/get``, ``ros2 topic hz`` and ``ros2 topic echo
+    --once`` on the plant's outputs, ``ros2 service call`` on the plant and the recorder, and
+    Ctrl-C in each terminal."""
+    ws, cwd = workspace, workspace.root
+    ns = '--ros-args -r __ns:=/hydraulic_axis'
+    recorder = ws.start(f'ros2 run hydraulic_axis recorder_node {ns} -p output:=my_bag', cwd,
+                        domain)
+    plant = ws.start(
+        f'ros2 run hydraulic_axis plant_node {ns} --params-file '
+        'install/hydraulic_axis/share/hydraulic_axis/config/paper_simulation.yaml', cwd, domain)
+    valve = None
+    try:
+        recorder.wait_for_output(r'recording into', LAUNCH_TIMEOUT)
+        plant.wait_for_output(r'plant ready', LAUNCH_TIMEOUT)
+        valve = ws.start(f'ros2 run hydraulic_axis valve_command_node {ns}', cwd, domain)
+        valve.wait_for_output(r'program started', 60)
+
+        def cli(line, timeout=60):
+            result = ws.run(line, cwd, domain, timeout)
+            assert result.returncode == 0 and not result.leftover, (line, result.output)
+            return result.output
+
+        out = cli('ros2 param describe --no-daemon /hydraulic_axis/plant supply.pressure '
+                  'supply.mode')
+        assert 'Parameter name: supply.pressure\n  Type: double\n  Description: constant ' \
+               'supply pressure p_S (constant mode) [Pa]' in out, out
+        assert 'Min value: 100000.0\n    Max value: 100000000.0' in out, out
+        assert re.search(r'Parameter name: supply.mode\n  Type: string\n.*\n  Constraints:\n'
+                         r'    Read only: true', out), out
+        out = cli('ros2 param set --no-daemon /hydraulic_axis/plant supply.pressure 15000000.0')
+        assert out.strip() == 'Set parameter successful', out
+        out = cli('ros2 param get --no-daemon /hydraulic_axis/plant supply.pressure')
+        assert out.strip() == 'Double value is: 15000000.0', out
+        for value, reason in (('supply.mode pump', 'read-only'),
+                              ('supply.pressure 1.0', 'range')):
+            out = cli(f'ros2 param set --no-daemon /hydraulic_axis/plant {value}')
+            assert out.startswith('Setting parameter failed') and reason in out, out
+        out = cli('ros2 param get --no-daemon /hydraulic_axis/plant supply.pressure')
+        assert out.strip() == 'Double value is: 15000000.0', out
+
+        import yaml
+        out = cli('ros2 topic echo --once --no-daemon /hydraulic_axis/pressure_a')
+        msg = yaml.safe_load(out.split('---')[0])
+        assert msg['header']['frame_id'] == 'port_a', out
+        assert msg['fluid_pressure'] > 101325.0 * 0.5, out   # absolute [Pa]
+        out = cli('ros2 topic echo --once --no-daemon /hydraulic_axis/joint_states')
+        msg = yaml.safe_load(out.split('---')[0])
+        assert msg['name'] == ['piston'] and len(msg['position']) == 1, out
+
+        hz = ws.start('ros2 topic hz /hydraulic_axis/joint_states', cwd, domain)
+        hz.wait_for_output(r'average rate: [\d.]+', 60)
+        found = hz.wait_for_output(r'average rate: ([\d.]+)\n?', 60)
+        hz_result = hz.interrupt()
+        rates = [float(r) for r in re.findall(r'average rate: ([\d.]+)', hz_result.output)]
+        assert rates and all(r > 0 for r in rates), (found, hz_result.output)
+
+        out = cli('ros2 service call /hydraulic_axis/plant/reset std_srvs/srv/Trigger')
+        assert 'std_srvs.srv.Trigger_Response(success=True' in out, out
+        plant.wait_for_output(r'reset: plant back to its initial state', 30)
+        out = cli('ros2 service call /hydraulic_axis/recorder/split std_srvs/srv/Trigger')
+        assert 'std_srvs.srv.Trigger_Response(success=True' in out, out
+    finally:
+        stopped = {name: proc.interrupt() for name, proc in
+                   (('valve', valve), ('plant', plant), ('recorder', recorder)) if proc}
+    for name, result in stopped.items():
+        assert result.returncode == 0 and not result.leftover, (name, result.output)
+        assert 'Traceback' not in result.output, (name, result.output)
+    bag = cwd / 'my_bag'
+    from hydraulic_axis.bag import open_bag
+    assert len(open_bag(bag).files) == 2   # split once
+    counts = check_bag(bag, 'hydraulic_axis')
+    assert counts['joint_states'] > 0
+    assert 'losses: none detected' in stopped['recorder'].output
