@@ -270,15 +270,17 @@ def bag_counts(path, namespace):
             if name.startswith(prefix)}
 
 
-def check_bag(path, namespace, steps=None, commands=None, program=None):
+def check_bag(path, namespace, steps=None, commands=None, program=None, joined_late=False):
     """Assert that the bag at ``path`` is complete and lossless; its counts per topic.
 
-    Always: every file finished and metadata.yaml written, the recorder's loss account empty,
+    Always: every file finished and metadata.yaml written, the recorder's loss account of the
+    namespace's topics empty (leading losses included),
     each stamped per-step output of the plant on an unbroken 1 ms grid, every valve command in
     it (``commands``: the valve node's count). ``steps`` (the plant's count, simulated clock):
     each per-step output from step 0 (stamp 0) with one message per step (``valve_state``: every
     step but the last). ``program`` = (start, end) [s] (real time): the plant's messages span
-    the whole valve program.
+    the whole valve program. ``joined_late``: messages missed before the first one received
+    are not judged (a recorder that subscribed after the plant had started).
     """
     import numpy as np
 
@@ -287,9 +289,15 @@ def check_bag(path, namespace, steps=None, commands=None, program=None):
 
     bag = open_bag(path)
     assert bag.complete, (path, bag.notes)
-    account = bag.losses()
-    assert account.total == 0, (path, account.describe())
     prefix = f'/{namespace}/'
+    # the outputs and the commands; /clock (transient local, depth 1) may lose one to a passive
+    # reader and is not judged (doc/ros.md, "The simulated clock without loss")
+    account = bag.losses().subset([name for name in bag.topics if name.startswith(prefix)])
+    if joined_late:   # a recorder started by hand beside a running plant: nothing lost after
+        assert all(t.lost == t.leading and t.middleware_lost == 0  # its first message
+                   for t in account.topics.values()), (path, account.describe())
+    else:
+        assert account.total == 0, (path, account.describe())
     topics = {name[len(prefix):]: info for name, info in bag.topics.items()
               if name.startswith(prefix)}
     for name in ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', 'valve_state',

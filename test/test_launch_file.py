@@ -1,7 +1,7 @@
 """launch/*.launch.py against the launch and launch_ros releases of ROS 2 Jazzy.
 
-Neither launch nor launch_ros is installable from a package registry here (no wheel on PyPI),
-so the files are checked in two ways:
+Neither launch nor launch_ros is installable from a package registry (no wheel on PyPI), so the
+files are checked in two ways:
 
 - statically, always: every name imported from launch / launch_ros exists in the Jazzy release,
   every call of one of them passes only arguments that the Jazzy signature accepts, and no
@@ -10,8 +10,9 @@ so the files are checked in two ways:
   given item of type '<class 'list'>'``. The signatures below were read from the sources of
   ros2/launch at tag 3.4.3 (the head of branch jazzy) and ros2/launch_ros at tag 0.26.6 (head
   of jazzy); each entry names its file.
-- with the real API, where a ROS 2 installation provides it (``colcon test`` on a Jazzy
-  machine): the launch description is built and its arguments and actions are inspected.
+- with the real API and the real tools, where they are installed (``make ros-tools``, or a Jazzy
+  machine): test/test_ros2_toolchain.py builds the package with colcon, builds both installed
+  launch descriptions and runs every launch command of the README with ``ros2 launch``.
 """
 
 import ast
@@ -341,21 +342,3 @@ def test_two_axes_includes_lab_bench_once_per_namespace_with_its_own_bag():
     module = {n.targets[0].id: ast.literal_eval(n.value) for n in ast.parse(
         TWO_AXES.read_text()).body if isinstance(n, ast.Assign) and n.targets[0].id == 'AXES'}
     assert len(set(module['AXES'])) == 2
-
-
-def test_with_the_real_launch_api_where_installed():
-    """On a ROS 2 machine: build both launch descriptions with launch / launch_ros."""
-    # (launch/ of this repository is importable as a namespace package: ask for a module)
-    pytest.importorskip('launch_ros.actions')
-    pytest.importorskip('launch.actions')
-    import launch
-    from launch.actions import DeclareLaunchArgument
-    from launch.launch_description_sources import get_launch_description_from_python_launch_file
-    for path in (LAB_BENCH, TWO_AXES):
-        description = get_launch_description_from_python_launch_file(str(path))
-        assert isinstance(description, launch.LaunchDescription)
-        names = {e.name for e in description.entities if isinstance(e, DeclareLaunchArgument)}
-        assert names, path
-    description = get_launch_description_from_python_launch_file(str(LAB_BENCH))
-    names = {a.name for a in description.get_launch_arguments()}
-    assert names == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag'}
