@@ -40,7 +40,13 @@ def tool(name):
 def missing_tools():
     """The tools of :data:`TOOL_EXECUTABLES` / :data:`TOOL_MODULES` that are not installed."""
     missing = [name for name in TOOL_EXECUTABLES if tool(name) is None]
-    missing += [name for name in TOOL_MODULES if importlib.util.find_spec(name) is None]
+    for name in TOOL_MODULES:
+        try:
+            found = importlib.util.find_spec(name) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            missing.append(name)
     return missing
 
 

@@ -62,7 +62,10 @@ def check_launch_bags(result, run_dir, simulated):
     out = launched(result)
     bags = bags_closed(out)
     steps, commands, program = plant_steps(out), commands_published(out), programs(out)
-    assert bags and set(bags) == set(steps) == set(commands), out
+    assert bags and set(bags) == set(steps), out
+    cut = sorted(set(bags) - set(commands))
+    assert not cut, (f'the valve program of {", ".join(cut)} did not finish: the launch ended '
+                     f'before it (another node exited first)\n{out}')
     for namespace, path in bags.items():
         assert Path(path).parent == run_dir, path
         check_bag(path, namespace, steps=steps[namespace] if simulated else None,
@@ -280,3 +283,74 @@ def test_ros2_run_the_nodes_and_talk_to_them_with_the_cli(workspace, domain):
     except AssertionError as exc:
         raise AssertionError(f'{exc}\n' + '\n'.join(r.output for r in stopped.values())) from None
     assert counts['joint_states'] > 0
+
+
+def test_readme_position_control_commands(workspace, domain):
+    """README: ``ros2 run`` the plant and position_controller_node, then ``ros2 topic pub --once
+    .../joint_commands ... position: [0.1]`` takes the piston to 100 mm and holds it there."""
+    from sensor_msgs.msg import JointState
+
+    from hydraulic_axis.testing import Observer, stamp_ns
+
+    ws, cwd = workspace, workspace.root
+    ns = '--ros-args -r __ns:=/hydraulic_axis'
+    with Observer(namespace='/hydraulic_axis') as obs:
+        obs.subscribe('joint_states', JointState)
+        plant = ws.start(f'ros2 run hydraulic_axis plant_node {ns}', cwd, domain)
+        controller = ws.start(f'ros2 run hydraulic_axis position_controller_node {ns}', cwd,
+                              domain)
+        try:
+            plant.wait_for_output(r'plant ready', LAUNCH_TIMEOUT)
+            obs.wait_for_publishers('joint_states', timeout=60)
+            obs.wait_for_subscribers('joint_commands', timeout=60)
+            result = ws.run('ros2 topic pub --once /hydraulic_axis/joint_commands '
+                            'sensor_msgs/msg/JointState "{name: [piston], position: [0.1]}"',
+                            cwd, domain, 60)
+            assert result.returncode == 0 and not result.leftover, result.output
+            sent = max(stamp_ns(m) for m in obs.values('joint_states'))
+            # wall-clock limit against a hang only; the judgement below is in plant time
+            there = obs.wait_for('joint_states', lambda m: abs(m.position[0] - 0.1) < 0.003,
+                                 timeout=120)
+            reached = stamp_ns(there)
+            obs.wait_for('joint_states', lambda m: stamp_ns(m) >= reached + 500 * 1_000_000,
+                         timeout=120)
+        finally:
+            stopped = {'controller': controller.interrupt(), 'plant': plant.interrupt()}
+    for name, result in stopped.items():
+        assert result.returncode == 0 and not result.leftover, (name, result.output)
+    assert (reached - sent) * 1e-9 < 2.0, 'not at 100 mm within 2 s of plant time'
+    held = [m.position[0] for m in obs.values('joint_states')
+            if reached <= stamp_ns(m) <= reached + 500 * 1_000_000]
+    assert len(held) >= 500 and max(abs(x - 0.1) for x in held) < 0.003, (min(held), max(held))
+
+
+def test_two_plants_by_hand_under_one_simulated_clock(workspace, domain):
+    """doc/ros.md "Several axes under one simulated clock", by hand: the follower plant, the
+    owner told to wait for it, one valve program per axis; Ctrl-C ends each with status 0."""
+    ws, cwd = workspace, workspace.root
+    procs = {}
+    try:
+        procs['plant2'] = ws.start('ros2 run hydraulic_axis plant_node --ros-args -r '
+                                   '__ns:=/axis2 -p clock_mode:=simulated -p clock_owner:=false',
+                                   cwd, domain)
+        procs['plant1'] = ws.start('ros2 run hydraulic_axis plant_node --ros-args -r '
+                                   '__ns:=/axis1 -p clock_mode:=simulated -p clock_followers:=1',
+                                   cwd, domain)
+        for axis in ('axis1', 'axis2'):
+            procs[f'valve_{axis}'] = ws.start(
+                f'ros2 run hydraulic_axis valve_command_node --ros-args -r __ns:=/{axis} '
+                '-p use_sim_time:=true', cwd, domain)
+        procs['plant1'].wait_for_output(
+            r'1 valve_command publisher\(s\), 1 follower plant\(s\): simulated time runs',
+            LAUNCH_TIMEOUT)
+        for axis in ('axis1', 'axis2'):
+            procs[f'valve_{axis}'].wait_for_output(r'program ended at t = 2.000 s', 120)
+    finally:
+        stopped = {name: proc.interrupt() for name, proc in reversed(procs.items())}
+    for name, result in stopped.items():
+        assert result.returncode == 0 and not result.leftover, (name, result.output)
+        assert 'Traceback' not in result.output, (name, result.output)
+    steps = {name: plant_steps(stopped[name].output) for name in ('plant1', 'plant2')}
+    assert set(steps['plant1']) == {'axis1'} and set(steps['plant2']) == {'axis2'}, steps
+    # in lockstep: the follower never more than one sync period (20 steps) from the owner
+    assert abs(steps['plant1']['axis1'] - steps['plant2']['axis2']) <= 20, steps
