@@ -243,12 +243,14 @@ def commands_published(output):
 
 
 def programs(output):
-    """Namespace -> (start [s, node clock], end time of the program [s]) of each valve node."""
-    ends = {m.group(1): float(m.group(2)) for m in re.finditer(
-        r'\[([\w.]+)\.valve_command\]: ValveProgram\(.*; end at ([\d.e+-]+) s;', output)}
+    """Namespace -> (start [s, node clock], first edge, end [s, program time]) of each valve
+    node's program."""
+    found = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in re.finditer(
+        r'\[([\w.]+)\.valve_command\]: ValveProgram\(.*; edges ([\d.e+-]+) s -> .*; '
+        r'end at ([\d.e+-]+) s;', output)}
     starts = {m.group(1): float(m.group(2)) for m in re.finditer(
         r'\[([\w.]+)\.valve_command\]: program started at t = ([\d.]+) s', output)}
-    return {ns: (starts[ns], ends[ns]) for ns in starts if ns in ends}
+    return {ns: (starts[ns], *found[ns]) for ns in starts if ns in found}
 
 
 def bags_closed(output):
@@ -284,9 +286,11 @@ def check_bag(path, namespace, steps=None, commands=None, program=None, joined_l
     each stamped per-step output of the plant on an unbroken 1 ms grid, every valve command in
     it (``commands``: the valve node's count). ``steps`` (the plant's count, simulated clock):
     each per-step output from step 0 (stamp 0) with one message per step (``valve_state``: every
-    step but the last). ``program`` = (start, end) [s] (real time): the plant's messages span
-    the whole valve program. ``joined_late``: messages missed before the first one received
-    are not judged (a recorder that subscribed after the plant had started).
+    step but the last). ``program`` = (start, first edge, end) [s] (real time, from
+    :func:`programs`): each stamped output spans the program from its first valve edge to its
+    end (the rest before the first edge may begin before the recorder subscribed).
+    ``joined_late``: messages missed before the first one received are not judged (a recorder
+    that subscribed after the plant had started).
     """
     import numpy as np
 
@@ -324,11 +328,11 @@ def check_bag(path, namespace, steps=None, commands=None, program=None, joined_l
                                                  for i in gaps[:5]])
             if expected is not None:
                 assert (int(stamps[0]), info.count) == (0, expected), (path, name, counts)
-            if program is not None and name == 'joint_states':
-                start, end = program
-                late = (stamps[0] - start * 1e9) / MS
-                assert late <= 0, (f'{path}: {name} starts {late:.1f} ms after the valve '
-                                   'program started (at stamp ' f'{start:.3f} s)')
+            if program is not None:
+                start, edge, end = program
+                late = (stamps[0] - (start + edge) * 1e9) / MS
+                assert late <= 0, (f'{path}: {name} starts {late:.1f} ms after the first '
+                                   f'edge of the valve program (at stamp {start + edge:.3f} s)')
                 early = ((start + end) * 1e9 - stamps[-1]) / MS
                 assert early <= 0, f'{path}: {name} ends {early:.1f} ms before the program'
         elif expected is not None:
