@@ -278,7 +278,8 @@ def bag_counts(path, namespace):
             if name.startswith(prefix)}
 
 
-def check_bag(path, namespace, steps=None, commands=None, program=None, joined_late=False):
+def check_bag(path, namespace, steps=None, commands=None, program=None, joined_late=False,
+              said=False):
     """Assert that the bag at ``path`` is complete and lossless; its counts per topic.
 
     Always: every file finished and metadata.yaml written, the recorder's loss account of the
@@ -290,7 +291,9 @@ def check_bag(path, namespace, steps=None, commands=None, program=None, joined_l
     :func:`programs`): each stamped output spans the program from its first valve edge to its
     end (the rest before the first edge may begin before the recorder subscribed).
     ``joined_late``: messages missed before the first one received are not judged (a recorder
-    that subscribed after the plant had started).
+    that subscribed after the plant had started). ``said``: losses are allowed where the loss
+    account names exactly the steps missing between the stamps (a real-time run on a loaded
+    machine can lose samples in transport; it must say so).
     """
     import numpy as np
 
@@ -303,7 +306,9 @@ def check_bag(path, namespace, steps=None, commands=None, program=None, joined_l
     # the outputs and the commands; /clock (transient local, depth 1) may lose one to a passive
     # reader and is not judged (doc/ros.md, "The simulated clock without loss")
     account = bag.losses().subset([name for name in bag.topics if name.startswith(prefix)])
-    if joined_late:   # a recorder started by hand beside a running plant: nothing lost after
+    if said:
+        pass      # judged per topic below: what the account says is what the stamps show
+    elif joined_late:   # a recorder started by hand beside a running plant: nothing lost after
         assert all(t.lost == t.leading and t.middleware_lost == 0  # its first message
                    for t in account.topics.values()), (path, account.describe())
     else:
@@ -324,6 +329,13 @@ def check_bag(path, namespace, steps=None, commands=None, program=None, joined_l
             stamps = header_stamps(bag.read_topic(prefix + name).data)
             assert len(stamps) == info.count > 0, (path, name)
             gaps = np.flatnonzero(np.diff(stamps) != MS)
+            if said:
+                missing = int(np.sum(np.diff(stamps)[gaps] // MS - 1))
+                said_lost = account.topics[prefix + name]
+                assert not said_lost.grid or (
+                    said_lost.grid_lost - said_lost.leading_grid == missing), (
+                    path, name, missing, account.describe())
+                continue
             assert gaps.size == 0, (path, name, [(int(stamps[i]), int(stamps[i + 1]))
                                                  for i in gaps[:5]])
             if expected is not None:

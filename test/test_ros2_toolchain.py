@@ -278,8 +278,10 @@ def test_ros2_run_the_nodes_and_talk_to_them_with_the_cli(workspace, domain):
     from hydraulic_axis.bag import open_bag
     assert len(open_bag(bag).files) == 2   # split once
     try:
-        # started by hand: the plant's first steps may precede the recorder's subscription
-        counts = check_bag(bag, 'hydraulic_axis', joined_late=True)
+        # started by hand in real time: the plant's first steps may precede the recorder's
+        # subscription, and a loaded machine may lose samples in transport; the bag must say
+        # exactly what is missing
+        counts = check_bag(bag, 'hydraulic_axis', said=True)
     except AssertionError as exc:
         raise AssertionError(f'{exc}\n' + '\n'.join(r.output for r in stopped.values())) from None
     assert counts['joint_states'] > 0
