@@ -148,7 +148,13 @@ def run(module, name, kernels=False, function='main'):
         return importlib.import_module(module)
 
     loaded = startup.prepare(work, 'loading the model kernels' if kernels else 'starting')
-    return getattr(loaded, function)()
+    status = getattr(loaded, function)()
+    # Done: a SIGINT / SIGTERM from now on (a launch shutting the other nodes down as this one
+    # exits) must not turn the status into "killed by signal": CPython restores the default
+    # action of every signal with a Python handler while the interpreter finalizes.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    return status
 
 
 def plant_node():
