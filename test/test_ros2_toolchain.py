@@ -63,13 +63,16 @@ def check_launch_bags(result, run_dir, simulated):
     bags = bags_closed(out)
     steps, commands, program = plant_steps(out), commands_published(out), programs(out)
     assert bags and set(bags) == set(steps), out
-    cut = sorted(set(bags) - set(commands))
-    assert not cut, (f'the valve program of {", ".join(cut)} did not finish: the launch ended '
+    ended = set(re.findall(r'\[([\w.]+)\.valve_command\]: program ended at t', out))
+    cut = sorted(set(bags) - ended)
+    assert not cut, (f'the valve program of {", ".join(cut)} did not end: the launch ended '
                      f'before it (another node exited first)\n{out}')
     for namespace, path in bags.items():
         assert Path(path).parent == run_dir, path
+        # (an axis whose valve node was still holding the valve closed after its program when
+        # another axis ended the launch has no count of its commands)
         check_bag(path, namespace, steps=steps[namespace] if simulated else None,
-                  commands=commands[namespace],
+                  commands=commands.get(namespace),
                   program=None if simulated else program[namespace])
     return bags
 
