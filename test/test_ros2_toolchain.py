@@ -232,30 +232,32 @@ def test_ros2_run_the_nodes_and_talk_to_them_with_the_cli(workspace, domain):
             assert result.returncode == 0 and not result.leftover, (line, result.output)
             return result.output
 
-        out = cli('ros2 param describe --no-daemon /hydraulic_axis/plant supply.pressure '
-                  'supply.mode')
+        param = 'ros2 param {} --no-daemon --timeout 20 /hydraulic_axis/plant'.format
+        out = cli(f'{param("describe")} supply.pressure supply.mode')
         assert 'Parameter name: supply.pressure\n  Type: double\n  Description: constant ' \
                'supply pressure p_S (constant mode) [Pa]' in out, out
         assert 'Min value: 100000.0\n    Max value: 100000000.0' in out, out
         assert re.search(r'Parameter name: supply.mode\n  Type: string\n.*\n  Constraints:\n'
                          r'    Read only: true', out), out
-        out = cli('ros2 param set --no-daemon /hydraulic_axis/plant supply.pressure 15000000.0')
+        out = cli(f'{param("set")} supply.pressure 15000000.0')
         assert out.strip() == 'Set parameter successful', out
-        out = cli('ros2 param get --no-daemon /hydraulic_axis/plant supply.pressure')
+        out = cli(f'{param("get")} supply.pressure')
         assert out.strip() == 'Double value is: 15000000.0', out
         for value, reason in (('supply.mode pump', 'read-only'),
                               ('supply.pressure 1.0', 'range')):
-            out = cli(f'ros2 param set --no-daemon /hydraulic_axis/plant {value}')
+            out = cli(f'{param("set")} {value}')
             assert out.startswith('Setting parameter failed') and reason in out, out
-        out = cli('ros2 param get --no-daemon /hydraulic_axis/plant supply.pressure')
+        out = cli(f'{param("get")} supply.pressure')
         assert out.strip() == 'Double value is: 15000000.0', out
 
         import yaml
-        out = cli('ros2 topic echo --once --no-daemon /hydraulic_axis/pressure_a')
+        out = cli('ros2 topic echo --once --no-daemon /hydraulic_axis/pressure_a '
+                  'sensor_msgs/msg/FluidPressure')
         msg = yaml.safe_load(out.split('---')[0])
         assert msg['header']['frame_id'] == 'port_a', out
         assert msg['fluid_pressure'] > 101325.0 * 0.5, out   # absolute [Pa]
-        out = cli('ros2 topic echo --once --no-daemon /hydraulic_axis/joint_states')
+        out = cli('ros2 topic echo --once --no-daemon /hydraulic_axis/joint_states '
+                  'sensor_msgs/msg/JointState')
         msg = yaml.safe_load(out.split('---')[0])
         assert msg['name'] == ['piston'] and len(msg['position']) == 1, out
 
