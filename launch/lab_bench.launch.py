@@ -23,7 +23,9 @@ first sync point alike), so the bag holds every step of every output from step 0
 
 The valve program runs once; the valve node then exits, and the launch ends (the recorder
 closes its bag on the shutdown's SIGINT). Any node that exits, with any status, ends the whole
-launch: none of the three is of use without the others.
+launch: none of the three is of use without the others. ``end_with_program:=false`` leaves the
+valve node's normal exit to the including file (two_axes.launch.py ends the launch once every
+axis's valve node has exited, or at once when one fails).
 
 Written for the launch / launch_ros releases of ROS 2 Jazzy (launch 3.4, launch_ros 0.26):
 ``PathJoinSubstitution`` takes text and substitutions only, no nested lists.
@@ -35,6 +37,7 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, RegisterEventHandler, Shutdown
+from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessExit
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
@@ -97,6 +100,11 @@ def generate_launch_description():
                               description='bag directory the recorder creates (must not '
                                           'exist); default: rosbag2_<UTC date-time of the '
                                           'launch>'),
+        DeclareLaunchArgument('end_with_program', default_value='true',
+                              choices=['true', 'false'],
+                              description='the launch ends when the valve program has ended '
+                                          '(false: the including launch file ends it, as '
+                                          'two_axes.launch.py does once every axis has)'),
         recorder,
         plant,
         valve,
@@ -108,5 +116,6 @@ def generate_launch_description():
             on_exit=[Shutdown(reason='the plant exited')])),
         RegisterEventHandler(OnProcessExit(
             target_action=valve,
-            on_exit=[Shutdown(reason='the valve program has ended (or the valve node exited)')])),
+            on_exit=[Shutdown(reason='the valve program has ended (or the valve node exited)')]),
+            condition=IfCondition(LaunchConfiguration('end_with_program'))),
     ])

@@ -14,13 +14,16 @@ Arguments: ``axis_1``, ``axis_2`` (namespaces, default axis_1 / axis_2), ``prese
 ``clock_mode``: realtime (default) or simulated. Under the simulated clock there is one
 /clock for the whole domain: the plant of axis 1 owns it (``clock_followers:=1``) and the plant of
 axis 2 follows it in lockstep (``clock_owner:=false``); both run on the same 1 ms grid, each
-with its own valve program. Any node of either axis that exits ends the whole launch.
+with its own valve program. The launch ends when both valve programs have ended; any other node
+of either axis that exits (or a valve node that fails) ends it at once.
 """
 
 import datetime
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, GroupAction, IncludeLaunchDescription
+from launch.actions import (DeclareLaunchArgument, GroupAction, IncludeLaunchDescription,
+                            RegisterEventHandler, Shutdown)
+from launch.event_handlers import OnProcessExit
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, ThisLaunchFileDir
 
@@ -59,6 +62,23 @@ def generate_launch_description():
                     ('clock_owner', 'true' if index == 1 else 'false'),
                     ('clock_followers', str(len(AXES) - 1) if index == 1 else '0'),
                     ('bag', [bag, '_', namespace]),
+                    # the launch ends when every axis's program has ended (below), not when
+                    # the first has: in real time the axes start their programs at different
+                    # moments, and the first to end would cut the others short
+                    ('end_with_program', 'false'),
                 ]),
         ]))
+    exited = []
+
+    def valve_exited(event, context):
+        exited.append(event.returncode)
+        if event.returncode != 0:
+            return [Shutdown(reason='a valve node failed')]
+        if len(exited) == len(AXES):
+            return [Shutdown(reason='the valve programs of all axes have ended')]
+        return None
+
+    entities.append(RegisterEventHandler(OnProcessExit(
+        target_action=lambda action: getattr(action, 'node_executable', None) ==
+        'valve_command_node', on_exit=valve_exited)))
     return LaunchDescription(entities)

@@ -54,6 +54,10 @@ EXPORTS = {
         'NotSubstitution', 'NotEqualsSubstitution', 'OrSubstitution', 'PathJoinSubstitution',
         'PythonExpression', 'SubstitutionFailure', 'TextSubstitution', 'ThisLaunchFile',
         'ThisLaunchFileDir'},
+    # launch/launch/conditions/__init__.py
+    'launch.conditions': {'evaluate_condition_expression', 'IfCondition',
+                          'InvalidConditionExpressionError', 'LaunchConfigurationEquals',
+                          'LaunchConfigurationNotEquals', 'UnlessCondition'},
     # launch/launch/event_handlers/__init__.py
     'launch.event_handlers': {'OnExecutionComplete', 'OnIncludeLaunchDescription',
                               'OnProcessExit', 'OnProcessIO', 'OnProcessStart', 'OnShutdown'},
@@ -121,6 +125,8 @@ SIGNATURES = {
     # launch/launch/launch_description_sources/python_launch_description_source.py
     'PythonLaunchDescriptionSource': signature([('launch_file_path', 'subs')],
                                                ['launch_file_path']),
+    # launch/launch/conditions/if_condition.py
+    'IfCondition': signature([('predicate_expression', 'subs')], ['predicate_expression']),
     # launch/launch/substitutions/launch_configuration.py
     'LaunchConfiguration': signature([('variable_name', 'subs')], ['variable_name'],
                                      {'default': None}),
@@ -281,7 +287,7 @@ def test_lab_bench_nodes_are_installed_executables_in_the_namespace_argument():
 def test_lab_bench_arguments_and_defaults():
     args = declared_arguments(LAB_BENCH)
     assert set(args) == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                         'bag'}
+                         'bag', 'end_with_program'}
     defaults = {name: kw(c, 'default_value') for name, c in args.items()}
     module = {n.targets[0].id: n.value.value for n in ast.parse(LAB_BENCH.read_text()).body
               if isinstance(n, ast.Assign) and isinstance(n.value, ast.Constant)}
@@ -335,8 +341,12 @@ def test_two_axes_includes_lab_bench_once_per_namespace_with_its_own_bag():
         TWO_AXES.read_text()
     passed = {ast.literal_eval(k.elts[0]) for k in kw(include[0], 'launch_arguments').elts}
     assert passed <= set(declared_arguments(LAB_BENCH))
-    assert passed == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag'}
+    assert passed == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag',
+                      'end_with_program'}
     assert "('bag', [bag, '_', namespace])" in ast.unparse(include[0])
+    # the launch ends when every axis's valve node has exited, not at the first
+    assert "('end_with_program', 'false')" in ast.unparse(include[0])
+    assert len(calls(TWO_AXES, 'OnProcessExit')) == 1 and 'len(AXES)' in TWO_AXES.read_text()
     groups = calls(TWO_AXES, 'GroupAction')
     assert len(groups) == 1 and kw(groups[0], 'scoped') is None  # scoped=True by default
     module = {n.targets[0].id: ast.literal_eval(n.value) for n in ast.parse(
