@@ -1,7 +1,7 @@
 """launch/*.launch.py against the launch and launch_ros releases of ROS 2 Jazzy.
 
-Neither launch nor launch_ros is installable from a package registry here (no wheel on PyPI),
-so the files are checked in two ways:
+Neither launch nor launch_ros is installable from a package registry (no wheel on PyPI), so the
+files are checked in two ways:
 
 - statically, always: every name imported from launch / launch_ros exists in the Jazzy release,
   every call of one of them passes only arguments that the Jazzy signature accepts, and no
@@ -10,8 +10,9 @@ so the files are checked in two ways:
   given item of type '<class 'list'>'``. The signatures below were read from the sources of
   ros2/launch at tag 3.4.3 (the head of branch jazzy) and ros2/launch_ros at tag 0.26.6 (head
   of jazzy); each entry names its file.
-- with the real API, where a ROS 2 installation provides it (``colcon test`` on a Jazzy
-  machine): the launch description is built and its arguments and actions are inspected.
+- with the real API and the real tools, where they are installed (``make ros-tools``, or a Jazzy
+  machine): test/test_ros2_toolchain.py builds the package with colcon, builds both installed
+  launch descriptions and runs every launch command of the README with ``ros2 launch``.
 """
 
 import ast
@@ -53,6 +54,10 @@ EXPORTS = {
         'NotSubstitution', 'NotEqualsSubstitution', 'OrSubstitution', 'PathJoinSubstitution',
         'PythonExpression', 'SubstitutionFailure', 'TextSubstitution', 'ThisLaunchFile',
         'ThisLaunchFileDir'},
+    # launch/launch/conditions/__init__.py
+    'launch.conditions': {'evaluate_condition_expression', 'IfCondition',
+                          'InvalidConditionExpressionError', 'LaunchConfigurationEquals',
+                          'LaunchConfigurationNotEquals', 'UnlessCondition'},
     # launch/launch/event_handlers/__init__.py
     'launch.event_handlers': {'OnExecutionComplete', 'OnIncludeLaunchDescription',
                               'OnProcessExit', 'OnProcessIO', 'OnProcessStart', 'OnShutdown'},
@@ -290,7 +295,7 @@ def defaults_of(args):
 def test_lab_bench_arguments_and_defaults():
     args = declared_arguments(LAB_BENCH)
     assert set(args) == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                         'controller', 'bag'}
+                         'controller', 'bag', 'end_with_program'}
     assert ast.literal_eval(defaults_of(args)['controller']) == 'none'
     defaults = {name: kw(c, 'default_value') for name, c in args.items()}
     module = {n.targets[0].id: n.value.value for n in ast.parse(LAB_BENCH.read_text()).body
@@ -345,28 +350,14 @@ def test_two_axes_includes_lab_bench_once_per_namespace_with_its_own_bag():
         TWO_AXES.read_text()
     passed = {ast.literal_eval(k.elts[0]) for k in kw(include[0], 'launch_arguments').elts}
     assert passed <= set(declared_arguments(LAB_BENCH))
-    assert passed == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag'}
+    assert passed == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag',
+                      'end_with_program'}
     assert "('bag', [bag, '_', namespace])" in ast.unparse(include[0])
+    # the launch ends when every axis's valve node has exited, not at the first
+    assert "('end_with_program', 'false')" in ast.unparse(include[0])
+    assert len(calls(TWO_AXES, 'OnProcessExit')) == 1 and 'len(AXES)' in TWO_AXES.read_text()
     groups = calls(TWO_AXES, 'GroupAction')
     assert len(groups) == 1 and kw(groups[0], 'scoped') is None  # scoped=True by default
     module = {n.targets[0].id: ast.literal_eval(n.value) for n in ast.parse(
         TWO_AXES.read_text()).body if isinstance(n, ast.Assign) and n.targets[0].id == 'AXES'}
     assert len(set(module['AXES'])) == 2
-
-
-def test_with_the_real_launch_api_where_installed():
-    """On a ROS 2 machine: build both launch descriptions with launch / launch_ros."""
-    # (launch/ of this repository is importable as a namespace package: ask for a module)
-    pytest.importorskip('launch_ros.actions')
-    pytest.importorskip('launch.actions')
-    import launch
-    from launch.actions import DeclareLaunchArgument
-    from launch.launch_description_sources import get_launch_description_from_python_launch_file
-    for path in (LAB_BENCH, TWO_AXES):
-        description = get_launch_description_from_python_launch_file(str(path))
-        assert isinstance(description, launch.LaunchDescription)
-        names = {e.name for e in description.entities if isinstance(e, DeclareLaunchArgument)}
-        assert names, path
-    description = get_launch_description_from_python_launch_file(str(LAB_BENCH))
-    names = {a.name for a in description.get_launch_arguments()}
-    assert names == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag'}
