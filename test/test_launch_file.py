@@ -65,10 +65,6 @@ EXPORTS = {
     'launch.launch_description_sources': {
         'AnyLaunchDescriptionSource', 'FrontendLaunchDescriptionSource',
         'PythonLaunchDescriptionSource'},
-    # launch/launch/conditions/__init__.py
-    'launch.conditions': {'evaluate_condition_expression', 'IfCondition',
-                          'InvalidConditionExpressionError', 'LaunchConfigurationEquals',
-                          'LaunchConfigurationNotEquals', 'UnlessCondition'},
     # launch_ros/launch_ros/actions/__init__.py
     'launch_ros.actions': {
         'ComposableNodeContainer', 'LifecycleNode', 'LifecycleTransition',
