@@ -51,12 +51,17 @@ class NodeFailure(Exception):
     """A node died or did not come up; the message names it and quotes its last log lines."""
 
 
-def add_arguments(parser) -> None:
+def add_params_arguments(parser) -> None:
+    """``--preset NAME | --params FILE`` (read by :func:`_params_file`)."""
     source = parser.add_mutually_exclusive_group()
     source.add_argument('--preset', default=None,
                         help='model preset in config/ (default: paper_simulation)')
     source.add_argument('--params', type=Path, default=None,
                         help='model parameter file (ROS params-file YAML)')
+
+
+def add_arguments(parser) -> None:
+    add_params_arguments(parser)
     parser.add_argument('--clock', choices=('realtime', 'simulated'), default='realtime',
                         help='realtime: 1 kHz against the wall clock (default); simulated: the '
                              'plant owns /clock, faster than real time and deterministic')

@@ -37,11 +37,9 @@ START_TIMEOUT = 60.0   # [s] a cold start compiles the model kernel
 
 
 def add_arguments(parser) -> None:
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument('--preset', default=None,
-                        help='model preset in config/ (default: paper_simulation)')
-    source.add_argument('--params', type=Path, default=None,
-                        help='model parameter file (ROS params-file YAML)')
+    from hydraulic_axis.experiment import add_params_arguments
+
+    add_params_arguments(parser)
     parser.add_argument('--out', type=Path, default=None,
                         help='output directory (default: runs/<UTC date-time>/); must not hold '
                              'a bag already')
