@@ -1,5 +1,6 @@
 """Where the package's data (config/, launch/) lives: colcon install, pip install, source tree."""
 
+import os
 from pathlib import Path
 
 PACKAGE = 'hydraulic_axis'
@@ -20,3 +21,18 @@ def share_dir() -> Path:
 
 def config_dir() -> Path:
     return share_dir() / 'config'
+
+
+def cache_dir():
+    """Where the package caches results: ``$HYDRAULIC_AXIS_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/hydraulic_axis``, else ``~/.cache/hydraulic_axis``; None without a home."""
+    explicit = os.environ.get('HYDRAULIC_AXIS_CACHE_DIR')
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get('XDG_CACHE_HOME')
+    if not base:
+        home = os.path.expanduser('~')
+        if home.startswith('~'):   # no HOME and no passwd entry: no cache
+            return None
+        base = os.path.join(home, '.cache')
+    return Path(base) / 'hydraulic_axis'

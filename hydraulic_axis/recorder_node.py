@@ -57,7 +57,8 @@ from hydraulic_axis.bag.losses import GRID_TOPICS, header_stamps, Losses, SEQUEN
 from hydraulic_axis.bag.writer import unique_directory
 from hydraulic_axis.diagnostics import Diagnostics
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import init_with_stop_event, ManualCallbackGroup
+from hydraulic_axis.rosutil import (exit_if_teardown_hangs, init_with_stop_event,
+                                    ManualCallbackGroup)
 
 COMPRESSIONS = ('zstd', 'lz4', 'none')
 EXIT_FAILURE = 1
@@ -860,6 +861,9 @@ def main(args=None):
         if node is not None:
             if not close_reporting(node):
                 status = EXIT_FAILURE
+            # the bag is closed: a DDS teardown that hangs (two recorders ending at the same
+            # moment, rosutil explains) must not hold the process
+            exit_if_teardown_hangs(status)
             node.destroy_node()
         rclpy.try_shutdown()
     return status

@@ -103,3 +103,26 @@ def test_trikha_overdamps_the_ringing():
     (f, d), (f_ref, d_ref) = model_and_reference('trikha', 1e-5)
     assert 0.15 < d / d_ref - 1.0 < 0.30
     assert -0.01 < f / f_ref - 1.0 < -0.004
+
+
+def test_fitted_weights_from_the_disk_cache_equal_the_fit(tmp_path, monkeypatch):
+    """The fit is kept on disk (a plant start then needs no scipy); read back bit for bit, and
+    a damaged file only costs fitting again."""
+    from hydraulic_axis.model import zielke
+
+    monkeypatch.setenv('HYDRAULIC_AXIS_CACHE_DIR', str(tmp_path))
+    dtau = 2.34567e-4
+    fresh = zielke._fit(dtau)
+    zielke.fitted_weights.cache_clear()
+    try:
+        assert zielke.fitted_weights(dtau) == fresh
+        stored = tmp_path / 'zielke_weights.json'
+        assert f'{zielke.FIT_VERSION} {dtau!r}' in stored.read_text()
+        zielke.fitted_weights.cache_clear()
+        assert zielke.fitted_weights(dtau) == fresh          # read from the file
+        stored.write_text('{"damaged')
+        zielke.fitted_weights.cache_clear()
+        assert zielke.fitted_weights(dtau) == fresh          # fitted again, file rewritten
+        assert f'{zielke.FIT_VERSION} {dtau!r}' in stored.read_text()
+    finally:
+        zielke.fitted_weights.cache_clear()

@@ -171,7 +171,7 @@ def test_launch_arguments_listed(workspace, domain, tmp_path):
     assert result.returncode == 0, result.output
     listed = re.findall(r"^\s+'(\w+)':", result.output, re.M)
     assert listed == ['namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                      'bag', 'end_with_program'], result.output
+                      'controller', 'bag', 'end_with_program'], result.output
     assert "(default: 'realtime')" in result.output
     result = workspace.run('ros2 launch hydraulic_axis two_axes.launch.py -s', tmp_path,
                            domain, 60)
@@ -191,8 +191,8 @@ def test_installed_launch_files_with_the_real_launch_api(workspace, monkeypatch)
         str(workspace.share / 'launch' / 'lab_bench.launch.py'))
     assert isinstance(lab_bench, launch.LaunchDescription)
     assert {a.name for a in lab_bench.get_launch_arguments()} == {
-        'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag',
-        'end_with_program'}
+        'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'controller',
+        'bag', 'end_with_program'}
     two_axes = get_launch_description_from_python_launch_file(
         str(workspace.share / 'launch' / 'two_axes.launch.py'))
     assert {a.name for a in two_axes.get_launch_arguments()} >= {

@@ -31,6 +31,10 @@ def test_the_model_loads_without_scipy_and_coverage_and_steps_the_same():
         import coverage  # still importable once numba is loaded
         print(coverage.__name__)
     """
+    # lab_rig's fitted friction weighting comes from its disk cache (model/zielke.py: the fit
+    # itself imports scipy); this session's cache directory is the children's too
+    from hydraulic_axis.model import load_preset
+    load_preset('lab_rig').to_array()
     skipped = python(code.format(skip=True))
     checked = python(code.format(skip=False))
     assert skipped.returncode == 0 and checked.returncode == 0, skipped.stderr + checked.stderr

@@ -26,22 +26,10 @@ import platform
 import sys
 import tempfile
 
+from hydraulic_axis.paths import cache_dir
+
 KEEP = 8   # entries kept (each ~1-2 MB)
 PACKAGE = Path(__file__).resolve().parent.parent   # hydraulic_axis/, whose sources are keyed
-
-
-def cache_dir():
-    """Where the package caches results (see the module docstring); None without a home."""
-    explicit = os.environ.get('HYDRAULIC_AXIS_CACHE_DIR')
-    if explicit:
-        return Path(explicit)
-    base = os.environ.get('XDG_CACHE_HOME')
-    if not base:
-        home = os.path.expanduser('~')
-        if home.startswith('~'):   # no HOME and no passwd entry: no cache
-            return None
-        base = os.path.join(home, '.cache')
-    return Path(base) / 'hydraulic_axis'
 
 
 def _versions():

@@ -53,6 +53,22 @@ def compile_kernels(kinds=KINDS):
     return taken
 
 
+def fill_friction_cache():
+    """The presets' fitted friction weightings into their disk cache (model/zielke.py), so that
+    no plant start imports scipy for them; a preset that cannot be read is passed over."""
+    from hydraulic_axis.model import list_presets, load_preset
+
+    try:
+        names = list_presets()
+    except Exception:  # noqa: B902 - the build goes on; a plant start fits what is missing
+        return
+    for name in names:
+        try:
+            load_preset(name).to_array()
+        except Exception:  # noqa: B902 - as above
+            continue
+
+
 def dispatchers():
     """The model's compiled functions (numba dispatchers) in the modules loaded so far."""
     out = []
@@ -86,6 +102,7 @@ def main(argv=None):
     except ValueError as exc:
         print(f'hydraulic_axis.model.warm: {exc}', file=sys.stderr)
         return 2
+    fill_friction_cache()
     where = dispatchers()[0].stats.cache_path if dispatchers() else '?'
     print(f"hydraulic_axis: model kernels ready in numba's cache {where} ("
           + ', '.join(f'{k} {v:.1f} s' for k, v in taken.items())

@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 # scipy is imported where it is used: the plant's start-up (params.to_array) needs it only for
-# unsteady line friction, and then once per grid (the fit is cached)
+# unsteady line friction, and then once per grid (the fit is cached in memory and on disk)
 
 TRIKHA_M = (40.0, 8.1, 1.0)
 TRIKHA_N = (8000.0, 200.0, 26.4)
@@ -80,7 +80,67 @@ def _band(dtau):
 @functools.lru_cache(maxsize=64)
 def fitted_weights(dtau):
     """(decay factors e_k, weights w_k) of the fitted weighting for a line step of
-    dimensionless length dtau = nu dt_line / R^2 (see the module docstring)."""
+    dimensionless length dtau = nu dt_line / R^2 (see the module docstring).
+
+    The fit needs scipy (Bessel functions, NNLS), whose import costs a plant's start-up about
+    0.45 s; its results are kept on disk (:func:`_disk_cache`), so a plant imports scipy only
+    the first time a grid is seen (``colcon build`` / ``setup.py install`` fill it for the
+    presets: :mod:`hydraulic_axis.model.warm`).
+    """
+    cache = _disk_cache()
+    key = f'{FIT_VERSION} {dtau!r}'
+    if key in cache:
+        decay, weights = cache[key]
+        return tuple(decay), tuple(weights)
+    result = _fit(dtau)
+    _disk_store(key, result)
+    return result
+
+
+FIT_VERSION = f'zielke-fit {N_FIT} {FIT_BAND!r} {FIT_TOP!r} {J2_FIRST!r} 1'
+
+
+def _cache_path():
+    from hydraulic_axis.paths import cache_dir
+
+    base = cache_dir()
+    return None if base is None else base / 'zielke_weights.json'
+
+
+def _disk_cache() -> dict:
+    """The fits kept on disk (key -> [decay factors, weights]); {} when there are none."""
+    import json
+
+    path = _cache_path()
+    try:
+        data = json.loads(path.read_text()) if path is not None else {}
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _disk_store(key, result):
+    """Add one fit to the file (written whole, then renamed); a failure costs the saving."""
+    import json
+    import os
+    import tempfile
+
+    path = _cache_path()
+    if path is None:
+        return
+    data = _disk_cache()
+    data[key] = [list(result[0]), list(result[1])]
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix='.zielke-')
+        with os.fdopen(fd, 'w') as f:
+            json.dump(data, f)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def _fit(dtau):
     from scipy import optimize
     top = max(FIT_TOP / dtau, 100.0 * J2_FIRST)
     rates = J2_FIRST * (top / J2_FIRST) ** (np.arange(N_FIT) / (N_FIT - 1.0))
