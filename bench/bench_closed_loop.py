@@ -70,7 +70,13 @@ def simulated(case, sim_duration):
     """One simulated-clock case; the plant's statistics (and the bag's counts)."""
     from trajectory_msgs.msg import JointTrajectory
 
-    from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer
+    from rclpy.duration import Duration
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    from hydraulic_axis.plant_node.constants import TIME_RUNS
+    from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
+                                        wait_for)
 
     work = Path(tempfile.mkdtemp(prefix=f'bench_closed_loop_{case}_'))
     ros_args = ['-r', f'__ns:={NS}', '-p', 'clock_mode:=simulated', '-p', 'sync_period:=0.001',
@@ -80,7 +86,11 @@ def simulated(case, sim_duration):
         exe = 'plant_with_recorder'
         ros_args += ['-p', f'output:={work / "bag"}']
     if case.startswith('composed'):
-        ros_args += ['-p', 'controller:=position_controller']
+        # time held at 0 until every output has a subscriber besides an in-process recorder:
+        # this observer's, made once the trajectory is acknowledged (a quiet machine's composed
+        # plant ran its 5 s before the trajectory had even matched)
+        ros_args += ['-p', 'controller:=position_controller', '-p',
+                     f'sync_min_subscribers:={2 if case == "composed_recorder" else 1}']
     if case == 'plant_alone':
         ros_args += ['-p', 'sync_min_publishers:=0']
     load_before = load()
@@ -95,6 +105,16 @@ def simulated(case, sim_duration):
             if case != 'plant_alone':
                 obs.wait_for_matched(pub, timeout=START)
                 pub.publish(_trajectory())
+                wait_for(lambda: pub.wait_for_all_acked(Duration(seconds=0.1)), START,
+                         what='the trajectory acknowledged')
+            if case.startswith('composed'):
+                outputs = {**plant_topics(), 'valve_state': JointState}
+                for topic, msg_type in outputs.items():
+                    obs.subscribe(topic, msg_type, qos=qos_profile_sensor_data, raw=True)
+                wait_for(lambda: TIME_RUNS in plant.output() or not plant.alive(), START,
+                         what='simulated time to run')
+                for topic in outputs:   # lazy publishing: nothing through the middleware now
+                    obs.unsubscribe(topic)
             status = plant.wait(timeout=20 * START)
         finally:
             plant.stop()
