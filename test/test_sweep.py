@@ -44,6 +44,7 @@ def one_and_two(tmp_path_factory):
     return results
 
 
+@pytest.mark.slow   # Dask clusters as processes: not the quick loop
 def test_two_workers_give_the_same_table_as_one(one_and_two):
     (out1, r1), (out2, r2) = one_and_two[1], one_and_two[2]
     assert (out1 / 'table.csv').read_bytes() == (out2 / 'table.csv').read_bytes()
@@ -156,6 +157,7 @@ def test_designs_grid_oat_mc():
     assert pts[:, 1].min() >= 100.0 and pts[:, 1].max() <= 300.0
 
 
+@pytest.mark.slow   # Dask clusters as processes: not the quick loop
 def test_sobol_sweep_end_to_end_and_bad_input(tmp_path):
     out = tmp_path / 'sobol'
     r = run_sweep('--method', 'sobol', '--samples', '8', *PARAMS, *SHORT, '--workers', '2',
@@ -227,6 +229,7 @@ def kill_tree(proc):
 @pytest.mark.parametrize('inherited, terminal', [
     (signal.SIG_DFL, False), (signal.SIG_IGN, False), (signal.SIG_DFL, True)],
     ids=['default', 'ignored', 'terminal'])
+@pytest.mark.slow   # Dask clusters as processes: not the quick loop
 def test_interruption_keeps_the_finished_rows(tmp_path, inherited, terminal):
     """SIGINT to the command (inherited as default or as ignored), or to its whole process
     group as a Ctrl-C at a terminal sends it (the LocalCluster's workers ignore it)."""
@@ -253,6 +256,7 @@ def test_interruption_keeps_the_finished_rows(tmp_path, inherited, terminal):
     assert not (out / 'sensitivity.png').exists()
 
 
+@pytest.mark.slow   # Dask clusters as processes: not the quick loop
 @pytest.mark.parametrize('phase', ['start', 'submit', 'gather', 'write'])
 def test_sigint_in_every_phase_exits_130_with_the_finished_rows(tmp_path, phase):
     """The sweep waits in ``phase`` (engine.hold) until the SIGINT comes: cluster start,
@@ -290,6 +294,7 @@ def test_sigint_in_every_phase_exits_130_with_the_finished_rows(tmp_path, phase)
     assert (out / 'journal.pkl').exists() and (out / 'run.json').exists()
 
 
+@pytest.mark.slow   # Dask clusters as processes: not the quick loop
 def test_a_killed_sweep_resumes_to_the_same_table(one_and_two, tmp_path):
     """SIGKILL once the first results are in (nothing is written but the journal), then
     ``--resume``: the table equals the uninterrupted sweep's byte for byte; a second
@@ -320,6 +325,7 @@ def test_a_killed_sweep_resumes_to_the_same_table(one_and_two, tmp_path):
     assert fresh.returncode == 2 and f'--resume {out}' in fresh.stderr
 
 
+@pytest.mark.slow   # Dask clusters as processes: not the quick loop
 def test_a_running_scheduler_is_used_with_the_same_table(one_and_two, tmp_path):
     from distributed import LocalCluster
     out1, _ = one_and_two[1]
