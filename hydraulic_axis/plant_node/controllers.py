@@ -209,18 +209,22 @@ class ComposedController:
         msg.effort = [s.force]
         return msg
 
+    @staticmethod
+    def _deliver(callbacks, msg):
+        """``msg`` to every subscription callback; serialized once for the raw ones."""
+        data = None
+        for callback, raw in callbacks:
+            if raw:
+                if data is None:
+                    from rclpy.serialization import serialize_message
+                    data = serialize_message(msg)
+                callback(data)
+            else:
+                callback(msg)
+
     def _deliver_states(self, states):
-        from rclpy.serialization import serialize_message
         for t_ns, s in states:
-            msg = self._state_message(t_ns, s)
-            data = None
-            for callback, raw in self._states:
-                if raw:
-                    if data is None:
-                        data = serialize_message(msg)
-                    callback(data)
-                else:
-                    callback(msg)
+            self._deliver(self._states, self._state_message(t_ns, s))
 
     def _set_time(self, t_ns):
         """The node's clock to simulated time ``t_ns``, as rclpy's time source does on /clock.
@@ -269,15 +273,7 @@ class ComposedController:
             self._deliver_states(pending)
         msg = self._clock()
         msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 1_000_000_000)
-        data = None
-        for callback, raw in self._clocks:
-            if raw:
-                if data is None:
-                    from rclpy.serialization import serialize_message
-                    data = serialize_message(msg)
-                callback(data)
-            else:
-                callback(msg)
+        self._deliver(self._clocks, msg)
         if self.answers == before:
             self.unanswered += 1
         return self.answers - before
