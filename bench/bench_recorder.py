@@ -80,7 +80,7 @@ def path_costs(n=20000):
 
     from hydraulic_axis.bag import BagWriter
     from hydraulic_axis.bag.losses import header_stamps
-    from hydraulic_axis.recorder_node import _take_all
+    from hydraulic_axis.recorder.node import _take_all
     from hydraulic_axis.rosutil import ManualCallbackGroup
 
     data = serialize_message(JointState(name=['piston'], position=[0.1], velocity=[0.2],
@@ -152,7 +152,8 @@ def hosted(workdir, steps):
     from rclpy.serialization import serialize_message
 
     from hydraulic_axis import traffic as load_publisher
-    from hydraulic_axis.recorder_node import import_message_class, RecorderNode
+    from hydraulic_axis.msgtypes import import_message_class
+    from hydraulic_axis.recorder.node import RecorderNode
 
     topics = load_publisher.topic_list('plant')
     payloads = [[serialize_message(load_publisher.make_message(t, k, i)) for i in range(steps)]

@@ -22,7 +22,8 @@ def main():
     from std_msgs.msg import Float64
 
     from hydraulic_axis.model import load_preset, Plant
-    from hydraulic_axis.plant_node.frames import output_qos, OutputFrames, step_publisher
+    from hydraulic_axis.interface import output_qos
+    from hydraulic_axis.plant_node.frames import OutputFrames, step_publisher
     from hydraulic_axis.rosutil import rclpy_init
     from hydraulic_axis.testing import isolated_domain
 

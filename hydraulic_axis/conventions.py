@@ -5,13 +5,13 @@
 reports work in gauge pressure (bar where engineers read them); the plant node adds the
 atmospheric pressure (its parameter ``atmospheric_pressure``, default
 :data:`ATMOSPHERIC_PRESSURE`) when it publishes, and whoever reads the messages back into
-gauge pressure subtracts it (:func:`to_gauge`).
+gauge pressure subtracts it (:func:`to_gauge`). The header.frame_id of each pressure topic
+(where the transducer sits) is :data:`hydraulic_axis.interface.PRESSURE_FRAMES`.
 """
 
-ATMOSPHERIC_PRESSURE = 101325.0  # [Pa] standard atmosphere (ISO 2533)
+from hydraulic_axis.interface import PRESSURE_FRAMES  # noqa: F401 - re-exported
 
-# header.frame_id of each pressure topic: where the transducer sits
-PRESSURE_FRAMES = {'pressure_a': 'port_a', 'pressure_b': 'port_b', 'supply_pressure': 'supply'}
+ATMOSPHERIC_PRESSURE = 101325.0  # [Pa] standard atmosphere (ISO 2533)
 
 
 def to_absolute(gauge, atmospheric_pressure=ATMOSPHERIC_PRESSURE):

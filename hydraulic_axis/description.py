@@ -15,9 +15,10 @@ import math
 import xml.etree.ElementTree as ET
 
 from hydraulic_axis.control import max_velocities
+from hydraulic_axis.interface import JOINT_NAME
 
 ROBOT_NAME = 'hydraulic_axis'
-JOINT = 'piston'
+JOINT = JOINT_NAME
 TOPIC_SYSTEM = 'joint_state_topic_hardware_interface/JointStateTopicSystem'
 # |state - command| [m] below which JointStateTopicSystem stops publishing commands
 COMMAND_THRESHOLD = 0.001

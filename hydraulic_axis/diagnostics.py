@@ -28,6 +28,8 @@ from typing import Callable, List, Optional
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from hydraulic_axis.interface import DIAGNOSTICS
+
 OK, WARN, ERROR, STALE = 0, 1, 2, 3   # DiagnosticStatus levels (the message's are bytes)
 LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
 
@@ -119,7 +121,7 @@ class Diagnostics:
     """Publishes the reports of registered tasks on ``/diagnostics`` every ``period`` [s]."""
 
     def __init__(self, node, hardware_id: Optional[str] = None, period: float = 1.0,
-                 timer: bool = True, topic: str = '/diagnostics'):
+                 timer: bool = True, topic: str = DIAGNOSTICS):
         self.node = node
         self.hardware_id = hardware_id if hardware_id is not None else \
             node.get_namespace().strip('/') or 'hydraulic_axis'

@@ -18,10 +18,17 @@ Exit statuses of ``hydraulic-axis`` (every subcommand):
 70     internal error, a bug (EX_SOFTWARE of sysexits.h): traceback in the log file named
 130    interrupted (Ctrl-C)
 =====  ==================================================================================
+
+Exit statuses of the node executables (``plant_node``, ``valve_command_node``,
+``recorder_node``, ``position_controller_node``, ``plant_with_recorder``;
+:mod:`hydraulic_axis.nodemain`): EXIT_OK after a normal stop (SIGINT, SIGTERM, ``~/stop``, the
+program done), EXIT_FAILURE when the node's work failed (the step loop, a bag that could not be
+written), EXIT_USAGE for a bad parameter or an existing bag (one error line).
 """
 
 EXIT_OK = 0
 EXIT_VERDICT = 1
+EXIT_FAILURE = 1   # a node executable: its work failed (table above)
 EXIT_USAGE = 2
 EXIT_NODE_FAILURE = 3
 EXIT_INTERNAL_ERROR = 70

@@ -26,6 +26,7 @@ import threading
 import time
 
 from hydraulic_axis.errors import EXIT_NODE_FAILURE, EXIT_OK, EXIT_VERDICT, UserError
+from hydraulic_axis.interface import JOINT_STATES
 
 NAMESPACE = '/hydraulic_axis'
 #: the processes: the plant with its recorder (``plant_with_recorder``), the valve program
@@ -375,7 +376,7 @@ def _show_progress(observer, executor, processes):
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.BEST_EFFORT)
-    sub = observer.create_subscription(JointState, 'joint_states', lambda msg: None, qos,
+    sub = observer.create_subscription(JointState, JOINT_STATES, lambda msg: None, qos,
                                        callback_group=ManualCallbackGroup())
     valve = processes['valve_command']
     tty = sys.stdout.isatty()

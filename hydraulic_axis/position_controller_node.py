@@ -45,13 +45,10 @@ import math
 import threading
 import time
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 import rclpy
-import rclpy.exceptions
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
@@ -63,110 +60,86 @@ from hydraulic_axis.control import (full_opening_velocities, Gains, gains_for_va
 from hydraulic_axis.description import axis_urdf
 from hydraulic_axis.diagnostics import Diagnostics, histogram_percentile
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import ManualCallbackGroup, run_stepping_node, SubscriptionWaiter
+from hydraulic_axis.interface import (CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS, DESCRIPTION_QOS,
+                                      JOINT_COMMANDS, JOINT_NAME, JOINT_STATES, JOINT_TRAJECTORY,
+                                      REFERENCE_QOS, RELIABLE_STATE_QOS, ROBOT_DESCRIPTION,
+                                      VALVE_COMMAND)
+from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
+from hydraulic_axis.rosparams import declare, NodeParam
+from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
 
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-REFERENCE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                           reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.VOLATILE)
-RELIABLE_STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                                reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.VOLATILE)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
-DESCRIPTION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATE_QOS_CHOICES = ('auto', 'sensor_data', 'reliable')
 WARN_PERIOD = 5.0        # [s] throttle of repeated warnings
 LATENCY_BIN_US = 100     # latency histogram: 0.1 ms bins up to 100 ms
 LATENCY_BINS = 1001
 
 
-def _float(description, default, lo, hi, read_only=False):
-    return default, ParameterDescriptor(
-        description=description, read_only=read_only,
-        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
+#: the gains and the control law's settings: may be changed at run time
+GAIN_PARAMETERS = (
+    NodeParam('kp', float, 25.0, min=0.0, max=1000.0, description=(
+        'position loop gain: desired velocity per position error [1/s]')),
+    NodeParam('ki', float, 0.0, min=0.0, max=1e4, description=(
+        'integral gain, valve opening per position error and time; 0 = off [1/(m*s)]')),
+    NodeParam('integral_limit', float, 0.1, min=0.0, max=1.0, description=(
+        'largest valve opening of the integral term (anti-windup) [-]')),
+    NodeParam('velocity_feedforward', float, 1.0, min=0.0, max=2.0, description=(
+        'fraction of the reference velocity fed forward [-]')),
+    NodeParam('area_compensation', bool, True, description=(
+        'gain per direction from the full-opening speed of each direction (asymmetric '
+        'cylinder); false: extension gain both ways')),
+    NodeParam('deadband', float, 0.0, min=0.0, max=0.5, description=(
+        'valve overlap jumped over, fraction of the command range [-]')),
+    NodeParam('deadband_ramp', float, 0.005, min=0.0, max=0.1, description=(
+        'command below which the deadband jump is ramped in [-]')),
+    NodeParam('max_command', float, 1.0, min=0.0, max=1.0, description=(
+        'largest valve command magnitude sent [-]')),
+    NodeParam('valve_type', str, 'auto', choices=VALVE_TYPE_CHOICES, description=(
+        'proportional: continuous command; switching: -1/0/+1 (4/3 solenoid valve); auto: '
+        'switching for valve.model solenoid of the preset, else proportional')),
+    NodeParam('switch_on', float, 0.002, min=0.0, max=0.1, description=(
+        'switching valve: open when the predicted error exceeds this [m]')),
+    NodeParam('switch_off', float, 0.0005, min=0.0, max=0.1, description=(
+        'switching valve: close when the predicted error is below this [m]')),
+    NodeParam('stop_lead', float, -1.0, min=-1.0, max=1.0, description=(
+        'switching valve: error predicted this far ahead at the present velocity (valve '
+        'closing time); negative = from the valve of the preset (solenoid: dead_time_off + '
+        'travel_time_off / 2) [s]')),
+)
+NODE_PARAMETERS = (
+    NodeParam('joint_name', str, JOINT_NAME, read_only=True, description=(
+        'joint of the axis in joint_states, joint_commands and joint_trajectory')),
+    NodeParam('preset', str, 'paper_simulation', read_only=True, description=(
+        'model parameter preset config/NAME.yaml for the cylinder and valve figures (gain '
+        'per direction, stroke, URDF limits)')),
+    NodeParam('params_file', str, '', read_only=True, description=(
+        'model parameters from this ROS params file instead of the preset ("" = use preset)')),
+    NodeParam('state_timeout', float, 0.1, min=0.001, max=60.0, description=(
+        'watchdog: joint_states silent this long -> valve 0 [s]')),
+    NodeParam('state_qos', str, 'auto', choices=STATE_QOS_CHOICES, read_only=True, description=(
+        'joint_states reader: sensor_data (best effort, depth 5), reliable (depth 100), auto '
+        '= reliable under use_sim_time else sensor_data')),
+    NodeParam('state_period', float, 0.001, min=1e-6, max=1.0, read_only=True, description=(
+        'simulated clock: the answer to /clock t waits for the state stamped t - '
+        'state_period (the plant step) [s]')),
+    NodeParam('sync_wait', float, 1.0, min=0.001, max=60.0, description=(
+        'simulated clock: wall time to wait for that state [s]')),
+    NodeParam('wait_for_subscribers', int, 1, min=0, max=1000, read_only=True, description=(
+        'simulated clock: answer /clock once this many subscribers are matched on '
+        'valve_command [-]')),
+    NodeParam('feedforward_hold', float, 0.1, min=0.0, max=10.0, description=(
+        'a joint_commands velocity is fed forward this long [s]')),
+    NodeParam('late_threshold', float, 0.005, min=1e-4, max=10.0, description=(
+        "a command published later than this after its state's stamp counts as an overrun "
+        '[s]')),
+    NodeParam('publish_robot_description', bool, True, read_only=True, description=(
+        'publish the axis URDF on robot_description')),
+    NodeParam('diagnostics_period', float, 1.0, min=0.01, max=60.0, read_only=True, description=(
+        'period of /diagnostics [s]')),
+)
+GAIN_NAMES = tuple(spec.name for spec in GAIN_PARAMETERS)
 
 
-def _int(description, default, lo, hi, read_only=False):
-    return default, ParameterDescriptor(
-        description=description, read_only=read_only,
-        integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
-
-
-def _choice(description, default, choices, read_only=True):
-    return default, ParameterDescriptor(
-        description=description, read_only=read_only,
-        additional_constraints='one of: ' + ', '.join(choices))
-
-
-def _plain(description, default, read_only=False):
-    return default, ParameterDescriptor(description=description, read_only=read_only)
-
-
-GAIN_PARAMETERS = {
-    'kp': _float('position loop gain: desired velocity per position error [1/s]',
-                 25.0, 0.0, 1000.0),
-    'ki': _float('integral gain, valve opening per position error and time; 0 = off '
-                 '[1/(m*s)]', 0.0, 0.0, 1e4),
-    'integral_limit': _float('largest valve opening of the integral term (anti-windup) [-]',
-                             0.1, 0.0, 1.0),
-    'velocity_feedforward': _float('fraction of the reference velocity fed forward [-]',
-                                   1.0, 0.0, 2.0),
-    'area_compensation': _plain('gain per direction from the full-opening speed of each '
-                                'direction (asymmetric cylinder); false: extension gain both '
-                                'ways', True),
-    'deadband': _float('valve overlap jumped over, fraction of the command range [-]',
-                       0.0, 0.0, 0.5),
-    'deadband_ramp': _float('command below which the deadband jump is ramped in [-]',
-                            0.005, 0.0, 0.1),
-    'max_command': _float('largest valve command magnitude sent [-]', 1.0, 0.0, 1.0),
-    'valve_type': _choice('proportional: continuous command; switching: -1/0/+1 '
-                          '(4/3 solenoid valve); auto: switching for valve.model solenoid of '
-                          'the preset, else proportional', 'auto', VALVE_TYPE_CHOICES, False),
-    'switch_on': _float('switching valve: open when the predicted error exceeds this [m]',
-                        0.002, 0.0, 0.1),
-    'switch_off': _float('switching valve: close when the predicted error is below this [m]',
-                         0.0005, 0.0, 0.1),
-    'stop_lead': _float('switching valve: error predicted this far ahead at the present '
-                        'velocity (valve closing time); negative = from the valve of the preset '
-                        '(solenoid: dead_time_off + travel_time_off / 2) [s]', -1.0, -1.0, 1.0),
-}
-NODE_PARAMETERS = {
-    'joint_name': _plain('joint of the axis in joint_states, joint_commands and '
-                         'joint_trajectory', 'piston', True),
-    'preset': _plain('model parameter preset config/NAME.yaml for the cylinder and valve '
-                     'figures (gain per direction, stroke, URDF limits)', 'paper_simulation',
-                     True),
-    'params_file': _plain('model parameters from this ROS params file instead of the preset '
-                          '("" = use preset)', '', True),
-    'state_timeout': _float('watchdog: joint_states silent this long -> valve 0 [s]',
-                            0.1, 0.001, 60.0),
-    'state_qos': _choice('joint_states reader: sensor_data (best effort, depth 5), reliable '
-                         '(depth 100), auto = reliable under use_sim_time else sensor_data',
-                         'auto', STATE_QOS_CHOICES),
-    'state_period': _float('simulated clock: the answer to /clock t waits for the state '
-                           'stamped t - state_period (the plant step) [s]', 0.001, 1e-6, 1.0,
-                           True),
-    'sync_wait': _float('simulated clock: wall time to wait for that state [s]',
-                        1.0, 0.001, 60.0),
-    'wait_for_subscribers': _int('simulated clock: answer /clock once this many subscribers '
-                                 'are matched on valve_command [-]', 1, 0, 1000, True),
-    'feedforward_hold': _float('a joint_commands velocity is fed forward this long [s]',
-                               0.1, 0.0, 10.0),
-    'late_threshold': _float("a command published later than this after its state's stamp "
-                             'counts as an overrun [s]', 0.005, 1e-4, 10.0),
-    'publish_robot_description': _plain('publish the axis URDF on robot_description',
-                                        True, True),
-    'diagnostics_period': _float('period of /diagnostics [s]', 1.0, 0.01, 60.0, True),
-}
-
-
-class PositionControllerNode(Node):
+class PositionControllerNode(SteppingThread, Node):
     """Position loop of the axis; see the module docstring for topics and timing.
 
     ``model_params`` (:class:`hydraulic_axis.model.Params`) replaces ``preset`` /
@@ -183,14 +156,8 @@ class PositionControllerNode(Node):
         self._declaring = True
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        for name, (default, descriptor) in {**GAIN_PARAMETERS, **NODE_PARAMETERS}.items():
-            try:
-                self.declare_parameter(name, default, descriptor)
-            except (rclpy.exceptions.InvalidParameterTypeException,
-                    rclpy.exceptions.InvalidParameterValueException) as exc:
-                raise UserError(f'parameter {name}: {exc}') from None
+        p = declare(self, GAIN_PARAMETERS + NODE_PARAMETERS)
         self._declaring = False
-        p = {name: self.get_parameter(name).value for name in NODE_PARAMETERS}
         self.model_params = model_params if model_params is not None else self._load_model(
             p['preset'], p['params_file'])
         self.v_extend, self.v_retract = full_opening_velocities(self.model_params)
@@ -209,7 +176,7 @@ class PositionControllerNode(Node):
         self.law = self._make_law(self._gains())
 
         self._msg = Float64()
-        self.pub = self.create_publisher(Float64, 'valve_command', COMMAND_QOS)
+        self.pub = self.create_publisher(Float64, VALVE_COMMAND, COMMAND_QOS)
         qos_name = p['state_qos']
         if qos_name == 'auto':
             qos_name = 'reliable' if self.sim_time else 'sensor_data'
@@ -217,22 +184,22 @@ class PositionControllerNode(Node):
         # the thread takes states and /clock itself (never the executor); a plant composing
         # the node calls the callbacks in memory instead
         self.sub_state = self.create_subscription(
-            JointState, 'joint_states', self._on_state,
+            JointState, JOINT_STATES, self._on_state,
             RELIABLE_STATE_QOS if qos_name == 'reliable' else qos_profile_sensor_data,
             callback_group=ManualCallbackGroup())
-        self.create_subscription(JointState, 'joint_commands', self._on_joint_command,
+        self.create_subscription(JointState, JOINT_COMMANDS, self._on_joint_command,
                                  REFERENCE_QOS)
-        self.create_subscription(JointTrajectory, 'joint_trajectory', self._on_trajectory,
+        self.create_subscription(JointTrajectory, JOINT_TRAJECTORY, self._on_trajectory,
                                  REFERENCE_QOS)
         self.sub_clock = None
         if self.sim_time:
             self.sub_clock = self.create_subscription(
-                Clock, '/clock', self._on_clock, CLOCK_QOS,
+                Clock, CLOCK, self._on_clock, CLOCK_SUBSCRIPTION_QOS,
                 callback_group=ManualCallbackGroup())
         self.pub_description = None
         self.urdf = axis_urdf(self.model_params)
         if p['publish_robot_description']:
-            self.pub_description = self.create_publisher(String, 'robot_description',
+            self.pub_description = self.create_publisher(String, ROBOT_DESCRIPTION,
                                                          DESCRIPTION_QOS)
             self.pub_description.publish(String(data=self.urdf))
 
@@ -255,10 +222,7 @@ class PositionControllerNode(Node):
         self._last_report = dict(self.counts)
         self._last_report_wall = time.monotonic()
         self._last_warn = {}
-        self._stop = threading.Event()
-        self.failed = False
-        self.on_exit = lambda: None
-        self._thread = threading.Thread(target=self._run, name='position_loop', daemon=True)
+        self._init_stepping('position_loop', 'position loop')
         self.diagnostics = Diagnostics(self, period=p['diagnostics_period'])
         self.diagnostics.add('position loop', self._report)
         mode = 'simulated clock (one command per /clock)' if self.sim_time else \
@@ -281,7 +245,7 @@ class PositionControllerNode(Node):
             raise UserError(f'parameters of node position_controller: {exc}') from None
 
     def _gains(self, changes=None) -> Gains:
-        values = {name: self.get_parameter(name).value for name in GAIN_PARAMETERS}
+        values = {name: self.get_parameter(name).value for name in GAIN_NAMES}
         values.update(changes or {})
         return Gains(**values)
 
@@ -298,7 +262,7 @@ class PositionControllerNode(Node):
             if qos not in STATE_QOS_CHOICES:
                 return SetParametersResult(successful=False, reason=(
                     f'state_qos: expected one of {", ".join(STATE_QOS_CHOICES)}, got {qos!r}'))
-        changes = {p.name: p.value for p in parameters if p.name in GAIN_PARAMETERS}
+        changes = {p.name: p.value for p in parameters if p.name in GAIN_NAMES}
         if changes or not parameters:
             try:
                 gains = self._gains(changes)
@@ -316,7 +280,7 @@ class PositionControllerNode(Node):
     def _apply(self, parameters):
         if self._declaring:
             return
-        changes = {p.name: p.value for p in parameters if p.name in GAIN_PARAMETERS}
+        changes = {p.name: p.value for p in parameters if p.name in GAIN_NAMES}
         if changes:
             law = self._make_law(self._gains(changes))
             law.integral = self.law.integral
@@ -372,22 +336,22 @@ class PositionControllerNode(Node):
             self.counts['other_joints'] += 1
             return
         if len(msg.position) <= i:
-            self._ignore('joint_commands', f'no position for joint {self.joint_name!r}')
+            self._ignore(JOINT_COMMANDS, f'no position for joint {self.joint_name!r}')
             return
         position = msg.position[i]
         velocity = msg.velocity[i] if len(msg.velocity) > i else 0.0
         if not (math.isfinite(position) and math.isfinite(velocity)):
-            self._ignore('joint_commands', f'non-finite position/velocity ({position!r}, '
+            self._ignore(JOINT_COMMANDS, f'non-finite position/velocity ({position!r}, '
                          f'{velocity!r})')
             return
-        position = self._clamp(position, 'joint_commands')
+        position = self._clamp(position, JOINT_COMMANDS)
         now = self._now_s()
         with self._lock:
             self._reference = Hold(position, velocity, now + self.feedforward_hold)
         self.counts['commands'] += 1
 
     def _on_trajectory(self, msg):
-        where = 'joint_trajectory'
+        where = JOINT_TRAJECTORY
         names = list(msg.joint_names)
         if self.joint_name not in names:
             self.counts['other_joints'] += 1
@@ -424,27 +388,12 @@ class PositionControllerNode(Node):
 
     # --- the loop -------------------------------------------------------------------------
 
-    def start(self):
-        self._thread.start()
-
-    def stop(self):
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=5.0)
-
-    def _run(self):
-        try:
-            if self.sim_time:
-                self._run_simulated()
-            else:
-                self._run_realtime()
-        except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
-            if not self._stop.is_set() and rclpy.ok(context=self.context):
-                self.failed = True
-                self.get_logger().error(f'position loop failed: {exc!r}')
-                raise
-        finally:
-            self.on_exit()
+    def _run_loop(self):
+        """The position loop's thread (:class:`~hydraulic_axis.nodemain.SteppingThread`)."""
+        if self.sim_time:
+            self._run_simulated()
+        else:
+            self._run_realtime()
 
     def _take_states(self):
         """Take every queued joint state; the newest usable one as (stamp_ns, x, v) or None."""
@@ -696,8 +645,9 @@ class PositionControllerNode(Node):
 
 
 def main(args=None):
-    """Run until SIGINT/SIGTERM; exit status 0, 1 if the loop failed, 2 for bad parameters."""
-    return run_stepping_node(PositionControllerNode, 'position_controller', _finish, args)
+    """Run until SIGINT/SIGTERM; exit status EXIT_OK, EXIT_FAILURE if the loop failed,
+    EXIT_USAGE for bad parameters (:mod:`hydraulic_axis.nodemain`)."""
+    return SteppingNodeMain(PositionControllerNode, 'position_controller', _finish).run(args)
 
 
 def _finish(node):

@@ -20,6 +20,7 @@ import time
 
 from hydraulic_axis import msgtypes
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.interface import CLOCK
 
 DEFAULT_CLOCK_HZ = 40.0
 DEFAULT_DEPTH = 1000
@@ -132,8 +133,8 @@ class Player:
         remap = dict(remap or {})
         known = self.bag.topics
         wanted = check_options(self.bag, rate, start_offset, clock_hz, topics, remap)
-        if clock_hz is not None and '/clock' in wanted and '/clock' not in remap:
-            wanted.remove('/clock')
+        if clock_hz is not None and CLOCK in wanted and CLOCK not in remap:
+            wanted.remove(CLOCK)
             log('not replaying the recorded /clock: --clock publishes it from the bag time')
         self.start_ns = self.bag.start_time + int(round(start_offset * 1e9))
         self.publishers = {}
@@ -152,8 +153,8 @@ class Player:
             from rosgraph_msgs.msg import Clock
             self._clock_msg = Clock()
             self.clock_publisher = node.create_publisher(
-                Clock, '/clock', QoSProfile(depth=1,
-                                            reliability=ReliabilityPolicy.BEST_EFFORT))
+                Clock, CLOCK, QoSProfile(depth=1,
+                                         reliability=ReliabilityPolicy.BEST_EFFORT))
         self.counts = {topic: 0 for topic in self.publishers}
 
     def _wait_for_subscribers(self):

@@ -1,8 +1,9 @@
 """Small rclpy pieces the nodes share.
 
 - Start-up and shutdown: :func:`rclpy_init` (with the package's Fast DDS profile),
-  :func:`init_with_stop_event`, :func:`flush_publishers`, :func:`set_fifo_priority`,
-  :func:`run_stepping_node` (the ``main`` of a node with its own stepping thread).
+  :func:`init_with_stop_event`, :func:`flush_publishers`, :func:`exit_if_teardown_hangs`,
+  :func:`set_fifo_priority`, :func:`spin_until_shutdown`; the nodes' ``main``
+  (:mod:`hydraulic_axis.nodemain`) puts them together.
 - Subscriptions whose messages are taken by hand. At 1 kHz the executor's per-callback cost
   (tens of µs in Jazzy's rclpy) dominates a node's CPU. The plant, the valve node, the recorder
   and the test observer therefore put their hot subscriptions into a
@@ -11,6 +12,7 @@
   itself makes (:class:`SubscriptionWaiter` blocks until one is there).
 """
 
+import contextlib
 import threading
 
 from rclpy.callback_groups import CallbackGroup
@@ -33,23 +35,37 @@ class ManualCallbackGroup(CallbackGroup):
 class SubscriptionWaiter:
     """Block (GIL released) until a subscription has a message, without an executor.
 
-    rclpy (Jazzy) has no public wait set; this uses the binding's ``WaitSet`` that rclpy's own
-    executor uses, in one place.
+    ``subscriptions``: one subscription or several (None entries are left out); :meth:`wait`
+    returns once any of them has one (the plant's clock owner waits on its command and its
+    follower-report subscriptions at once). rclpy (Jazzy) has no public wait set; this uses the
+    binding's ``WaitSet`` that rclpy's own executor uses, in one place.
     """
 
-    def __init__(self, subscription, context):
+    def __init__(self, subscriptions, context):
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-        self._sub = subscription
-        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
+        if not isinstance(subscriptions, (list, tuple)):
+            subscriptions = (subscriptions,)
+        self._handles = [sub.handle for sub in subscriptions if sub is not None]
+        self._wait_set = _rclpy.WaitSet(len(self._handles), 0, 0, 0, 0, 0, context.handle)
 
     def wait(self, timeout):
         """True when a message is ready within ``timeout`` [s]."""
+        handles = self._handles
+        if len(handles) == 1:
+            with handles[0]:
+                return self._wait(timeout)
+        with contextlib.ExitStack() as held:
+            for handle in handles:
+                held.enter_context(handle)
+            return self._wait(timeout)
+
+    def _wait(self, timeout):
         ws = self._wait_set
-        with self._sub.handle:
-            ws.clear_entities()
-            ws.add_subscription(self._sub.handle)
-            ws.wait(int(timeout * 1e9))
-            return bool(ws.get_ready_entities('subscription'))
+        ws.clear_entities()
+        for handle in self._handles:
+            ws.add_subscription(handle)
+        ws.wait(int(timeout * 1e9))
+        return bool(ws.get_ready_entities('subscription'))
 
 
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
@@ -195,60 +211,3 @@ def spin_until_shutdown(executor, stop):
         pass
     finally:
         stop.set()
-
-
-def run_stepping_node(make_node, logger_name, finish, args=None):
-    """``main`` of a node with a stepping thread of its own (plant, position controller).
-
-    ``make_node()`` builds the node (``start()``, ``stop()``, ``failed``, ``on_exit``, and
-    optionally ``composed_nodes``: nodes it built in this process, spun and destroyed with it);
-    its executor spins in a thread of its own and wakes only for services, parameters and timers,
-    while the main thread sleeps until SIGINT / SIGTERM or the end of the stepping loop.
-    After ``stop()``, ``finish(node)`` does the node's own shutdown (statistics, a last
-    message) and returns the publishers to flush before the node is destroyed.
-    Exit status 0, 1 when the stepping loop failed, 2 for bad parameters (one error line).
-    """
-    import sys
-
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    from hydraulic_axis.errors import UserError
-
-    stop = init_with_stop_event(args)
-    sys.setswitchinterval(1e-4)
-    status = 0
-    node = executor = spinner = None
-    try:
-        node = make_node()
-        node.on_exit = stop.set
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        for extra in getattr(node, 'composed_nodes', ()):   # e.g. a controller in the plant's
-            executor.add_node(extra)
-        spinner = threading.Thread(target=spin_until_shutdown, args=(executor, stop),
-                                   name='executor', daemon=True)
-        spinner.start()
-        node.start()
-        stop.wait()
-        if node.failed:
-            status = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UserError as exc:
-        rclpy.logging.get_logger(logger_name).error(str(exc))
-        status = 2
-    finally:
-        if node is not None:
-            node.stop()
-            flush_publishers(finish(node), warn=node.get_logger().warning)
-            exit_if_teardown_hangs(status)
-            if executor is not None:
-                executor.shutdown()
-            if spinner is not None:
-                spinner.join(timeout=5.0)
-            for extra in getattr(node, 'composed_nodes', ()):
-                extra.destroy_node()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status

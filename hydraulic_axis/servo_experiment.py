@@ -23,6 +23,7 @@ import sys
 import time
 
 from hydraulic_axis.errors import EXIT_NODE_FAILURE, EXIT_OK, EXIT_VERDICT
+from hydraulic_axis.interface import JOINT_TRAJECTORY, VALVE_STATE
 
 NAMESPACE = '/hydraulic_axis'
 STEP_AT = 0.5          # [s] simulated: the trajectory's header.stamp
@@ -83,7 +84,7 @@ def _run_plant(params_file, out, log_dir):
                                         wait_for)
 
     with isolated_domain() as env, Observer(namespace=NAMESPACE) as obs:
-        pub = obs.publisher('joint_trajectory', JointTrajectory)
+        pub = obs.publisher(JOINT_TRAJECTORY, JointTrajectory)
         # time is held at 0 until every output has one subscriber besides the recorder: the
         # best-effort ones below, made once the trajectory is out (not waited for after)
         plant = NodeProcess('plant_with_recorder', env=env, log_dir=log_dir, ros_args=[
@@ -109,7 +110,7 @@ def _run_plant(params_file, out, log_dir):
             while not pub.wait_for_all_acked(Duration(seconds=0.1)):
                 if time.monotonic() > deadline or not plant.alive():
                     break
-            outputs = {**plant_topics(), 'valve_state': JointState}
+            outputs = {**plant_topics(), VALVE_STATE: JointState}
             for topic, msg_type in outputs.items():
                 obs.subscribe(topic, msg_type, qos=qos_profile_sensor_data, raw=True)
             try:   # once time runs, the plant need not send anything through the middleware

@@ -170,7 +170,7 @@ def valve_command_node():
 
 
 def recorder_node():
-    return run('hydraulic_axis.recorder_node', 'recorder')
+    return run('hydraulic_axis.recorder.main', 'recorder')
 
 
 def position_controller_node():

@@ -19,6 +19,8 @@ import threading
 import time
 from typing import Any, List, NamedTuple
 
+from hydraulic_axis.interface import (FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A, PRESSURE_B,
+                                      SUPPLY_PRESSURE)
 from hydraulic_axis.processes import executable, isolated_domain, NodeProcess
 
 __all__ = ['executable', 'gauge_pressure', 'isolated_domain', 'NodeProcess', 'Observer',
@@ -247,10 +249,10 @@ def plant_topics(pump=False) -> dict:
     from sensor_msgs.msg import FluidPressure, JointState
     from std_msgs.msg import Float64
 
-    topics = {'joint_states': JointState, 'pressure_a': FluidPressure,
-              'pressure_b': FluidPressure, 'flow_a': Float64, 'flow_b': Float64}
+    topics = {JOINT_STATES: JointState, PRESSURE_A: FluidPressure,
+              PRESSURE_B: FluidPressure, FLOW_A: Float64, FLOW_B: Float64}
     if pump:
-        topics['supply_pressure'] = FluidPressure
+        topics[SUPPLY_PRESSURE] = FluidPressure
     return topics
 
 

@@ -21,13 +21,16 @@ import json
 import sys
 import time
 
+from hydraulic_axis.interface import (CLOCK, FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A, PRESSURE_B,
+                                      SUPPLY_PRESSURE)
+
 PLANT_TOPICS = (
-    ('joint_states', 'sensor_msgs/msg/JointState'),
-    ('pressure_a', 'sensor_msgs/msg/FluidPressure'),
-    ('pressure_b', 'sensor_msgs/msg/FluidPressure'),
-    ('supply_pressure', 'sensor_msgs/msg/FluidPressure'),
-    ('flow_a', 'std_msgs/msg/Float64'),
-    ('flow_b', 'std_msgs/msg/Float64'),
+    (JOINT_STATES, 'sensor_msgs/msg/JointState'),
+    (PRESSURE_A, 'sensor_msgs/msg/FluidPressure'),
+    (PRESSURE_B, 'sensor_msgs/msg/FluidPressure'),
+    (SUPPLY_PRESSURE, 'sensor_msgs/msg/FluidPressure'),
+    (FLOW_A, 'std_msgs/msg/Float64'),
+    (FLOW_B, 'std_msgs/msg/Float64'),
 )
 
 
@@ -125,7 +128,7 @@ def main(argv=None):
     clock_pub = None
     if args.clock:
         from rosgraph_msgs.msg import Clock
-        clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=1))
+        clock_pub = node.create_publisher(Clock, CLOCK, QoSProfile(depth=1))
         clock_msg = Clock()
     try:
         deadline = time.monotonic() + args.wait_subscribers

@@ -25,65 +25,53 @@ After the program's end the valve stays closed; with ``shutdown_when_done`` the 
 """
 
 import gc
-import sys
 import threading
 import time
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
-import rclpy.exceptions
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import (exit_if_teardown_hangs, flush_publishers, init_with_stop_event,
-                                    ManualCallbackGroup, set_fifo_priority, SubscriptionWaiter)
+from hydraulic_axis.errors import EXIT_OK
+from hydraulic_axis.interface import CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS, VALVE_COMMAND
+from hydraulic_axis.nodemain import NodeMain
+from hydraulic_axis.rosparams import declare, NodeParam
+from hydraulic_axis.rosutil import ManualCallbackGroup, set_fifo_priority, SubscriptionWaiter
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EDGE_LEAD_NS = 5_000_000  # edge timers fire this early, then busy-wait to the edge [ns]
 EDGE_TOLERANCE_NS = 1_000_000  # an edge published later than this (one plant step) is warned
 
 
-def _float(description, lo, hi):
-    return ParameterDescriptor(description=description, read_only=True, floating_point_range=[
-        FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
-
-
 PARAMETERS = (
-    ('start_delay', 1.0, _float('closed time before the first pulse [s]', 0.0, 3600.0)),
-    ('on_time', 1.0, _float('length of one pulse [s]', 1e-3, 3600.0)),
-    ('pause', 1.0, _float('closed time between two pulses [s]', 0.0, 3600.0)),
-    ('repetitions', 1, ParameterDescriptor(
-        description='number of pulses [-]', read_only=True,
-        integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)])),
-    ('amplitude', 1.0, _float('valve opening during a pulse, 0 < a <= 1 [-]', 0.0, 1.0)),
-    ('direction', 'extend', ParameterDescriptor(
-        description='pulse sign: extend (+), retract (-), alternate (+, -, ...)',
-        additional_constraints='one of: ' + ', '.join(DIRECTIONS), read_only=True)),
-    ('ramp_time', 0.0, _float('linear ramp at each pulse edge (proportional valve), '
-                              '0 = step [s]', 0.0, 1800.0)),
-    ('rate', 100.0, _float('publish rate in real time (also the zeros) [Hz]', 1.0, 1000.0)),
-    ('wait_for_subscribers', 1, ParameterDescriptor(
-        description='start the program once this many subscribers are matched on '
-                    'valve_command (plant, recorder, ...) [-]', read_only=True,
-        integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
-    ('shutdown_when_done', False, ParameterDescriptor(
-        description='exit (status 0) hold_time after the program has ended', read_only=True)),
-    ('hold_time', 1.0, _float('valve kept closed after the end before the exit [s]',
-                              0.0, 3600.0)),
-    ('thread_priority', 0, ParameterDescriptor(
-        description='real time: SCHED_FIFO priority of the thread that publishes the edges, '
-                    '0 = normal scheduling (needs CAP_SYS_NICE or an rtprio limit) [-]',
-        read_only=True, integer_range=[IntegerRange(from_value=0, to_value=99, step=1)])),
+    NodeParam('start_delay', float, 1.0, min=0.0, max=3600.0, read_only=True,
+              description='closed time before the first pulse [s]'),
+    NodeParam('on_time', float, 1.0, min=1e-3, max=3600.0, read_only=True,
+              description='length of one pulse [s]'),
+    NodeParam('pause', float, 1.0, min=0.0, max=3600.0, read_only=True,
+              description='closed time between two pulses [s]'),
+    NodeParam('repetitions', int, 1, min=1, max=100000, read_only=True,
+              description='number of pulses [-]'),
+    NodeParam('amplitude', float, 1.0, min=0.0, max=1.0, read_only=True,
+              description='valve opening during a pulse, 0 < a <= 1 [-]'),
+    NodeParam('direction', str, 'extend', choices=DIRECTIONS, read_only=True,
+              description='pulse sign: extend (+), retract (-), alternate (+, -, ...)'),
+    NodeParam('ramp_time', float, 0.0, min=0.0, max=1800.0, read_only=True,
+              description='linear ramp at each pulse edge (proportional valve), 0 = step [s]'),
+    NodeParam('rate', float, 100.0, min=1.0, max=1000.0, read_only=True,
+              description='publish rate in real time (also the zeros) [Hz]'),
+    NodeParam('wait_for_subscribers', int, 1, min=0, max=1000, read_only=True,
+              description='start the program once this many subscribers are matched on '
+                          'valve_command (plant, recorder, ...) [-]'),
+    NodeParam('shutdown_when_done', bool, False, read_only=True,
+              description='exit (status 0) hold_time after the program has ended'),
+    NodeParam('hold_time', float, 1.0, min=0.0, max=3600.0, read_only=True,
+              description='valve kept closed after the end before the exit [s]'),
+    NodeParam('thread_priority', int, 0, min=0, max=99, read_only=True,
+              description='real time: SCHED_FIFO priority of the thread that publishes the '
+                          'edges, 0 = normal scheduling (needs CAP_SYS_NICE or an rtprio '
+                          'limit) [-]'),
 )
 PROGRAM_FIELDS = ('start_delay', 'on_time', 'pause', 'repetitions', 'amplitude', 'direction',
                   'ramp_time')
@@ -94,13 +82,7 @@ class ValveCommandNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('valve_command', **kwargs)
-        for name, default, descriptor in PARAMETERS:
-            try:
-                self.declare_parameter(name, default, descriptor)
-            except (rclpy.exceptions.InvalidParameterTypeException,
-                    rclpy.exceptions.InvalidParameterValueException) as exc:
-                raise UserError(f'parameter {name}: {exc}') from None
-        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        p = declare(self, PARAMETERS)
         self.program = ValveProgram(**{k: p[k] for k in PROGRAM_FIELDS})
         self.rate = p['rate']
         self.wait_for_subscribers = p['wait_for_subscribers']
@@ -117,11 +99,12 @@ class ValveCommandNode(Node):
         self._edge_timers = []
         self._last_clock_ns = None
         self._announced_end = False
-        self.pub = self.create_publisher(Float64, 'valve_command', COMMAND_QOS)
+        self.pub = self.create_publisher(Float64, VALVE_COMMAND, COMMAND_QOS)
         self._clock_thread = None
         if self.sim_time:
             self._clock_sub = self.create_subscription(
-                Clock, '/clock', lambda msg: None, CLOCK_QOS, callback_group=ManualCallbackGroup())
+                Clock, CLOCK, lambda msg: None, CLOCK_SUBSCRIPTION_QOS,
+                callback_group=ManualCallbackGroup())
             self._clock_thread = threading.Thread(target=self._clock_loop, name='clock',
                                                   daemon=True)
         else:
@@ -250,36 +233,34 @@ class ValveCommandNode(Node):
                     f": applied at {b:.6f} s (set the plant's sync_period to a divisor)")
 
 
-def main(args=None):
-    """Run until the program is done (``shutdown_when_done``) or SIGINT/SIGTERM; status 0."""
-    stop = init_with_stop_event(args)
-    sys.setswitchinterval(1e-4)
-    status = 0
-    node = None
-    try:
-        node = ValveCommandNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
+class ValveCommandMain(NodeMain):
+    """Run until the program is done (``shutdown_when_done``) or SIGINT/SIGTERM; EXIT_OK."""
+
+    name = 'valve_command'
+
+    def build(self, stop):
+        self.nodes.append(ValveCommandNode())
+
+    def serve(self, stop):
+        node = self.nodes[0]
         node.start()
         while not stop.is_set() and not node.done.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            self.executor.spin_once(timeout_sec=0.1)
         if node.done.is_set():
             node.get_logger().info(f'done: {node.published} commands published'
                                    + (f', {node.late_edges} edges late' if node.late_edges else '')
                                    + '; exiting')
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UserError as exc:
-        rclpy.logging.get_logger('valve_command').error(str(exc))
-        status = 2
-    finally:
-        if node is not None:
-            node.stop()
-            flush_publishers([node.pub], warn=node.get_logger().warning)
-            exit_if_teardown_hangs(status)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+        return EXIT_OK
+
+    def finish(self, status):
+        node = self.nodes[0]
+        node.stop()
+        return status, [node.pub]
+
+
+def main(args=None):
+    """The ``valve_command_node`` executable (:class:`ValveCommandMain`)."""
+    return ValveCommandMain().run(args)
 
 
 if __name__ == '__main__':

@@ -144,7 +144,7 @@ def test_a_full_tap_drops_and_the_recorder_counts_it(tmp_path):
     from rclpy.serialization import serialize_message
 
     from hydraulic_axis.plant_node.tap import OutputTap, tapped
-    from hydraulic_axis.recorder_node import RecorderNode
+    from hydraulic_axis.recorder.node import RecorderNode
 
     bag = tmp_path / 'bag'
     with isolated_domain():

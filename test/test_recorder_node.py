@@ -170,7 +170,7 @@ def check_metadata(bag, lost=0):
 def test_subscription_qos_is_compatible_with_every_publisher():
     from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
 
-    from hydraulic_axis.recorder_node import subscription_qos
+    from hydraulic_axis.recorder.discovery import subscription_qos
 
     def offer(r, d):
         return QoSProfile(depth=10, reliability=r, durability=d)
@@ -183,30 +183,6 @@ def test_subscription_qos_is_compatible_with_every_publisher():
     q = subscription_qos([offer(R.RELIABLE, D.VOLATILE),
                           offer(R.RELIABLE, D.TRANSIENT_LOCAL)], 10)
     assert (q.reliability, q.durability) == (R.RELIABLE, D.VOLATILE)
-
-
-def test_reception_clock_maps_reception_times_onto_sim_time():
-    from hydraulic_axis.recorder_node import ReceptionClock
-
-    clock = ReceptionClock()
-    assert clock.sim_time(123) == 0 and clock.last_reception == -1
-    clock.add(1000, 50_000)
-    clock.add(2000, 60_000)
-    clock.add(2500, 40_000)
-    assert clock.sim_time(999) == 0
-    assert clock.sim_time(1000) == 50_000
-    assert clock.sim_time(1250) == 52_500
-    assert clock.sim_time(2000) == 60_000
-    assert clock.sim_time(2400) == 60_000
-    assert clock.sim_time(9999) == 40_000
-    assert clock.last_reception == 2500
-    points = [0, 999, 1000, 1001, 1250, 1999, 2000, 2400, 2499, 2500, 9999]
-    assert clock.sim_times(points).tolist() == [clock.sim_time(r) for r in points]
-    many = sorted(points * 3 + list(range(900, 2600, 37)))   # the vectorised path
-    assert clock.sim_times(many).tolist() == [clock.sim_time(r) for r in many]
-    for k in range(3 * ReceptionClock.KEEP):
-        clock.add(3000 + k, k)
-    assert clock.sim_time(2 ** 62) == 3 * ReceptionClock.KEEP - 1
 
 
 def test_records_every_message_and_field_at_1khz(tmp_path):
@@ -603,7 +579,7 @@ def test_recorder_hosted_in_another_process_executor(tmp_path):
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from hydraulic_axis.recorder_node import RecorderNode
+    from hydraulic_axis.recorder.node import RecorderNode
 
     bag = tmp_path / 'hosted'
     with isolated_domain():

@@ -33,9 +33,10 @@ import struct
 
 import numpy as np
 
+from hydraulic_axis.interface import GRID_TOPICS
+
 LOSSES_KEY = 'hydraulic_axis.losses'
 LOST_KEY = 'hydraulic_axis.lost_messages'
-GRID_TOPICS = ('joint_states', 'pressure_a', 'pressure_b', 'supply_pressure', 'valve_state')
 MAX_GAPS = 100  # gap intervals listed per topic (all are counted)
 SMALL_BATCH = 64  # below this many messages the checks loop in Python
 _STAMP_LE = struct.Struct('<iI')

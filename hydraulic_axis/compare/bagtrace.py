@@ -31,6 +31,9 @@ from hydraulic_axis.compare.cdr import decode_field, parse_field
 from hydraulic_axis.compare.trace import CHANNELS, Trace, UNITS
 from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE, to_gauge
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.interface import (FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A, PRESSURE_A_SENSOR,
+                                      PRESSURE_B, PRESSURE_B_SENSOR, SUPPLY_PRESSURE,
+                                      VALVE_COMMAND, VALVE_STATE, VALVE_STATE_NAMES)
 
 DEFAULT_NAMESPACE = '/hydraulic_axis'
 DEFAULT_SIGNALS = {
@@ -50,7 +53,7 @@ DEFAULT_SIGNALS = {
 QUIET_ABSENT = ('p_a_sensor', 'p_b_sensor')
 #: where a default channel is read from when its topic is not in the bag (older bags)
 FALLBACK_SIGNALS = {'valve': 'valve_command:data'}
-VALVE_STATE_JOINTS = ('valve_command', 'valve_spool')
+VALVE_STATE_JOINTS = VALVE_STATE_NAMES
 RECEPTION_EDGE_NOTE = (
     'WARNING: the bag has no valve_state topic (recorded before the plant published the valve '
     'command it applied): the opening edge is taken from the RECEPTION times of '
@@ -58,15 +61,15 @@ RECEPTION_EDGE_NOTE = (
     'simulated clock up to a sync period), so the peak features and the end-stop time can '
     'differ from run to run')
 PLANT_TOPIC_TYPES = {
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'pressure_a': 'sensor_msgs/msg/FluidPressure',
-    'pressure_b': 'sensor_msgs/msg/FluidPressure',
-    'supply_pressure': 'sensor_msgs/msg/FluidPressure',
-    'pressure_a_sensor': 'sensor_msgs/msg/FluidPressure',
-    'pressure_b_sensor': 'sensor_msgs/msg/FluidPressure',
-    'flow_a': 'std_msgs/msg/Float64', 'flow_b': 'std_msgs/msg/Float64',
-    'valve_command': 'std_msgs/msg/Float64',
-    'valve_state': 'sensor_msgs/msg/JointState',
+    JOINT_STATES: 'sensor_msgs/msg/JointState',
+    PRESSURE_A: 'sensor_msgs/msg/FluidPressure',
+    PRESSURE_B: 'sensor_msgs/msg/FluidPressure',
+    SUPPLY_PRESSURE: 'sensor_msgs/msg/FluidPressure',
+    PRESSURE_A_SENSOR: 'sensor_msgs/msg/FluidPressure',
+    PRESSURE_B_SENSOR: 'sensor_msgs/msg/FluidPressure',
+    FLOW_A: 'std_msgs/msg/Float64', FLOW_B: 'std_msgs/msg/Float64',
+    VALVE_COMMAND: 'std_msgs/msg/Float64',
+    VALVE_STATE: 'sensor_msgs/msg/JointState',
 }
 REQUIRED = ('p_a', 'p_b')
 # unstamped channels published by the plant in the same step as a stamped one
@@ -315,17 +318,17 @@ def write_bag(trace, directory, namespace=DEFAULT_NAMESPACE, start_ns=1_000_000_
 
     from hydraulic_axis.bag import BagWriter
 
-    available = {'joint_states': trace.has('x'), 'pressure_a': True, 'pressure_b': True,
-                 'supply_pressure': trace.has('p_s'), 'flow_a': trace.has('q_a'),
-                 'flow_b': trace.has('q_b'), 'valve_command': trace.has('valve'),
-                 'valve_state': trace.has('valve'),
-                 'pressure_a_sensor': trace.has('p_a_sensor'),
-                 'pressure_b_sensor': trace.has('p_b_sensor')}
+    available = {JOINT_STATES: trace.has('x'), PRESSURE_A: True, PRESSURE_B: True,
+                 SUPPLY_PRESSURE: trace.has('p_s'), FLOW_A: trace.has('q_a'),
+                 FLOW_B: trace.has('q_b'), VALVE_COMMAND: trace.has('valve'),
+                 VALVE_STATE: trace.has('valve'),
+                 PRESSURE_A_SENSOR: trace.has('p_a_sensor'),
+                 PRESSURE_B_SENSOR: trace.has('p_b_sensor')}
     topics = [name for name, ok in available.items() if ok] if topics is None else list(topics)
     types = PLANT_TOPIC_TYPES
-    fluid = {'pressure_a': 'p_a', 'pressure_b': 'p_b', 'supply_pressure': 'p_s',
-             'pressure_a_sensor': 'p_a_sensor', 'pressure_b_sensor': 'p_b_sensor'}
-    floats = {'flow_a': 'q_a', 'flow_b': 'q_b', 'valve_command': 'valve'}
+    fluid = {PRESSURE_A: 'p_a', PRESSURE_B: 'p_b', SUPPLY_PRESSURE: 'p_s',
+             PRESSURE_A_SENSOR: 'p_a_sensor', PRESSURE_B_SENSOR: 'p_b_sensor'}
+    floats = {FLOW_A: 'q_a', FLOW_B: 'q_b', VALVE_COMMAND: 'valve'}
     stamps = start_ns + np.round((trace.t - trace.t[0]) * 1e9).astype(np.int64)
     columns = {name: values.tolist() for name, values in trace.signals.items()}
     velocity = columns.get('v', [0.0] * trace.t.size)
@@ -340,12 +343,12 @@ def write_bag(trace, directory, namespace=DEFAULT_NAMESPACE, start_ns=1_000_000_
         for i, stamp in enumerate(stamps.tolist()):
             sec, nanosec = divmod(stamp, 1_000_000_000)
             for topic in topics:
-                if topic == 'joint_states':
+                if topic == JOINT_STATES:
                     js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
                     js.position = [columns['x'][i]]
                     js.velocity = [velocity[i]]
                     data = serialize_message(js)
-                elif topic == 'valve_state':
+                elif topic == VALVE_STATE:
                     vs.header.stamp.sec, vs.header.stamp.nanosec = sec, nanosec
                     vs.position = [columns['valve'][i], spool[i]]
                     data = serialize_message(vs)

@@ -89,7 +89,8 @@ Modules
 -------
 ``node`` (:class:`PlantNode`: construction, services, the stepping thread, statistics;
 :func:`main`), ``parameters`` (descriptors, the doc table, set-parameter callbacks),
-``frames`` (pre-serialized CDR outputs, QoS, the raw publish path), ``commands`` (valve
+``frames`` (pre-serialized CDR outputs, the raw publish path; topics and QoS:
+:mod:`hydraulic_axis.interface`), ``commands`` (valve
 command input and watchdog), ``realtime`` (the real-time loop), ``lockstep`` (the
 simulated-clock loop and its sync), ``stats`` (:class:`StepStats`), ``health``
 (``/diagnostics``, status ``plant: step loop``, once a second), ``tap`` (in-memory readers of
@@ -103,8 +104,7 @@ from hydraulic_axis.plant_node.constants import (CLOCK_MODES, HIST_NS, HIST_US, 
 # The rest is imported on first use, so that ``hydraulic_axis.plant_node.constants`` costs
 # nothing to import (``hydraulic-axis run`` reads it; the node modules load rclpy and numba).
 _LAZY = {
-    'frames': ('CLOCK_QOS', 'COMMAND_DEPTH', 'COMMAND_QOS', 'command_value', 'OUTPUT_DEPTH',
-               'output_qos', 'OutputFrames', 'step_publisher'),
+    'frames': ('command_value', 'OutputFrames', 'step_publisher'),
     'node': ('main', 'PlantNode'),
     'parameters': ('NODE_PARAMETERS', 'parameter_descriptors', 'parameter_table_markdown',
                    'SPECS'),
@@ -122,8 +122,7 @@ def __getattr__(name):
 
 
 __all__ = [
-    'CLOCK_MODES', 'CLOCK_QOS', 'COMMAND_DEPTH', 'COMMAND_QOS', 'HIST_NS', 'HIST_US',
-    'NODE_PARAMETERS', 'OUTPUT_DEPTH', 'OutputFrames', 'PlantNode', 'SPECS', 'STEP', 'STEP_NS',
-    'StepStats', 'WARN_PERIOD', 'command_value', 'main', 'output_qos', 'parameter_descriptors',
-    'parameter_table_markdown', 'step_publisher',
+    'CLOCK_MODES', 'HIST_NS', 'HIST_US', 'NODE_PARAMETERS', 'OutputFrames', 'PlantNode', 'SPECS',
+    'STEP', 'STEP_NS', 'StepStats', 'WARN_PERIOD', 'command_value', 'main',
+    'parameter_descriptors', 'parameter_table_markdown', 'step_publisher',
 ]

@@ -37,6 +37,7 @@ import struct
 import time
 
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.interface import CLOCK, VALVE_COMMAND
 
 #: the ``controller`` names that need no module path
 ALIASES = {'position_controller':
@@ -104,7 +105,7 @@ class ComposedController:
         self.command_topic = plant.sub_command.topic_name
         subs = list(node.subscriptions)
         states = [s for s in subs if s.topic_name == state_topic]
-        clocks = [s for s in subs if s.topic_name == '/clock']
+        clocks = [s for s in subs if s.topic_name == CLOCK]
         pubs = [p for p in node.publishers if p.topic_name == self.command_topic]
         if not pubs or any(p.msg_type.__name__ != 'Float64' for p in pubs):
             raise UserError(f'controller {spec}: no std_msgs/Float64 publisher on '
@@ -156,7 +157,7 @@ class ComposedController:
 
     def tap_topics(self):
         """Relative name -> (full name, type) of the command, for the plant's output tap."""
-        return {'valve_command': (self.command_topic, COMMAND_TYPE)}
+        return {VALVE_COMMAND: (self.command_topic, COMMAND_TYPE)}
 
     def check_subscribers(self):
         """Send the commands to the middleware only while someone subscribes there."""
@@ -185,7 +186,7 @@ class ComposedController:
             accept(value, self._now)
             tap = plant.tap
             if tap is not None:
-                t = tap.topics.get('valve_command')
+                t = tap.topics.get(VALVE_COMMAND)
                 if t is not None:
                     if len(t.publish_times) < t.limit:
                         t.datas.append(data if data is not None else _CDR_LE + pack(value))

@@ -1,4 +1,4 @@
-"""Output frames of the plant node: pre-serialized CDR messages, their QoS, the raw publish path.
+"""Output frames of the plant node: pre-serialized CDR messages and the raw publish path.
 
 The outputs are published as CDR bytes built once (:class:`OutputFrames`) with only the stamp
 and the values overwritten in place, through the publishers' raw handles
@@ -10,45 +10,15 @@ import struct
 import time
 
 from builtin_interfaces.msg import Time
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64, Header
 
+from hydraulic_axis.interface import (CLOCK, FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A,
+                                      PRESSURE_A_SENSOR, PRESSURE_B, PRESSURE_B_SENSOR,
+                                      PRESSURE_TOPICS, SENSOR_TOPICS, SUPPLY_PRESSURE,
+                                      VALVE_STATE, VALVE_STATE_NAMES)
 from hydraulic_axis.plant_node.tap import tapped
-
-# Publisher history [messages]: what a reliable subscriber can still have repaired after a loss
-# (a starved reader's shared-memory port overflows). Real time: 1 s at 1 kHz. A plant that
-# stalled publishes the steps it owes at once when it catches up; with 250 (the depth before),
-# 24-30 consecutive steps were lost on every topic of an axis in three of the day's eight
-# fresh-clone test runs (two-axis real-time launches on the 2-core machine; the likely cause: such
-# a burst overflows the reader's port and its repair comes after the history has moved on).
-# The price feared: Fast DDS's acknowledgement processing over a deeper history blocking
-# publish() (1-4 ms about once a second in an earlier measurement at 1000); bench_plant shows
-# no such cost now (doc/ros.md, Tests).
-# Simulated mode: also the flow-control window (plant_node.lockstep): the plant waits for every
-# reliable reader's acknowledgements once per this many steps, so no unacknowledged sample is
-# dropped.
-OUTPUT_DEPTH = {'realtime': 1000, 'simulated': 4000}
-COMMAND_DEPTH = 100
-PRESSURE_TOPICS = ('pressure_a', 'pressure_b', 'supply_pressure')
-#: transducer readings (sensor.model not none), frame ids those of pressure_a / pressure_b
-SENSOR_TOPICS = {'pressure_a_sensor': 'pressure_a', 'pressure_b_sensor': 'pressure_b'}
-
-
-def output_qos(clock_mode='realtime'):
-    """QoS of the output publishers: reliable, volatile, keep last OUTPUT_DEPTH[clock_mode]."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=OUTPUT_DEPTH[clock_mode],
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-
-
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=COMMAND_DEPTH,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 _STAMP = struct.Struct('<iI')            # builtin_interfaces/Time
 _STAMP_BE = struct.Struct('>iI')
@@ -56,8 +26,6 @@ _F64 = struct.Struct('<d')
 _F64_BE = struct.Struct('>d')
 _JOINT = struct.Struct('<dI4xdI4xd')     # position[0], len(velocity), velocity[0], ...
 _VALVE = struct.Struct('<dd')            # valve_state position: [command u, spool y]
-#: joint names of ``valve_state`` (sensor_msgs/JointState, positions dimensionless -1..1)
-VALVE_STATE_NAMES = ('valve_command', 'valve_spool')
 
 
 def command_value(data):
@@ -113,9 +81,10 @@ class _Cdr:
 class OutputFrames:
     """The serialized (CDR) output messages of one step, patched in place and published raw.
 
-    rclpy's conversion of a Python message costs 3-9 us per publish; building the CDR bytes
-    once (``JointState``, ``FluidPressure``, ``Float64``, ``Clock``) and overwriting only the
-    stamp and the values each step costs about 1 us. The layout is checked once against
+    rclpy's conversion of a Python message at every publish costs several times what building
+    the CDR bytes once (``JointState``, ``FluidPressure``, ``Float64``, ``Clock``) and
+    overwriting only the stamp and the values each step costs (figures: doc/ros.md, "Where the
+    time goes"). The layout is checked once against
     ``rclpy.serialization.deserialize_message`` with distinct values in every patched field, so
     a middleware with another serialization is refused at start-up instead of publishing bad
     data. Padding bytes are zero, so two runs publish identical bytes.
@@ -184,7 +153,7 @@ class OutputFrames:
 
     def set_pressure(self, name, sec, nanosec, p):
         """Stamp and value (as published, absolute [Pa]) of pressure topic ``name``."""
-        buf = {'pressure_a': self.p_a, 'pressure_b': self.p_b, 'supply_pressure': self.p_s,
+        buf = {PRESSURE_A: self.p_a, PRESSURE_B: self.p_b, SUPPLY_PRESSURE: self.p_s,
                **self.sensed}[name]
         stamp, value = self._pressure_offsets[name]
         _STAMP.pack_into(buf, stamp, sec, nanosec)
@@ -204,15 +173,15 @@ class OutputFrames:
         """The current frames deserialized (name -> message); for checks and tests."""
         from rclpy.serialization import deserialize_message
 
-        out = {'joint_states': deserialize_message(bytes(self.joint), JointState),
-               'pressure_a': deserialize_message(bytes(self.p_a), FluidPressure),
-               'pressure_b': deserialize_message(bytes(self.p_b), FluidPressure),
-               'flow_a': deserialize_message(bytes(self.q_a), Float64),
-               'flow_b': deserialize_message(bytes(self.q_b), Float64),
-               '/clock': deserialize_message(bytes(self.clock), Clock),
-               'valve_state': deserialize_message(bytes(self.valve), JointState)}
+        out = {JOINT_STATES: deserialize_message(bytes(self.joint), JointState),
+               PRESSURE_A: deserialize_message(bytes(self.p_a), FluidPressure),
+               PRESSURE_B: deserialize_message(bytes(self.p_b), FluidPressure),
+               FLOW_A: deserialize_message(bytes(self.q_a), Float64),
+               FLOW_B: deserialize_message(bytes(self.q_b), Float64),
+               CLOCK: deserialize_message(bytes(self.clock), Clock),
+               VALVE_STATE: deserialize_message(bytes(self.valve), JointState)}
         if self.p_s is not None:
-            out['supply_pressure'] = deserialize_message(bytes(self.p_s), FluidPressure)
+            out[SUPPLY_PRESSURE] = deserialize_message(bytes(self.p_s), FluidPressure)
         for name, buf in self.sensed.items():
             out[name] = deserialize_message(bytes(buf), FluidPressure)
         return out
@@ -220,10 +189,10 @@ class OutputFrames:
     def _check(self, frame_id, joint_name):
         sec, nanosec = 1_234_567_890, 987_654_321
         self.set_joint(sec, nanosec, 0.125, -2.5, 1e4)
-        for name, buf, p in (('pressure_a', self.p_a, 2.1e7), ('pressure_b', self.p_b, 3.5e6),
-                             ('supply_pressure', self.p_s, 2.0e7),
-                             ('pressure_a_sensor', self.sensed.get('pressure_a_sensor'), 1.5e7),
-                             ('pressure_b_sensor', self.sensed.get('pressure_b_sensor'), 2.5e6)):
+        for name, buf, p in ((PRESSURE_A, self.p_a, 2.1e7), (PRESSURE_B, self.p_b, 3.5e6),
+                             (SUPPLY_PRESSURE, self.p_s, 2.0e7),
+                             (PRESSURE_A_SENSOR, self.sensed.get(PRESSURE_A_SENSOR), 1.5e7),
+                             (PRESSURE_B_SENSOR, self.sensed.get(PRESSURE_B_SENSOR), 2.5e6)):
             if buf is not None:
                 self.set_pressure(name, sec, nanosec, p)
         self.set_flow(self.q_a, -3.5e-4)
@@ -236,18 +205,18 @@ class OutputFrames:
         def located(name):
             return Header(stamp=stamp, frame_id=self.pressure_frames[name])
         expected = {
-            'joint_states': JointState(header=header, name=[joint_name], position=[0.125],
-                                       velocity=[-2.5], effort=[1e4]),
-            'pressure_a': FluidPressure(header=located('pressure_a'), fluid_pressure=2.1e7),
-            'pressure_b': FluidPressure(header=located('pressure_b'), fluid_pressure=3.5e6),
-            'flow_a': Float64(data=-3.5e-4), 'flow_b': Float64(data=7.5e-5),
-            '/clock': Clock(clock=stamp),
-            'valve_state': JointState(header=header, name=list(VALVE_STATE_NAMES),
-                                      position=[-0.75, 0.375])}
+            JOINT_STATES: JointState(header=header, name=[joint_name], position=[0.125],
+                                     velocity=[-2.5], effort=[1e4]),
+            PRESSURE_A: FluidPressure(header=located(PRESSURE_A), fluid_pressure=2.1e7),
+            PRESSURE_B: FluidPressure(header=located(PRESSURE_B), fluid_pressure=3.5e6),
+            FLOW_A: Float64(data=-3.5e-4), FLOW_B: Float64(data=7.5e-5),
+            CLOCK: Clock(clock=stamp),
+            VALVE_STATE: JointState(header=header, name=list(VALVE_STATE_NAMES),
+                                    position=[-0.75, 0.375])}
         if self.p_s is not None:
-            expected['supply_pressure'] = FluidPressure(header=located('supply_pressure'),
-                                                        fluid_pressure=2.0e7)
-        for name, p in (('pressure_a_sensor', 1.5e7), ('pressure_b_sensor', 2.5e6)):
+            expected[SUPPLY_PRESSURE] = FluidPressure(header=located(SUPPLY_PRESSURE),
+                                                      fluid_pressure=2.0e7)
+        for name, p in ((PRESSURE_A_SENSOR, 1.5e7), (PRESSURE_B_SENSOR, 2.5e6)):
             if name in self.sensed:
                 expected[name] = FluidPressure(header=located(SENSOR_TOPICS[name]),
                                                fluid_pressure=p)
@@ -257,8 +226,8 @@ class OutputFrames:
                 raise RuntimeError(f"serialized {name} does not match the middleware's "
                                    f'layout: {got[name]!r} != {msg!r}')
         self.set_joint(0, 0, 0.0, 0.0, 0.0)
-        for name, buf in (('pressure_a', self.p_a), ('pressure_b', self.p_b),
-                          ('supply_pressure', self.p_s), *self.sensed.items()):
+        for name, buf in ((PRESSURE_A, self.p_a), (PRESSURE_B, self.p_b),
+                          (SUPPLY_PRESSURE, self.p_s), *self.sensed.items()):
             if buf is not None:
                 self.set_pressure(name, 0, 0, self.atmospheric_pressure)
         self.set_flow(self.q_a, 0.0)
@@ -301,9 +270,9 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     f = frames
     joint, p_a, p_b, p_s, q_a, q_b = f.joint, f.p_a, f.p_b, f.p_s, f.q_a, f.q_b
     o_stamp, o_joint, o_q = f.joint_stamp, f.joint_values, f.flow_value
-    (o_sa, o_pa), (o_sb, o_pb) = f._pressure_offsets['pressure_a'], f._pressure_offsets[
-        'pressure_b']
-    o_ss, o_ps = f._pressure_offsets['supply_pressure']
+    (o_sa, o_pa), (o_sb, o_pb) = f._pressure_offsets[PRESSURE_A], f._pressure_offsets[
+        PRESSURE_B]
+    o_ss, o_ps = f._pressure_offsets[SUPPLY_PRESSURE]
     atm = f.atmospheric_pressure  # gauge (model) -> absolute (FluidPressure)
     stamp_into, joint_into, f64_into = _STAMP.pack_into, _JOINT.pack_into, _F64.pack_into
     pub_joint = pub_joint.handle.publish_raw
@@ -323,10 +292,10 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     now = [0, 0] if tap is not None else None   # the tap's log and publish time of the step
     if tap is not None or quiet:
         taps = tap.topics if tap is not None else {}
-        raw = {'joint_states': pub_joint, 'pressure_a': pub_pa, 'pressure_b': pub_pb,
-               'supply_pressure': pub_ps, 'flow_a': pub_qa, 'flow_b': pub_qb,
-               'valve_state': pub_valve, 'pressure_a_sensor': pub_xa,
-               'pressure_b_sensor': pub_xb}
+        raw = {JOINT_STATES: pub_joint, PRESSURE_A: pub_pa, PRESSURE_B: pub_pb,
+               SUPPLY_PRESSURE: pub_ps, FLOW_A: pub_qa, FLOW_B: pub_qb,
+               VALVE_STATE: pub_valve, PRESSURE_A_SENSOR: pub_xa,
+               PRESSURE_B_SENSOR: pub_xb}
         raw = {name: _unsent if fn is not None and name in quiet else fn
                for name, fn in raw.items()}
         raw = {name: tapped(fn, taps[name], now) if fn is not None and name in taps else fn
@@ -336,9 +305,9 @@ def step_publisher(frames, pub_joint, pub_pa, pub_pb, pub_ps, pub_qa, pub_qb, co
     time_ns = time.time_ns
     sensed = None
     if pub_sensed is not None:
-        sensed = (f.sensed['pressure_a_sensor'], f.sensed['pressure_b_sensor'],
-                  f._pressure_offsets['pressure_a_sensor'],
-                  f._pressure_offsets['pressure_b_sensor'], pub_xa, pub_xb)
+        sensed = (f.sensed[PRESSURE_A_SENSOR], f.sensed[PRESSURE_B_SENSOR],
+                  f._pressure_offsets[PRESSURE_A_SENSOR],
+                  f._pressure_offsets[PRESSURE_B_SENSOR], pub_xa, pub_xb)
 
     def publish(s, sec, nanosec):
         if not isfinite(s.x + s.v + s.p_a + s.p_b + s.q_a + s.q_b + s.force + s.p_s

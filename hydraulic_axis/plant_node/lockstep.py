@@ -27,35 +27,11 @@ import time
 
 from rclpy.duration import Duration
 
+from hydraulic_axis.interface import CLOCK
 from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
                                                  SUBSCRIBER_CHECK_STEPS, TIME_RUNS)
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
-
-LOCKSTEP_TOPIC = '/clock_lockstep'
-
-
-class SubscriptionsWaiter:
-    """Block (GIL released) until one of several subscriptions has a message.
-
-    Like :class:`hydraulic_axis.rosutil.SubscriptionWaiter` (the binding's ``WaitSet`` that
-    rclpy's executor uses), for the clock owner's sync, which waits on its command and its
-    follower-report subscriptions at once.
-    """
-
-    def __init__(self, subscriptions, context):
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-        self._subs = [sub for sub in subscriptions if sub is not None]
-        self._wait_set = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, context.handle)
-
-    def wait(self, timeout):
-        """True when a message is ready within ``timeout`` [s]."""
-        ws = self._wait_set
-        ws.clear_entities()
-        for sub in self._subs:
-            ws.add_subscription(sub.handle)
-        ws.wait(int(timeout * 1e9))
-        return bool(ws.get_ready_entities('subscription'))
 
 
 class LockstepLoop:
@@ -66,7 +42,7 @@ class LockstepLoop:
         self.pub_clock.handle.publish_raw(self.frames.clock)
         tap = self.tap
         if tap is not None:   # an in-process recorder takes /clock in memory too
-            clock = tap.topics.get('/clock')
+            clock = tap.topics.get(CLOCK)
             if clock is not None:
                 if len(clock.publish_times) < clock.limit:
                     clock.datas.append(bytes(self.frames.clock))

@@ -10,11 +10,8 @@ import ctypes
 import gc
 import json
 import math
-import threading
 import time
 
-import rclpy
-import rclpy.exceptions
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
@@ -22,22 +19,25 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.interface import (CLOCK, CLOCK_LOCKSTEP, CLOCK_QOS, COMMAND_QOS, FLOW_A,
+                                      FLOW_B, JOINT_STATES, OUTPUT_DEPTH, output_qos, PRESSURE_A,
+                                      PRESSURE_B, SENSOR_TOPICS, SUPPLY_PRESSURE, VALVE_COMMAND,
+                                      VALVE_STATE)
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 from hydraulic_axis.model.jit import without_blas
 from hydraulic_axis.model.warm import loaded_overloads
+from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
 from hydraulic_axis.plant_node.commands import CommandInput
 from hydraulic_axis.plant_node.constants import STEP, WARM_STEPS, WARN_PERIOD
-from hydraulic_axis.plant_node.frames import (CLOCK_QOS, COMMAND_QOS, OUTPUT_DEPTH, output_qos,
-                                              OutputFrames, SENSOR_TOPICS, step_publisher)
+from hydraulic_axis.plant_node.frames import OutputFrames, step_publisher
 from hydraulic_axis.plant_node.health import PlantHealth
-from hydraulic_axis.plant_node.lockstep import LOCKSTEP_TOPIC, LockstepLoop, SubscriptionsWaiter
-from hydraulic_axis.plant_node.parameters import (_TYPE_NAMES, NODE_PARAMETERS,
-                                                  parameter_descriptors, ParameterCallbacks,
-                                                  PRESSURE_FRAME_PARAMETERS)
+from hydraulic_axis.plant_node.lockstep import LockstepLoop
+from hydraulic_axis.plant_node.parameters import (ALL_PARAMETERS, NODE_PARAMETERS,
+                                                  ParameterCallbacks, PRESSURE_FRAME_PARAMETERS)
 from hydraulic_axis.plant_node.realtime import RealtimeLoop
 from hydraulic_axis.plant_node.stats import StepStats
-from hydraulic_axis.rosutil import (ManualCallbackGroup, run_stepping_node, set_fifo_priority,
-                                    SubscriptionWaiter)
+from hydraulic_axis.rosparams import declare
+from hydraulic_axis.rosutil import ManualCallbackGroup, set_fifo_priority, SubscriptionWaiter
 
 
 NO_CONTROLLER = ('', 'none')   # values of the controller parameter that compose none
@@ -51,7 +51,8 @@ def _set_timer_slack(ns=1):
         pass
 
 
-class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, Node):
+class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, SteppingThread,
+                Node):
     """The hydraulic axis as a ROS 2 node; see the module docstring for modes and timing."""
 
     def __init__(self, **kwargs):
@@ -59,21 +60,14 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._declaring = True
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        for name, default, descriptor in parameter_descriptors():
-            try:
-                self.declare_parameter(name, default, descriptor)
-            except rclpy.exceptions.InvalidParameterTypeException as exc:
-                raise UserError(f'parameter {name}: expected a {_TYPE_NAMES[type(default)]} '
-                                f'value ({exc})') from None
-            except rclpy.exceptions.InvalidParameterValueException as exc:
-                raise UserError(f'parameter {name}: {exc}') from None
+        values = declare(self, ALL_PARAMETERS)
         self._declaring = False
-        self._flat = {spec.name: self.get_parameter(spec.name).value for spec in PARAM_SPECS}
+        self._flat = {spec.name: values[spec.name] for spec in PARAM_SPECS}
         try:
             params = Params.from_flat(self._flat)
         except ParamError as exc:
             raise UserError(f'parameters of node plant: {exc}') from None
-        p = {name: self.get_parameter(name).value for name, *_ in NODE_PARAMETERS}
+        p = {spec.name: values[spec.name] for spec in NODE_PARAMETERS}
         period = p['sync_period'] / STEP
         if abs(period - round(period)) > 1e-6:
             raise UserError(f'sync_period: expected a multiple of {STEP:g} s, '
@@ -107,17 +101,15 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._frames_changed = False
         self._dirty = False  # set after any of the three above: the step loop looks at them
         self._rebase = False
-        self._stop = threading.Event()
-        self.failed = False
-        self.on_exit = lambda: None
+        self._init_stepping('plant_step', 'step loop')
 
         qos = output_qos(p['clock_mode'])
-        self.pub_joint = self.create_publisher(JointState, 'joint_states', qos)
-        self.pub_pa = self.create_publisher(FluidPressure, 'pressure_a', qos)
-        self.pub_pb = self.create_publisher(FluidPressure, 'pressure_b', qos)
-        self.pub_qa = self.create_publisher(Float64, 'flow_a', qos)
-        self.pub_qb = self.create_publisher(Float64, 'flow_b', qos)
-        self.pub_valve = self.create_publisher(JointState, 'valve_state', qos)
+        self.pub_joint = self.create_publisher(JointState, JOINT_STATES, qos)
+        self.pub_pa = self.create_publisher(FluidPressure, PRESSURE_A, qos)
+        self.pub_pb = self.create_publisher(FluidPressure, PRESSURE_B, qos)
+        self.pub_qa = self.create_publisher(Float64, FLOW_A, qos)
+        self.pub_qb = self.create_publisher(Float64, FLOW_B, qos)
+        self.pub_valve = self.create_publisher(JointState, VALVE_STATE, qos)
         self._valve_last = [None, 0, 0.0]
         self.tap = None   # OutputTap of an in-process recorder (attach_tap)
         self._quiet = frozenset()   # outputs without subscribers (_check_subscribers)
@@ -127,26 +119,26 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
                                     for name in SENSOR_TOPICS)
         self.pub_ps = None
         if params.supply.mode == 'pump':
-            self.pub_ps = self.create_publisher(FluidPressure, 'supply_pressure', qos)
+            self.pub_ps = self.create_publisher(FluidPressure, SUPPLY_PRESSURE, qos)
         self.pub_clock = self.pub_lockstep = self.sub_lockstep = self.sub_clock = None
         if self.simulated and self.clock_owner:
-            self.pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+            self.pub_clock = self.create_publisher(Clock, CLOCK, CLOCK_QOS)
             self.sub_lockstep = self.create_subscription(
-                Clock, LOCKSTEP_TOPIC, lambda msg: None, COMMAND_QOS,
+                Clock, CLOCK_LOCKSTEP, lambda msg: None, COMMAND_QOS,
                 callback_group=ManualCallbackGroup(), raw=True)
         elif self.simulated:
-            self.pub_lockstep = self.create_publisher(Clock, LOCKSTEP_TOPIC, COMMAND_QOS)
+            self.pub_lockstep = self.create_publisher(Clock, CLOCK_LOCKSTEP, COMMAND_QOS)
             self.sub_clock = self.create_subscription(
-                Clock, '/clock', lambda msg: None, CLOCK_QOS,
+                Clock, CLOCK, lambda msg: None, CLOCK_QOS,
                 callback_group=ManualCallbackGroup(), raw=True)
             self._clock_waiter = SubscriptionWaiter(self.sub_clock, self.context)
         self._clock_seen = -1
         self._command_group = ManualCallbackGroup()
         self.sub_command = self.create_subscription(
-            Float64, 'valve_command', lambda msg: None, COMMAND_QOS,
+            Float64, VALVE_COMMAND, lambda msg: None, COMMAND_QOS,
             callback_group=self._command_group)
         self._take = self.sub_command.handle.take_message
-        self._waiter = SubscriptionsWaiter((self.sub_command, self.sub_lockstep), self.context)
+        self._waiter = SubscriptionWaiter((self.sub_command, self.sub_lockstep), self.context)
         self.create_service(Trigger, '~/reset', self._on_reset)
 
         self._joint_name = p['joint_name']
@@ -163,7 +155,6 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self._clamping = False
         self._watchdog_active = False
         self._last_warn = {}
-        self._thread = threading.Thread(target=self._run, name='plant_step', daemon=True)
         self.health = PlantHealth(self)   # /diagnostics, 1 Hz steady clock
         self._ready_overloads = None
         self.composed = None   # ComposedController: a controller node in this process
@@ -202,7 +193,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         self.destroy_subscription(self.sub_command)
         self.sub_command = None
         self._take = lambda msg_type, raw: None
-        self._waiter = SubscriptionsWaiter((self.sub_lockstep,), self.context)
+        self._waiter = SubscriptionWaiter(self.sub_lockstep, self.context)
         self.get_logger().info(
             f'controller {spec} composed (node {self.composed.node.get_name()}): joint_states '
             f'and /clock reach it in memory, its valve_command the plant; valve_command from '
@@ -270,7 +261,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
         if self.composed is not None:   # the composed controller's commands
             topics.update(self.composed.tap_topics())
         if self.pub_clock is not None:
-            topics['/clock'] = (self.pub_clock.topic_name, _type_name(Clock))
+            topics[CLOCK] = (self.pub_clock.topic_name, _type_name(Clock))
         self.tap = OutputTap(topics, max_backlog=self.ack_steps)
         return self.tap
 
@@ -313,14 +304,6 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
 
     # --- stepping ---------------------------------------------------------------------
 
-    def start(self):
-        self._thread.start()
-
-    def stop(self):
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=5.0)
-
     def _between_steps(self):
         """Apply what the executor thread asked for (``_dirty``): parameters, reset, frames."""
         self._dirty = False
@@ -338,27 +321,21 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
                                        self._pressure_frames, self._atmospheric_pressure,
                                        self.pub_sensed is not None)
 
-    def _run(self):
+    def _run_loop(self):
+        """The stepping thread (:class:`~hydraulic_axis.nodemain.SteppingThread`)."""
         _set_timer_slack()
         if not self.simulated:
             set_fifo_priority(self._priority, self.get_logger())
         # Everything allocated so far (rclpy, numpy, numba, ...) is moved out of the collector's
-        # reach: a full collection would otherwise stall a step for ~20 ms. (No collection
-        # first: it found nothing to free after the start-up and took 0.08-0.1 s.)
+        # reach: a full collection would otherwise stall a step for many periods. (No
+        # collection first: it found nothing to free after the start-up and took time; the
+        # figures: doc/ros.md, "Where the time goes".)
         gc.freeze()
-        try:
-            with self._hold_handles():
-                if self.simulated:
-                    self._run_simulated()
-                else:
-                    self._run_realtime()
-        except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
-            if not self._stop.is_set() and rclpy.ok(context=self.context):
-                self.failed = True
-                self.get_logger().error(f'step loop failed: {exc!r}')
-                raise
-        finally:
-            self.on_exit()
+        with self._hold_handles():
+            if self.simulated:
+                self._run_simulated()
+            else:
+                self._run_realtime()
 
     def _ended(self):
         self.get_logger().info(f'stop_after: the step at {(self._end_steps - 1) * STEP:g} s '
@@ -426,17 +403,17 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, No
 
 
 def main(args=None):
-    """Run the plant until SIGINT/SIGTERM; exit status 0, 1 if the step loop failed, 2 for bad
-    parameters.
+    """Run the plant until SIGINT/SIGTERM; exit status EXIT_OK, EXIT_FAILURE if the step loop
+    failed, EXIT_USAGE for bad parameters (:mod:`hydraulic_axis.nodemain`).
 
     The executor spins in its own thread and wakes only for service and parameter requests
-    and the once-a-second diagnostics report (a few hundred microseconds of Python);
+    and the once-a-second diagnostics report;
     the main thread sleeps on an event set by the signal handlers (or by a failing step loop),
     so no thread but the stepping thread runs Python periodically (a thread preempted while
     holding the GIL would stall the step loop).
     """
     without_blas()   # the kernel uses none: numba's check would import scipy.linalg
-    return run_stepping_node(PlantNode, 'plant', _finish, args)
+    return SteppingNodeMain(PlantNode, 'plant', _finish).run(args)
 
 
 def _finish(node):

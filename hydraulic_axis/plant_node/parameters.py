@@ -6,109 +6,86 @@ node's own (clock mode, watchdog, frame, lockstep and real-time settings).
 
 import sys
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 
 from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE
+from hydraulic_axis.interface import (JOINT_NAME, JOINT_STATES_FRAME, PRESSURE_A, PRESSURE_B,
+                                      PRESSURE_FRAMES, SUPPLY_PRESSURE)
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params
 from hydraulic_axis.plant_node.constants import CLOCK_MODES, STEP
+from hydraulic_axis.rosparams import descriptor, NodeParam, TYPE_NAMES
 
 SPECS = {spec.name: spec for spec in PARAM_SPECS}
 # node parameter -> the pressure topic whose header.frame_id it is
-PRESSURE_FRAME_PARAMETERS = {'pressure_a_frame_id': 'pressure_a',
-                             'pressure_b_frame_id': 'pressure_b',
-                             'supply_pressure_frame_id': 'supply_pressure'}
+PRESSURE_FRAME_PARAMETERS = {'pressure_a_frame_id': PRESSURE_A,
+                             'pressure_b_frame_id': PRESSURE_B,
+                             'supply_pressure_frame_id': SUPPLY_PRESSURE}
 
-_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
-          str: ParameterType.PARAMETER_STRING, bool: ParameterType.PARAMETER_BOOL}
-_TYPE_NAMES = {float: 'double', int: 'integer', str: 'string', bool: 'bool'}
-
-
-def _descriptor(name, ptype, description, unit='', lo=None, hi=None, choices=None,
-                read_only=False):
-    if unit and f'[{unit}]' not in description:
-        description = f'{description} [{unit}]'
-    d = ParameterDescriptor(name=name, type=_TYPES[ptype], description=description,
-                            read_only=read_only)
-    if choices:
-        d.additional_constraints = 'one of: ' + ', '.join(choices)
-    elif ptype is float and (lo is not None or hi is not None):
-        d.floating_point_range = [FloatingPointRange(
-            from_value=-sys.float_info.max if lo is None else float(lo),
-            to_value=sys.float_info.max if hi is None else float(hi), step=0.0)]
-    elif ptype is int and (lo is not None or hi is not None):
-        d.integer_range = [IntegerRange(from_value=-2 ** 63 if lo is None else int(lo),
-                                        to_value=2 ** 63 - 1 if hi is None else int(hi),
-                                        step=1)]
-    return d
-
-
-# Node parameters: name, type, default, unit, min, max, choices, read_only, description.
+#: the node's own parameters (clock mode, watchdog, frames, lockstep, real-time settings)
 NODE_PARAMETERS = (
-    ('clock_mode', str, 'realtime', '', None, None, CLOCK_MODES, True,
-     'realtime: 1 kHz against the wall clock; simulated: the plant owns /clock '
-     '(deterministic lockstep with the command publishers)'),
-    ('real_time_factor', float, 0.0, '', 0.0, 1000.0, None, False,
-     'simulated mode: simulated seconds per wall second, 0 = as fast as possible [-]'),
-    ('step_size', float, STEP, 's', STEP, STEP, None, True,
-     'model step = publish period, fixed 1 ms (1 kHz) [s]'),
-    ('command_timeout', float, 0.5, 's', 0.0, 3600.0, None, False,
-     'watchdog: no valid command for this long -> valve centre (closed); 0 = off [s]'),
-    ('frame_id', str, 'cylinder', '', None, None, None, False,
-     'header.frame_id of joint_states'),
-    ('pressure_a_frame_id', str, 'port_a', '', None, None, None, False,
-     'header.frame_id of pressure_a: location of the transducer (cylinder port A)'),
-    ('pressure_b_frame_id', str, 'port_b', '', None, None, None, False,
-     'header.frame_id of pressure_b: location of the transducer (cylinder port B)'),
-    ('supply_pressure_frame_id', str, 'supply', '', None, None, None, False,
-     'header.frame_id of supply_pressure: location of the transducer (pump outlet)'),
-    ('atmospheric_pressure', float, ATMOSPHERIC_PRESSURE, 'Pa', 0.0, 2e5, None, True,
-     "ambient pressure added to the model's gauge pressures when they are published: "
-     'FluidPressure.fluid_pressure is absolute [Pa]'),
-    ('joint_name', str, 'piston', '', None, None, None, True,
-     'JointState joint name of the piston'),
-    ('sync_period', float, 0.02, 's', STEP, 1.0, None, True,
-     'simulated mode: /clock and command lockstep period, a multiple of step_size [s]'),
-    ('sync_timeout', float, 5.0, 's', 0.001, 60.0, None, False,
-     'simulated mode: wall time to wait for a command publisher at a sync point [s]'),
-    ('sync_min_publishers', int, 1, '', 0, 1000, None, False,
-     'simulated mode: time does not advance with fewer valve_command publishers [-]'),
-    ('sync_min_subscribers', int, 0, '', 0, 1000, None, False,
-     'simulated mode: time is held at 0 until every output has this many subscribers (a '
-     'recorder started together with the plant misses nothing) [-]'),
-    ('clock_owner', bool, True, '', None, None, None, True,
-     'simulated mode: publish /clock (true, one plant per domain) or follow the /clock of '
-     'another plant in lockstep (false, a further axis in its own namespace)'),
-    ('clock_followers', int, 0, '', 0, 1000, None, True,
-     'simulated mode, clock owner: hold time at 0 until this many follower plants are '
-     'matched [-]'),
-    ('spin_margin', float, 1e-4, 's', 0.0, 1e-3, None, False,
-     'realtime mode: busy-wait this long before each deadline instead of sleeping [s]'),
-    ('thread_priority', int, 0, '', 0, 99, None, True,
-     'realtime mode: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling '
-     '(needs CAP_SYS_NICE or an rtprio limit) [-]'),
-    ('stop_after', float, 0.0, 's', 0.0, 1e9, None, True,
-     'stop stepping once the step at this plant time (time since the first step) is '
-     'published, and exit with status 0 (a batch run); 0 = run until stopped [s]'),
-    ('stats_file', str, '', '', None, None, None, True,
-     'write the step-loop statistics as JSON to this file at shutdown ("" = none)'),
-    ('controller', str, '', '', None, None, None, True,
-     'a controller node composed into this process, fed joint_states and /clock in memory at '
-     'every step: position_controller or module:Class ("" or none: none; doc/servo.md)'),
+    NodeParam('clock_mode', str, 'realtime', choices=CLOCK_MODES, read_only=True, description=(
+        'realtime: 1 kHz against the wall clock; simulated: the plant owns /clock '
+        '(deterministic lockstep with the command publishers)')),
+    NodeParam('real_time_factor', float, 0.0, min=0.0, max=1000.0, description=(
+        'simulated mode: simulated seconds per wall second, 0 = as fast as possible [-]')),
+    NodeParam('step_size', float, STEP, unit='s', min=STEP, max=STEP, read_only=True, description=(
+        'model step = publish period, fixed 1 ms (1 kHz) [s]')),
+    NodeParam('command_timeout', float, 0.5, unit='s', min=0.0, max=3600.0, description=(
+        'watchdog: no valid command for this long -> valve centre (closed); 0 = off [s]')),
+    NodeParam('frame_id', str, JOINT_STATES_FRAME, description=(
+        'header.frame_id of joint_states')),
+    NodeParam('pressure_a_frame_id', str, PRESSURE_FRAMES[PRESSURE_A], description=(
+        'header.frame_id of pressure_a: location of the transducer (cylinder port A)')),
+    NodeParam('pressure_b_frame_id', str, PRESSURE_FRAMES[PRESSURE_B], description=(
+        'header.frame_id of pressure_b: location of the transducer (cylinder port B)')),
+    NodeParam('supply_pressure_frame_id', str, PRESSURE_FRAMES[SUPPLY_PRESSURE], description=(
+        'header.frame_id of supply_pressure: location of the transducer (pump outlet)')),
+    NodeParam('atmospheric_pressure', float, ATMOSPHERIC_PRESSURE,
+              unit='Pa', min=0.0, max=2e5, read_only=True, description=(
+                  "ambient pressure added to the model's gauge pressures when they are "
+                  'published: FluidPressure.fluid_pressure is absolute [Pa]')),
+    NodeParam('joint_name', str, JOINT_NAME, read_only=True, description=(
+        'JointState joint name of the piston')),
+    NodeParam('sync_period', float, 0.02,
+              unit='s', min=STEP, max=1.0, read_only=True, description=(
+                  'simulated mode: /clock and command lockstep period, a multiple of '
+                  'step_size [s]')),
+    NodeParam('sync_timeout', float, 5.0, unit='s', min=0.001, max=60.0, description=(
+        'simulated mode: wall time to wait for a command publisher at a sync point [s]')),
+    NodeParam('sync_min_publishers', int, 1, min=0, max=1000, description=(
+        'simulated mode: time does not advance with fewer valve_command publishers [-]')),
+    NodeParam('sync_min_subscribers', int, 0, min=0, max=1000, description=(
+        'simulated mode: time is held at 0 until every output has this many subscribers (a '
+        'recorder started together with the plant misses nothing) [-]')),
+    NodeParam('clock_owner', bool, True, read_only=True, description=(
+        'simulated mode: publish /clock (true, one plant per domain) or follow the /clock of '
+        'another plant in lockstep (false, a further axis in its own namespace)')),
+    NodeParam('clock_followers', int, 0, min=0, max=1000, read_only=True, description=(
+        'simulated mode, clock owner: hold time at 0 until this many follower plants are '
+        'matched [-]')),
+    NodeParam('spin_margin', float, 1e-4, unit='s', min=0.0, max=1e-3, description=(
+        'realtime mode: busy-wait this long before each deadline instead of sleeping [s]')),
+    NodeParam('thread_priority', int, 0, min=0, max=99, read_only=True, description=(
+        'realtime mode: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling '
+        '(needs CAP_SYS_NICE or an rtprio limit) [-]')),
+    NodeParam('stop_after', float, 0.0, unit='s', min=0.0, max=1e9, read_only=True, description=(
+        'stop stepping once the step at this plant time (time since the first step) is '
+        'published, and exit with status 0 (a batch run); 0 = run until stopped [s]')),
+    NodeParam('stats_file', str, '', read_only=True, description=(
+        'write the step-loop statistics as JSON to this file at shutdown ("" = none)')),
+    NodeParam('controller', str, '', read_only=True, description=(
+        'a controller node composed into this process, fed joint_states and /clock in memory '
+        'at every step: position_controller or module:Class ("" or none: none; doc/servo.md)')),
 )
+
+
+#: every parameter of the node, model first: model ``ParamSpec`` and :class:`NodeParam` records
+ALL_PARAMETERS = (*PARAM_SPECS, *NODE_PARAMETERS)
 
 
 def parameter_descriptors():
     """All parameters of the node as ``(name, default, ParameterDescriptor)``, model first."""
-    out = []
-    for spec in PARAM_SPECS:
-        out.append((spec.name, spec.default,
-                    _descriptor(spec.name, spec.type, spec.description, spec.unit, spec.min,
-                                spec.max, spec.choices, spec.read_only)))
-    for name, ptype, default, unit, lo, hi, choices, read_only, text in NODE_PARAMETERS:
-        out.append((name, default, _descriptor(name, ptype, text, unit, lo, hi, choices,
-                                               read_only)))
-    return out
+    return [(spec.name, spec.default, descriptor(spec)) for spec in ALL_PARAMETERS]
 
 
 def _range_text(d):
@@ -125,13 +102,13 @@ def _range_text(d):
 
 def parameter_table_markdown() -> str:
     """doc/ros.md's parameter table, generated from the node's ParameterDescriptors."""
-    names = {v: k for k, v in _TYPES.items()}
     lines = ['| parameter | type | default | range | read-only | description |',
              '| --- | --- | --- | --- | --- | --- |']
-    for name, default, d in parameter_descriptors():
+    for spec in ALL_PARAMETERS:
+        name, default, d = spec.name, spec.default, descriptor(spec)
         shown = f'{default:g}' if isinstance(default, float) else repr(default) \
             if isinstance(default, str) else str(default)
-        lines.append(f'| `{name}` | {_TYPE_NAMES[names[d.type]]} | {shown} | {_range_text(d)} '
+        lines.append(f'| `{name}` | {TYPE_NAMES[spec.type]} | {shown} | {_range_text(d)} '
                      f'| {"yes" if d.read_only else ""} | {d.description.replace("|", "/")} |')
     return '\n'.join(lines)
 

@@ -2,8 +2,8 @@
 
 rosbag2 runs its recorder as a component in the same process as the nodes it records, so that
 messages pass in memory instead of through the middleware. Python has no intra-process
-transport, and on this 2-core machine taking a message from Fast DDS costs about 9 us of the
-recorder's time (6 us middleware, 3 us rclpy), more than the plant spends on computing it.
+transport, and taking a message from Fast DDS costs the recorder more time (middleware and
+rclpy) than the plant spends on computing it (figures: doc/ros.md, "Where the time goes").
 :class:`OutputTap` is the in-memory path: the plant's step loop, right after publishing an
 output through the middleware, appends the same CDR bytes with their log time to the tap of
 that topic; a recorder in the same process (``plant_with_recorder``,

@@ -1,182 +1,36 @@
-"""``recorder_node``: record topics into a rosbag2-compatible MCAP bag (node ``recorder``).
-
-Messages are taken as the serialized CDR bytes that arrived (raw subscriptions) and written
-unchanged; log time is the middleware's reception time, publish time the publisher's source time.
-
-Under ``use_sim_time`` the log time is the simulated time at reception: the recorder keeps the
-reception times of the ``/clock`` messages and maps each message's reception time onto sim time
-by interpolating between the two ``/clock`` messages around it (:class:`ReceptionClock`), so
-that neither the drain latency nor a simulation running faster than real time bunches the log
-times. A message waits for the next ``/clock`` (at most ``clock_hold``); after that it gets
-the last ``/clock`` value, which is what the node clock read at its reception.
-
-Why the subscriptions are drained in batches and not by per-message callbacks: with rclpy's
-executor every wake costs a full wait-set rebuild (about 0.3-1 ms of Python in Jazzy with the
-node's ~30 entities), more than the messages themselves at 6 topics x 1 kHz and more. The
-subscriptions therefore sit in a callback group the executor never waits on; :func:`main` takes
-every queued message of every subscription each ``drain_period`` (10 ms by default, steady
-clock) through ``Subscription.handle.take_message`` (the call the executor itself uses) and turns
-the executor only every :data:`SPIN_PERIOD` for services, discovery and message-lost events. A
-recorder hosted in another executor drains from a timer instead. The DDS reader queue
-(``queue_depth``) absorbs what arrives between two drains.
-
-Loss accounting (:mod:`hydraulic_axis.bag.losses`): per topic the middleware's message-lost
-events, gaps in the publisher's sequence numbers and, for the plant's per-step topics
-(``grid_topics``), gaps in the ``grid_period`` header-stamp grid. Losses are logged as they are
-found and stored in metadata.yaml ``custom_data``; ``hydraulic-axis info`` shows them.
-
-``/diagnostics`` (status ``recorder: recording``, once a second on the steady clock): messages
-written, losses found (WARN > 0, ERROR > 100 in a second), bytes on disk, free disk of the
-bag's file system (WARN < 1 GB, ERROR < 100 MB).
-"""
+"""The node ``recorder`` (:class:`RecorderNode`); see :mod:`hydraulic_axis.recorder`."""
 
 import bisect
-import datetime
 import os
-import re
 import shutil
 import time
 
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import (EventHandler, QoSSubscriptionEventType,
                                  UnsupportedEventTypeError)
-from rclpy.exceptions import ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from hydraulic_axis import msgtypes
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
-from hydraulic_axis.bag.losses import GRID_TOPICS, header_stamps, Losses, SEQUENCE_UNSUPPORTED
+from hydraulic_axis.bag.losses import header_stamps, Losses, SEQUENCE_UNSUPPORTED
 from hydraulic_axis.bag.writer import unique_directory
 from hydraulic_axis.diagnostics import Diagnostics
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.rosutil import (exit_if_teardown_hangs, init_with_stop_event,
-                                    ManualCallbackGroup)
+from hydraulic_axis.interface import CLOCK
+from hydraulic_axis.msgtypes import import_message_class
+from hydraulic_axis.recorder import options
+from hydraulic_axis.recorder.clock import ReceptionClock
+from hydraulic_axis.recorder.discovery import header_first, subscription_qos, wanted, weaker
+from hydraulic_axis.rosutil import ManualCallbackGroup
 
-COMPRESSIONS = ('zstd', 'lz4', 'none')
-EXIT_FAILURE = 1
 LOSS_LOG_PERIOD_NS = 1_000_000_000  # at most one loss warning per topic and second
-SPIN_PERIOD = 0.05  # main(): executor turns for services, discovery and events [s]
 
 
 class RecorderFailure(RuntimeError):
     """The bag cannot be written any more (full disk, unwritable directory, ...)."""
-
-
-import_message_class = msgtypes.import_message_class  # one importer for the package
-
-
-def subscription_qos(offered, depth):
-    """A subscription QoS compatible with every offered (publisher) QoS profile.
-
-    Reliable only if every publisher is reliable, transient-local only if every publisher is,
-    keep-last ``depth`` (large, so that bursts wait in the queue between two drains).
-    """
-    reliable = bool(offered) and all(
-        q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-    transient = bool(offered) and all(
-        q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
-
-
-class ReceptionClock:
-    """Sim time as a function of system reception time, from the ``/clock`` receptions.
-
-    Between two ``/clock`` messages received at r0, r1 with values c0 <= c1 the sim time is
-    interpolated linearly; before the first it is 0 (an unset node clock), after the last it
-    is the last value, and where the clock went backwards it holds c0 until r1.
-    """
-
-    KEEP = 4096
-
-    def __init__(self):
-        self._recv = []
-        self._sim = []
-        self._arrays = None
-
-    @property
-    def last_reception(self):
-        """System time [ns] of the last ``/clock`` reception (-1 before the first)."""
-        return self._recv[-1] if self._recv else -1
-
-    def add(self, recv_ns, sim_ns):
-        """One ``/clock`` message: its reception time and value [ns]."""
-        if self._recv and recv_ns < self._recv[-1]:
-            recv_ns = self._recv[-1]
-        self._recv.append(recv_ns)
-        self._sim.append(sim_ns)
-        self._arrays = None
-        if len(self._recv) > 2 * self.KEEP:
-            del self._recv[:-self.KEEP], self._sim[:-self.KEEP]
-
-    def sim_time(self, recv_ns):
-        """Sim time [ns] at system time ``recv_ns`` [ns]."""
-        recv, sim = self._recv, self._sim
-        k = bisect.bisect_right(recv, recv_ns) - 1
-        if k < 0:
-            return 0
-        if k + 1 >= len(recv):
-            return sim[k]
-        c0, c1 = sim[k], sim[k + 1]
-        span = recv[k + 1] - recv[k]
-        if c1 <= c0 or span <= 0:
-            return c0
-        return c0 + (c1 - c0) * (recv_ns - recv[k]) // span
-
-    def sim_times(self, recv_ns):
-        """:meth:`sim_time` of many reception times at once (int64 array [ns])."""
-        if len(recv_ns) < 16:   # numpy's fixed cost per call would dominate
-            return np.array([self.sim_time(int(x)) for x in recv_ns], dtype=np.int64)
-        r = np.asarray(recv_ns, dtype=np.int64)
-        if not self._recv:
-            return np.zeros(r.shape, dtype=np.int64)
-        if self._arrays is None:
-            self._arrays = (np.asarray(self._recv, dtype=np.int64),
-                            np.asarray(self._sim, dtype=np.int64))
-        recv, sim = self._arrays
-        k = np.searchsorted(recv, r, side='right') - 1
-        inside = (k >= 0) & (k + 1 < recv.size)
-        kc = np.clip(k, 0, recv.size - 1)
-        c0 = sim[kc]
-        out = np.where(k < 0, 0, c0)
-        if np.any(inside):
-            k0 = kc[inside]
-            c0i, c1i = sim[k0], sim[k0 + 1]
-            span = recv[k0 + 1] - recv[k0]
-            grow = (c1i > c0i) & (span > 0)
-            step = np.zeros(k0.size, dtype=np.int64)
-            if np.any(grow):
-                dc, dr = (c1i - c0i)[grow], (r[inside] - recv[k0])[grow]
-                if dc.max() >= 1 << 31 or dr.max() >= 1 << 31:   # exact beyond int64
-                    dc = dc.astype(object)
-                step[grow] = (dc * dr // span[grow]).astype(np.int64)
-            out[inside] = c0i + step
-        return out
-
-
-def default_bag_name():
-    """rosbag2's default bag name: ``rosbag2_YYYY_MM_DD-HH_MM_SS`` in local time."""
-    return datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-
-
-def _header_first(msg_class):
-    """True if the message's first field is a ``std_msgs/Header``."""
-    fields = msg_class.get_fields_and_field_types()
-    return bool(fields) and next(iter(fields.values())) == 'std_msgs/Header'
-
-
-def _hidden(topic):
-    return any(part.startswith('_') for part in topic.split('/'))
 
 
 class RecorderNode(Node):
@@ -186,9 +40,10 @@ class RecorderNode(Node):
     ----------
     drain_timer : bool
         Drain the subscriptions from a ``drain_period`` timer of the node's executor (for a
-        recorder hosted in another process's executor). :func:`main` passes False and calls
-        :meth:`drain` from its own loop, which spins the executor only every
-        :data:`SPIN_PERIOD` for services, discovery and events.
+        recorder hosted in another process's executor). The executable
+        (:func:`hydraulic_axis.recorder.main.main`) passes False and calls :meth:`drain` from
+        its own loop, which spins the executor only every
+        :data:`hydraulic_axis.recorder.main.SPIN_PERIOD` for services, discovery and events.
     taps : dict, optional
         Full topic name -> :class:`hydraulic_axis.plant_node.tap.TopicTap`: topics published by
         a node in this process (the plant in ``plant_with_recorder``), taken from the tap in
@@ -199,67 +54,16 @@ class RecorderNode(Node):
     def __init__(self, drain_timer=True, taps=None, **kwargs):
         super().__init__('recorder', **kwargs)
         self._taps = {}
-        self._declare('output', '',
-                      'bag directory to create (files <name>_<index>.mcap and metadata.yaml '
-                      'inside); an existing bag is refused unless overwrite is true; empty: '
-                      'rosbag2_YYYY_MM_DD-HH_MM_SS (local time, _1, _2, ... appended if taken)')
-        self._declare('overwrite', False, 'replace an existing bag in output: the new bag is '
-                      'written next to it and replaces it once complete')
-        self._declare('topics', Parameter.Type.STRING_ARRAY,
-                      'topics to record (relative names resolve in the node namespace); '
-                      'empty: every topic in the namespace plus /clock')
-        self._declare('exclude', '', 'regular expression; topics it matches (re.search on the '
-                      'full name) are not recorded; empty: none excluded')
-        self._declare('compression', 'zstd', 'chunk compression: zstd, lz4 or none')
-        self._declare('chunk_size', 786432, 'chunk size bound [bytes] (uncompressed)',
-                      int_range=(1024, 1 << 30))
-        self._declare('chunk_interval', 0.5, 'chunk time bound [s]: a killed recorder loses '
-                      'at most the messages of this last interval', float_range=(0.01, 3600.0))
-        self._declare('max_bag_size', 0, 'split into the next file beyond this size [bytes]; '
-                      '0: no limit', int_range=(0, 1 << 62))
-        self._declare('max_bag_duration', 0.0, 'split into the next file after this span of '
-                      'log time [s]; 0: no limit', float_range=(0.0, 1.0e9))
-        self._declare('queue_depth', 10000, 'subscription history depth [messages]: what may '
-                      'queue up between two drains', int_range=(1, 1000000))
-        self._declare('drain_period', 0.01, 'period of taking queued messages [s] (steady '
-                      'clock)', float_range=(0.0005, 1.0))
-        self._declare('discovery_period', 0.25, 'period of looking for new topics and '
-                      'publishers [s] (steady clock)', float_range=(0.01, 60.0))
-        self._declare('clock_hold', 0.2, 'use_sim_time: how long a message may wait for the '
-                      'next /clock to place it in sim time [s] (wall clock)',
-                      float_range=(0.0, 10.0))
-        self._declare('start_paused', False, 'start paused (call ~/resume to record)')
-        self._declare('grid_topics', list(GRID_TOPICS), 'topics published once per plant step '
-                      'with header stamps on a grid (relative names resolve in the node '
-                      'namespace): gaps in the stamps are counted as lost messages')
-        self._declare('grid_period', 0.001, 'period of the stamp grid of grid_topics [s]; 0: '
-                      'no grid check', float_range=(0.0, 3600.0))
-
-        try:
-            explicit = list(self.get_parameter('topics').value)
-        except ParameterUninitializedException:
-            explicit = []
-        p = {name: self.get_parameter(name).value for name in (
-            'output', 'overwrite', 'exclude', 'compression', 'chunk_size',
-            'chunk_interval', 'max_bag_size', 'max_bag_duration', 'queue_depth',
-            'drain_period', 'discovery_period', 'clock_hold', 'start_paused', 'grid_topics',
-            'grid_period')}
-        if p['compression'] not in COMPRESSIONS:
-            raise UserError(f'compression: expected one of {", ".join(COMPRESSIONS)}, '
-                            f'got {p["compression"]!r}')
-        try:
-            self._exclude = re.compile(p['exclude']) if p['exclude'] else None
-        except re.error as exc:
-            raise UserError(f'exclude: not a valid regular expression ({exc}): '
-                            f'{p["exclude"]!r}') from None
-        self._explicit = [self.resolve_topic_name(t) for t in explicit if t]
+        self.options = o = options.declare(self)
+        self._exclude = o.exclude_pattern
+        self._explicit = [self.resolve_topic_name(t) for t in o.topics if t]
         self._taps = {t: tap for t, tap in (taps or {}).items() if self._wanted(t)}
         self._dropped_taps = set()
         self._tap_dropped = {}
-        self._depth = self.queue_depth = p['queue_depth']
-        self._paused = p['start_paused']
-        self._grid_topics = {self.resolve_topic_name(t) for t in p['grid_topics'] if t}
-        self._grid_period = int(round(p['grid_period'] * 1e9))
+        self._depth = self.queue_depth = o.queue_depth
+        self._paused = o.start_paused
+        self._grid_topics = {self.resolve_topic_name(t) for t in o.grid_topics if t}
+        self._grid_period = o.grid_period_ns
         # under the simulated clock the plant's first step is stamped 0: a grid topic that
         # starts later lost its first steps (bag.losses, leading losses)
         self.losses = Losses(self._grid_period,
@@ -267,18 +71,18 @@ class RecorderNode(Node):
         self._reported = {}
         self._lost_events = {}
         self._events = MutuallyExclusiveCallbackGroup()
-        if p['output']:
-            self.output = os.path.abspath(p['output'])
+        if o.output:
+            self.output = os.path.abspath(o.output)
         else:
             try:
-                self.output = unique_directory(default_bag_name())
+                self.output = unique_directory(options.default_bag_name())
             except BagError as exc:
                 raise UserError(f'output: {exc}') from None
         try:
             self._writer = BagWriter(
-                self.output, compression=p['compression'], chunk_size=p['chunk_size'],
-                chunk_interval=p['chunk_interval'], max_bag_size=p['max_bag_size'],
-                max_bag_duration=p['max_bag_duration'], overwrite=p['overwrite'])
+                self.output, compression=o.compression, chunk_size=o.chunk_size,
+                chunk_interval=o.chunk_interval, max_bag_size=o.max_bag_size,
+                max_bag_duration=o.max_bag_duration, overwrite=o.overwrite)
         except OSError as exc:
             raise UserError(f'output: cannot create bag {self.output}: '
                             f'{exc.strerror or exc}') from None
@@ -295,20 +99,20 @@ class RecorderNode(Node):
         self._group = ManualCallbackGroup()
         self._use_sim_time = self.get_parameter('use_sim_time').value
         self._pending = {}
-        self._clock_hold_ns = int(p['clock_hold'] * 1e9)
+        self._clock_hold_ns = o.clock_hold_ns
         self._reception_clock = ReceptionClock()
         self._clock_sub = None
         if self._use_sim_time:
             from rosgraph_msgs.msg import Clock as ClockMsg
             self._clock_sub = self.create_subscription(
-                ClockMsg, '/clock', _unused, QoSProfile(
+                ClockMsg, CLOCK, _unused, QoSProfile(
                     depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT),
                 callback_group=self._group)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.drain_period = p['drain_period']
+        self.drain_period = o.drain_period
         if drain_timer:
-            self.create_timer(p['drain_period'], self.drain, clock=steady)
-        self.create_timer(p['discovery_period'], self.discover, clock=steady)
+            self.create_timer(o.drain_period, self.drain, clock=steady)
+        self.create_timer(o.discovery_period, self.discover, clock=steady)
         self._diag_last = (0, 0)
         self.diagnostics = Diagnostics(self, timer=False)
         self.diagnostics.add('recording', self._diagnose)
@@ -318,31 +122,14 @@ class RecorderNode(Node):
         self.create_service(Trigger, '~/pause', self._on_pause)
         self.create_service(Trigger, '~/resume', self._on_resume)
         self.get_logger().info(
-            f'recording into {self.output} ({p["compression"]}, '
+            f'recording into {self.output} ({o.compression}, '
             + (f'topics {", ".join(self._explicit)}' if self._explicit
                else f'all topics in {self.get_namespace()} and /clock')
             + (', paused' if self._paused else '') + ')')
         self.discover()
 
-    def _declare(self, name, default, description, int_range=None, float_range=None):
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        if int_range is not None:
-            descriptor.integer_range = [IntegerRange(
-                from_value=int_range[0], to_value=int_range[1], step=0)]
-        if float_range is not None:
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float_range[0], to_value=float_range[1], step=0.0)]
-        self.declare_parameter(name, default, descriptor)
-
     def _wanted(self, topic):
-        if self._exclude is not None and self._exclude.search(topic):
-            return False
-        if self._explicit:
-            return topic in self._explicit
-        if topic == '/clock':
-            return True
-        ns = self.get_namespace().rstrip('/')
-        return topic.startswith(ns + '/') and not _hidden(topic)
+        return wanted(topic, self.get_namespace(), self._explicit, self._exclude)
 
     def _warn_once(self, key, text):
         if key not in self._skipped:
@@ -409,7 +196,7 @@ class RecorderNode(Node):
         self._make_subscription(topic, msg_class, qos)
         self.counts.setdefault(topic, 0)
         self.losses.topic(topic, grid=bool(self._grid_period) and topic in self._grid_topics
-                          and _header_first(msg_class))
+                          and header_first(msg_class))
         if infos:
             self._register(topic, infos)
 
@@ -426,7 +213,7 @@ class RecorderNode(Node):
         self._offered[topic] = QoSProfile(depth=self._depth)
         self.counts.setdefault(topic, 0)
         self.losses.topic(topic, grid=bool(self._grid_period) and topic in self._grid_topics
-                          and msg_class is not None and _header_first(msg_class),
+                          and msg_class is not None and header_first(msg_class),
                           sequence=False)
         infos = self._publisher_infos(topic)
         if infos:
@@ -524,12 +311,7 @@ class RecorderNode(Node):
     def _adapt_qos(self, topic, offered):
         """Re-subscribe best effort / volatile when a later publisher offers less."""
         qos = subscription_qos(offered, self._depth)
-        old = self._offered[topic]
-        weaker = (old.reliability == ReliabilityPolicy.RELIABLE
-                  and qos.reliability == ReliabilityPolicy.BEST_EFFORT) or (
-                  old.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                  and qos.durability == DurabilityPolicy.VOLATILE)
-        if not weaker:
+        if not weaker(self._offered[topic], qos):
             return
         self._drain_one(topic, self._subs[topic])
         msg_class = self._subs[topic].msg_type
@@ -678,8 +460,15 @@ class RecorderNode(Node):
         raise RecorderFailure(f'cannot write bag {self.output}: {exc.strerror or exc}; '
                               'recording stopped') from None
 
-    def close(self):
-        """Close the bag (summary and metadata.yaml) and log the counts; idempotent."""
+    def close(self, release=True):
+        """Close the bag (summary and metadata.yaml) and log the counts; idempotent.
+
+        ``release``: then destroy the subscriptions (``~/stop``: the node lives on, and a
+        reliable publisher must not wait for a reader that takes nothing). Always after the bag
+        is closed: a subscription's destruction can hang in Fast DDS while its publisher goes
+        away at the same moment, and the executables (:mod:`hydraulic_axis.recorder.main`)
+        pass False, so that the nodes' teardown, with its watchdog, destroys them instead.
+        """
         if self._closed:
             return
         try:
@@ -687,13 +476,15 @@ class RecorderNode(Node):
         except Exception:  # noqa: B902 - the context may be gone at shutdown; still close
             pass
         self._closed = True
-        for topic in list(self._subs):
-            self._destroy_subscription(topic)
-        self._store_losses()
         try:
+            self._store_losses()
             self._writer.close()
         except (BagError, OSError) as exc:
             raise RecorderFailure(f'cannot finish bag {self.output}: {exc}') from None
+        finally:
+            if release:
+                for topic in list(self._subs):
+                    self._destroy_subscription(topic)
         counts = {t: n for t, n in self.counts.items() if t in self._registered}
         total = sum(counts.values())
         per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(counts.items()))
@@ -793,81 +584,3 @@ def _take_all(sub):
 
 def _unused(msg):
     """Never called: the subscriptions are drained by :meth:`RecorderNode.drain`."""
-
-
-def drain_loop(node, executor, stop, when_done=None):
-    """Drain ``node`` every ``drain_period`` and turn ``executor`` every :data:`SPIN_PERIOD`
-    (steady clock) until ``stop`` is set or the context shuts down; then drain a last time.
-
-    Once the recorder is closed (``~/stop``) the loop ends too, unless ``when_done`` is given:
-    then it is called at every executor turn from then on and the executor keeps turning (a
-    recorder hosted beside other nodes, :mod:`hydraulic_axis.composed`).
-    """
-    period = node.drain_period
-    next_drain = next_spin = time.monotonic()
-    while not stop.is_set() and rclpy.ok() and (when_done is not None or not node.done):
-        now = time.monotonic()
-        if now >= next_drain and not node.done:
-            node.drain()
-            next_drain = max(next_drain + period, now)
-        if now >= next_spin:
-            executor.spin_once(timeout_sec=0.0)
-            next_spin = now + SPIN_PERIOD
-            if node.done and when_done is not None:
-                when_done()
-        delay = min(next_drain, next_spin) - time.monotonic()
-        if delay > 0:
-            stop.wait(delay)
-    if rclpy.ok() and not node.done:
-        node.drain()
-        for _ in range(10):   # message-lost events still queued in the executor
-            executor.spin_once(timeout_sec=0.0)
-
-
-def close_reporting(node) -> bool:
-    """``node.close()``; a bag that cannot be finished is logged as an error (False)."""
-    try:
-        node.close()
-    except RecorderFailure as exc:
-        node.get_logger().error(str(exc))
-        return False
-    return True
-
-
-def main(args=None):
-    """Run the recorder until ``~/stop``, SIGINT or SIGTERM; the bag is closed in every case.
-
-    rclpy's own signal handlers are replaced by ones that only end the spin loop, so the final
-    drain and the closing log line still have a valid context. Exit status 0 after a normal
-    stop, 2 for a bad parameter or an existing output, 1 when the bag could not be written.
-    """
-    stop = init_with_stop_event(args)
-    status = 0
-    node = None
-    try:
-        node = RecorderNode(drain_timer=False)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        drain_loop(node, executor, stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UserError as exc:
-        rclpy.logging.get_logger('recorder').error(str(exc))
-        status = 2
-    except RecorderFailure as exc:
-        node.get_logger().error(str(exc))
-        status = EXIT_FAILURE
-    finally:
-        if node is not None:
-            if not close_reporting(node):
-                status = EXIT_FAILURE
-            # the bag is closed: a DDS teardown that hangs (two recorders ending at the same
-            # moment, rosutil explains) must not hold the process
-            exit_if_teardown_hangs(status)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
-
-
-if __name__ == '__main__':
-    raise SystemExit(main())

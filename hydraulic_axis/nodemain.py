@@ -1,0 +1,187 @@
+"""The one skeleton of every node executable's ``main``: start, serve, stop, exit status.
+
+:class:`NodeMain` is what ``plant_node``, ``position_controller_node``, ``valve_command_node``,
+``recorder_node`` and ``plant_with_recorder`` share; each subclass fills in what is its own:
+
+- :meth:`NodeMain.build` creates the nodes (appending each to ``self.nodes`` as soon as it
+  exists, so that a failure in a later one still stops and destroys the earlier ones);
+- :meth:`NodeMain.serve` runs in the main thread until the node is done or ``stop`` is set
+  (SIGINT / SIGTERM, :func:`hydraulic_axis.rosutil.init_with_stop_event`) and returns the
+  status;
+- :meth:`NodeMain.finish` is the node's own shutdown (stop its threads, close its files, log
+  its statistics) and returns the status and the publishers to flush before the exit.
+
+The skeleton does the rest in one order for all: ``rclpy.init`` without rclpy's signal
+handlers, one executor with every node, the exit statuses of :mod:`hydraulic_axis.errors`
+(``EXIT_OK``; ``EXIT_USAGE`` for a :class:`~hydraulic_axis.errors.UserError`, one error line;
+``EXIT_FAILURE`` for one of :attr:`NodeMain.failures` or a node that reports its work failed),
+flushing the
+publishers, the teardown watchdog (:func:`hydraulic_axis.rosutil.exit_if_teardown_hangs`), the
+executor's shutdown and the nodes' destruction (last created first), ``rclpy.try_shutdown``.
+"""
+
+import sys
+import threading
+
+from hydraulic_axis.errors import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, UserError
+from hydraulic_axis.rosutil import (exit_if_teardown_hangs, flush_publishers,
+                                    init_with_stop_event, spin_until_shutdown)
+
+
+class NodeMain:
+    """The skeleton (see the module docstring); :meth:`run` is the executable's ``main``."""
+
+    #: logger of an error before the node exists (a bad parameter)
+    name = 'node'
+    #: ``sys.setswitchinterval`` while the nodes run (None: Python's default); the nodes that
+    #: step or publish edges hand the GIL over every 0.1 ms
+    switch_interval = 1e-4
+    #: exception types that end the node with EXIT_FAILURE and one error line
+    failures = ()
+
+    def __init__(self):
+        self.nodes = []
+        self.executor = None
+        self._spinner = None
+
+    # --- the parts of each node ---------------------------------------------------------
+
+    def build(self, stop):
+        """Create the nodes, appending each to ``self.nodes`` as soon as it exists."""
+        raise NotImplementedError
+
+    def serve(self, stop):
+        """Run until done or ``stop`` is set; the exit status."""
+        raise NotImplementedError
+
+    def finish(self, status):
+        """The node's own shutdown: ``(status, publishers to flush)``."""
+        return status, []
+
+    def log_failure(self, exc):
+        """One error line for an exception of :attr:`failures`."""
+        self.nodes[0].get_logger().error(str(exc))
+
+    # --- shared helpers -----------------------------------------------------------------
+
+    def spin_in_background(self, stop):
+        """Spin the executor in a thread of its own until shutdown (then ``stop`` is set)."""
+        self._spinner = threading.Thread(target=spin_until_shutdown, args=(self.executor, stop),
+                                         name='executor', daemon=True)
+        self._spinner.start()
+
+    # --- the skeleton -------------------------------------------------------------------
+
+    def run(self, args=None):
+        """Start, serve, stop; the exit status (:mod:`hydraulic_axis.errors`)."""
+        import rclpy
+        from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+        stop = init_with_stop_event(args)
+        if self.switch_interval is not None:
+            sys.setswitchinterval(self.switch_interval)
+        status = EXIT_OK
+        try:
+            self.build(stop)
+            self.executor = SingleThreadedExecutor()
+            for node in self.nodes:
+                self.executor.add_node(node)
+            status = self.serve(stop)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except UserError as exc:
+            rclpy.logging.get_logger(self.name).error(str(exc))
+            status = EXIT_USAGE
+        except self.failures as exc:
+            self.log_failure(exc)
+            status = EXIT_FAILURE
+        finally:
+            if self.nodes:
+                status, publishers = self.finish(status)
+                flush_publishers(publishers, warn=self.nodes[0].get_logger().warning)
+                # everything of value is done: a DDS teardown that hangs must not hold the exit
+                exit_if_teardown_hangs(status)
+            if self.executor is not None:
+                self.executor.shutdown()
+            if self._spinner is not None:
+                self._spinner.join(timeout=5.0)
+            for node in reversed(self.nodes):
+                node.destroy_node()
+            rclpy.try_shutdown()
+        return status
+
+
+class SteppingThread:
+    """Mixin of a node with a stepping thread of its own (the plant, the position controller).
+
+    :meth:`start`, :meth:`stop`, ``failed`` and ``on_exit`` as :class:`SteppingNodeMain` uses
+    them. The node calls :meth:`_init_stepping` in its constructor and implements
+    ``_run_loop()``, the thread's work; an exception escaping it while the node runs is logged
+    (``<what> failed: ...``), sets ``failed`` (exit status EXIT_FAILURE) and is raised on; in
+    every case the thread calls ``on_exit()`` at its end (the main thread wakes up).
+    """
+
+    def _init_stepping(self, thread_name, what):
+        self._stop = threading.Event()
+        self.failed = False
+        self.on_exit = lambda: None
+        self._what = what
+        self._thread = threading.Thread(target=self._stepping, name=thread_name, daemon=True)
+
+    def start(self):
+        self._thread.start()
+
+    def stop(self):
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+
+    def _stepping(self):
+        import rclpy
+
+        try:
+            self._run_loop()
+        except Exception as exc:  # noqa: B902 - a shut-down context ends the loop
+            if not self._stop.is_set() and rclpy.ok(context=self.context):
+                self.failed = True
+                self.get_logger().error(f'{self._what} failed: {exc!r}')
+                raise
+        finally:
+            self.on_exit()
+
+
+class SteppingNodeMain(NodeMain):
+    """A node with a stepping thread of its own (the plant, the position controller).
+
+    ``make_node()`` builds the node (``start()``, ``stop()``, ``failed``, ``on_exit``, and
+    optionally ``composed_nodes``: nodes it built in this process, spun and destroyed with it);
+    the executor spins in a thread of its own and wakes only for services, parameters and
+    timers, while the main thread sleeps until SIGINT / SIGTERM or the end of the stepping
+    loop. After ``stop()``, ``finish_node(node)`` does the node's own shutdown (statistics, a
+    last message) and returns the publishers to flush. Exit status EXIT_FAILURE when the
+    stepping loop failed.
+    """
+
+    def __init__(self, make_node, name, finish_node):
+        super().__init__()
+        self.make_node = make_node
+        self.name = name
+        self.finish_node = finish_node
+
+    def build(self, stop):
+        node = self.make_node()
+        self.nodes.append(node)
+        node.on_exit = stop.set
+        self.nodes.extend(getattr(node, 'composed_nodes', ()))   # e.g. a controller
+
+    def serve(self, stop):
+        node = self.nodes[0]
+        self.spin_in_background(stop)
+        node.start()
+        stop.wait()
+        return EXIT_FAILURE if node.failed else EXIT_OK
+
+    def finish(self, status):
+        node = self.nodes[0]
+        node.stop()
+        return status, self.finish_node(node)

@@ -1,0 +1,41 @@
+"""``recorder_node``: record topics into a rosbag2-compatible MCAP bag (node ``recorder``).
+
+Messages are taken as the serialized CDR bytes that arrived (raw subscriptions) and written
+unchanged; log time is the middleware's reception time, publish time the publisher's source time.
+
+Under ``use_sim_time`` the log time is the simulated time at reception: the recorder keeps the
+reception times of the ``/clock`` messages and maps each message's reception time onto sim time
+by interpolating between the two ``/clock`` messages around it (:mod:`.clock`), so
+that neither the drain latency nor a simulation running faster than real time bunches the log
+times. A message waits for the next ``/clock`` (at most ``clock_hold``); after that it gets
+the last ``/clock`` value, which is what the node clock read at its reception.
+
+Why the subscriptions are drained in batches and not by per-message callbacks: with rclpy's
+executor every wake costs a full wait-set rebuild in Python (Jazzy, with the node's ~30
+entities), more than the messages themselves at 6 topics x 1 kHz and more (doc/ros.md, "Where
+the time goes"). The subscriptions therefore sit in a callback group the executor never waits
+on; ``main`` takes
+every queued message of every subscription each ``drain_period`` (10 ms by default, steady
+clock) through ``Subscription.handle.take_message`` (the call the executor itself uses) and turns
+the executor only every ``SPIN_PERIOD`` for services, discovery and message-lost events. A
+recorder hosted in another executor drains from a timer instead. The DDS reader queue
+(``queue_depth``) absorbs what arrives between two drains.
+
+Loss accounting (:mod:`hydraulic_axis.bag.losses`): per topic the middleware's message-lost
+events, gaps in the publisher's sequence numbers and, for the plant's per-step topics
+(``grid_topics``), gaps in the ``grid_period`` header-stamp grid. Losses are logged as they are
+found and stored in metadata.yaml ``custom_data``; ``hydraulic-axis info`` shows them.
+
+``/diagnostics`` (status ``recorder: recording``, once a second on the steady clock): messages
+written, losses found (WARN > 0, ERROR > 100 in a second), bytes on disk, free disk of the
+bag's file system (WARN < 1 GB, ERROR < 100 MB).
+
+Modules
+-------
+``options`` (the parameters and :class:`RecorderOptions`, one frozen record of them),
+``discovery`` (the topic filter and the subscription QoS that follows the publishers),
+``clock`` (:class:`ReceptionClock`: reception time onto sim time; no rclpy), ``node``
+(:class:`RecorderNode`), ``main`` (the drain loop and the executable's ``main``). Import
+from the modules (``from hydraulic_axis.recorder.node import RecorderNode``): this package
+imports none of them, so that ``clock`` and ``options`` load without rclpy.
+"""

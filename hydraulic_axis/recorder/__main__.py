@@ -1,0 +1,5 @@
+"""``python -m hydraulic_axis.recorder``: the same as the ``recorder_node`` executable."""
+
+from hydraulic_axis.startup import recorder_node
+
+raise SystemExit(recorder_node())
