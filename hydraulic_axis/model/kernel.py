@@ -163,18 +163,36 @@ def orifice_slope(dp, p_tr):
     return (1.25 - 0.75 * z * z) / math.sqrt(p_tr)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def drain(dp, g, p):
     """Flow [m^3/s] and its slope d q / d dp [m^3/(s*Pa)] of a path to tank: an edge of
     coefficient g (orifice law) in series with the return line's flow-dependent part,
     p_T(q) = valve.tank_pressure + valve.tank_resistance * q (dp: port pressure minus
-    valve.tank_pressure). With no resistance the orifice law itself; else the orifice drop d
-    solves d + R g f(d) = dp (strictly increasing in d; Newton from the turbulent closed form,
-    bisection as the safeguard)."""
+    valve.tank_pressure). With no resistance (the presets) the orifice law itself, inline;
+    else :func:`_drain_series`."""
+    if p[R_TANK] == 0.0:
+        p_tr = p[P_TRANSITION]
+        return g * orifice(dp, p_tr), g * orifice_slope(dp, p_tr)
+    return _drain_series(dp, g, p)
+
+
+@njit(cache=True, inline='always')
+def drain_flow(dp, g, p):
+    """The flow of :func:`drain` alone [m^3/s] (no slope computed without resistance)."""
+    if p[R_TANK] == 0.0:
+        return g * orifice(dp, p[P_TRANSITION])
+    return _drain_series(dp, g, p)[0]
+
+
+@njit(cache=True)
+def _drain_series(dp, g, p):
+    """:func:`drain` with a resistance R > 0: the orifice drop d solves d + R g f(d) = dp
+    (strictly increasing in d; Newton from the turbulent closed form, bisection as the
+    safeguard)."""
     p_tr = p[P_TRANSITION]
     r = p[R_TANK]
-    if r == 0.0 or g == 0.0:
-        return g * orifice(dp, p_tr), g * orifice_slope(dp, p_tr)
+    if g == 0.0:
+        return 0.0, 0.0
     if dp == 0.0:
         gs = g * orifice_slope(0.0, p_tr)
         return 0.0, gs / (1.0 + r * gs)
@@ -288,12 +306,12 @@ def valve_flows(spool, p_sup, p_a, p_b, p):
     g1, g2, g3, g4 = edge_gains(spool, p)
     q1 = g1 * orifice(p_sup - p_a, p_tr) if g1 > 0.0 else 0.0
     q3 = g3 * orifice(p_sup - p_b, p_tr) if g3 > 0.0 else 0.0
-    if p[R_TANK] == 0.0:     # the plain orifice (the presets): no call
+    if p[R_TANK] == 0.0:   # drain_flow of both edges, R tested once (per edge: a slower step)
         q2 = g2 * orifice(p_a - p_t, p_tr) if g2 > 0.0 else 0.0
         q4 = g4 * orifice(p_b - p_t, p_tr) if g4 > 0.0 else 0.0
     else:
-        q2 = drain(p_a - p_t, g2, p)[0] if g2 > 0.0 else 0.0
-        q4 = drain(p_b - p_t, g4, p)[0] if g4 > 0.0 else 0.0
+        q2 = _drain_series(p_a - p_t, g2, p)[0] if g2 > 0.0 else 0.0
+        q4 = _drain_series(p_b - p_t, g4, p)[0] if g4 > 0.0 else 0.0
     return q1, q2, q3, q4
 
 
@@ -307,7 +325,7 @@ def centre_flow(spool, p_sup, p):
     a = 1.0 - abs(spool) / p[PT_CLOSE]
     if a <= 0.0:
         return 0.0
-    return drain(p_sup - p[P_TANK], g * a, p)[0]
+    return drain_flow(p_sup - p[P_TANK], g * a, p)
 
 
 @njit(cache=True)
@@ -344,13 +362,9 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess, p_t, p):
             q += g_in * orifice(p_sup - x, p_tr)
             dq += g_in * orifice_slope(p_sup - x, p_tr)
         if g_out > 0.0:
-            if p[R_TANK] == 0.0:    # the plain orifice (the presets): no call
-                q -= g_out * orifice(x - p_t, p_tr)
-                dq += g_out * orifice_slope(x - p_t, p_tr)
-            else:
-                qo, so = drain(x - p_t, g_out, p)
-                q -= qo
-                dq += so
+            qo, so = drain(x - p_t, g_out, p)
+            q -= qo
+            dq += so
         g = x - c - bp * q
         step = g / (1.0 + bp * dq)
         if abs(step) < 1e-4 + 1e-12 * abs(x):
@@ -372,12 +386,7 @@ def port_solve(c, bp, p_sup, g_in, g_out, p_tr, guess, p_t, p):
 def port_flow(p_port, p_sup, g_in, g_out, p_tr, p_t, p):
     """Net flow into the line at a valve port [m^3/s] and the inflow edge's part."""
     q_in = g_in * orifice(p_sup - p_port, p_tr) if g_in > 0.0 else 0.0
-    if g_out == 0.0:
-        q_out = 0.0
-    elif p[R_TANK] == 0.0:
-        q_out = g_out * orifice(p_port - p_t, p_tr)
-    else:
-        q_out = drain(p_port - p_t, g_out, p)[0]
+    q_out = drain_flow(p_port - p_t, g_out, p) if g_out > 0.0 else 0.0
     return q_in - q_out, q_in
 
 
