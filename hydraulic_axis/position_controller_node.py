@@ -66,10 +66,9 @@ from hydraulic_axis.interface import (CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS
                                       VALVE_COMMAND)
 from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
 from hydraulic_axis.rosparams import declare, NodeParam
-from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
+from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter, WARN_PERIOD
 
 STATE_QOS_CHOICES = ('auto', 'sensor_data', 'reliable')
-WARN_PERIOD = 5.0        # [s] throttle of repeated warnings
 LATENCY_BIN_US = 100     # latency histogram: 0.1 ms bins up to 100 ms
 LATENCY_BINS = 1001
 
@@ -221,7 +220,6 @@ class PositionControllerNode(SteppingThread, Node):
         self._silent_since = None
         self._last_report = dict(self.counts)
         self._last_report_wall = time.monotonic()
-        self._last_warn = {}
         self._init_stepping('position_loop', 'position loop')
         self.diagnostics = Diagnostics(self, period=p['diagnostics_period'])
         self.diagnostics.add('position loop', self._report)
@@ -297,12 +295,6 @@ class PositionControllerNode(SteppingThread, Node):
             elif p.name == 'late_threshold':
                 self.late_threshold_ns = int(p.value * 1e9)
 
-    def _warn(self, key, text):
-        now = time.monotonic()
-        if now - self._last_warn.get(key, -math.inf) >= WARN_PERIOD:
-            self._last_warn[key] = now
-            self.get_logger().warning(text)
-
     # --- references -----------------------------------------------------------------------
 
     def _now_s(self):
@@ -313,14 +305,17 @@ class PositionControllerNode(SteppingThread, Node):
             return position
         self.counts['clamped'] += 1
         clamped = min(max(position, 0.0), self.stroke)
-        self._warn('clamped', f'{where}: position {position:g} m outside the stroke '
-                   f'0 .. {self.stroke:g} m, clamped to {clamped:g} m '
-                   f'({self.counts["clamped"]} clamped so far)')
+        self.get_logger().warning(f'{where}: position {position:g} m outside the stroke '
+                                  f'0 .. {self.stroke:g} m, clamped to {clamped:g} m '
+                                  f'({self.counts["clamped"]} clamped so far)',
+                                  throttle_duration_sec=WARN_PERIOD)
         return clamped
 
     def _ignore(self, where, why):
         self.counts['ignored'] += 1
-        self._warn('ignored', f'{where} ignored: {why} ({self.counts["ignored"]} ignored so far)')
+        self.get_logger().warning(
+            f'{where} ignored: {why} ({self.counts["ignored"]} ignored so far)',
+            throttle_duration_sec=WARN_PERIOD)
 
     def _current_state(self, t):
         """Reference state (p, v, a) at ``t`` to start a new trajectory from."""
@@ -565,9 +560,11 @@ class PositionControllerNode(SteppingThread, Node):
                     remaining = deadline - time.monotonic()
                     if remaining <= 0.0:
                         self.counts['late_states'] += 1
-                        self._warn('late', f'/clock {t_c * 1e-9:.3f} s: no joint state stamped '
-                                   f'{need * 1e-9:.3f} s within sync_wait {self.sync_wait:g} s'
-                                   f' ({self.counts["late_states"]} late so far)')
+                        self.get_logger().warning(
+                            f'/clock {t_c * 1e-9:.3f} s: no joint state stamped '
+                            f'{need * 1e-9:.3f} s within sync_wait {self.sync_wait:g} s '
+                            f'({self.counts["late_states"]} late so far)',
+                            throttle_duration_sec=WARN_PERIOD)
                         break
                     state_waiter.wait(min(remaining, 0.05))
                     state = self._take_states()

@@ -68,6 +68,10 @@ class SubscriptionWaiter:
         return bool(ws.get_ready_entities('subscription'))
 
 
+#: [s] repeated warnings of a node at most this often (rclpy's ``throttle_duration_sec``,
+#: per call site)
+WARN_PERIOD = 5.0
+
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 FASTDDS_RMWS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
 

@@ -98,8 +98,7 @@ the outputs, for the recorder composed into the plant's process: ``plant_with_re
 :mod:`hydraulic_axis.composed`), ``constants``.
 """
 
-from hydraulic_axis.plant_node.constants import (CLOCK_MODES, HIST_NS, HIST_US, STEP, STEP_NS,
-                                                 WARN_PERIOD)
+from hydraulic_axis.plant_node.constants import CLOCK_MODES, HIST_NS, HIST_US, STEP, STEP_NS
 
 # The rest is imported on first use, so that ``hydraulic_axis.plant_node.constants`` costs
 # nothing to import (``hydraulic-axis run`` reads it; the node modules load rclpy and numba).
@@ -123,6 +122,6 @@ def __getattr__(name):
 
 __all__ = [
     'CLOCK_MODES', 'HIST_NS', 'HIST_US', 'NODE_PARAMETERS', 'OutputFrames', 'PlantNode', 'SPECS',
-    'STEP', 'STEP_NS', 'StepStats', 'WARN_PERIOD', 'command_value', 'main',
+    'STEP', 'STEP_NS', 'StepStats', 'command_value', 'main',
     'parameter_descriptors', 'parameter_table_markdown', 'step_publisher',
 ]

@@ -5,6 +5,7 @@ import math
 from std_msgs.msg import Float64
 
 from hydraulic_axis.plant_node.frames import command_value
+from hydraulic_axis.rosutil import WARN_PERIOD
 
 
 class CommandInput:
@@ -30,8 +31,9 @@ class CommandInput:
     def _accept(self, value, now_ns):
         if not math.isfinite(value):
             self.counts['ignored'] += 1
-            self._warn('ignored', f'ignored non-finite valve command ({value!r}); '
-                       f'{self.counts["ignored"]} ignored so far')
+            self.get_logger().warning(f'ignored non-finite valve command ({value!r}); '
+                                      f'{self.counts["ignored"]} ignored so far',
+                                      throttle_duration_sec=WARN_PERIOD)
             return
         if value > 1.0 or value < -1.0:
             self.counts['clamped'] += 1

@@ -2,7 +2,6 @@
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)
 STEP_NS = 1_000_000
-WARN_PERIOD = 5.0       # [s] throttle of repeated warnings
 HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
 HIST_NS = HIST_US * 1000
 CLOCK_MODES = ('realtime', 'simulated')

@@ -38,6 +38,7 @@ import time
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.interface import CLOCK, VALVE_COMMAND
+from hydraulic_axis.rosutil import WARN_PERIOD
 
 #: the ``controller`` names that need no module path
 ALIASES = {'position_controller':
@@ -231,7 +232,7 @@ class ComposedController:
         """The node's clock to simulated time ``t_ns``, as rclpy's time source does on /clock.
 
         (``TimeSource.clock_callback`` without a message: its ``_last_time_set`` and the
-        override of each associated clock, set through the clock's handle; 3 us instead of 9.)
+        override of each associated clock, set through the clock's handle, without the message.)
         """
         point = self._time_point(t_ns, self._ros_time)
         t = self._time_class.__new__(self._time_class)
@@ -249,9 +250,10 @@ class ComposedController:
         for pub in self._pubs:
             if not pub.wait_for_all_acked(timeout):
                 self.ack_timeouts += 1
-                self._plant._warn('controller_ack', f'{pub.topic_name}: commands not '
-                                  f'acknowledged by every reliable subscriber within '
-                                  f'{self._plant._sync_timeout:g} s; going on')
+                self._plant.get_logger().warning(
+                    f'{pub.topic_name}: commands not acknowledged by every reliable subscriber '
+                    f'within {self._plant._sync_timeout:g} s; going on',
+                    throttle_duration_sec=WARN_PERIOD)
 
     def answer(self, t_ns):
         """Simulated clock, sync point ``t_ns``: states, then /clock; commands taken."""

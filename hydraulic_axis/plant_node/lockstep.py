@@ -32,6 +32,7 @@ from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
                                                  SUBSCRIBER_CHECK_STEPS, TIME_RUNS)
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
+from hydraulic_axis.rosutil import WARN_PERIOD
 
 
 class LockstepLoop:
@@ -113,7 +114,7 @@ class LockstepLoop:
                         # reaches, whose answers would come or not as the shutdown races them)
                         self._publish_clock(t_ns + n_sync * STEP_NS)
                     # lazy publishing: at the first sync point SUBSCRIBER_CHECK_STEPS after
-                    # the last look (~25 us of graph queries: not every step at sync 1 ms)
+                    # the last look (graph queries, too costly to repeat at every step)
                     if k - checked >= SUBSCRIBER_CHECK_STEPS:
                         checked = k
                         if self._check_subscribers():
@@ -187,10 +188,11 @@ class LockstepLoop:
             ack['wait_max_ns'] = waited
         if late:
             self.counts['ack_timeouts'] += 1
-            self._warn('ack', f'flow control at {t_ns * 1e-9:.3f} s: {", ".join(late)} not '
-                       f'acknowledged by every reliable subscriber within {self._sync_timeout:g} '
-                       f's; going on (a subscriber may lose messages; '
-                       f'{self.counts["ack_timeouts"]} timeouts so far)')
+            self.get_logger().warning(
+                f'flow control at {t_ns * 1e-9:.3f} s: {", ".join(late)} not acknowledged by '
+                f'every reliable subscriber within {self._sync_timeout:g} s; going on (a '
+                f'subscriber may lose messages; {self.counts["ack_timeouts"]} timeouts so far)',
+                throttle_duration_sec=WARN_PERIOD)
 
     def _first_clock(self):
         """Follower: the step of the owner's first sync point seen; None when stopping."""
@@ -297,11 +299,12 @@ class LockstepLoop:
                 deadline = time.monotonic() + self._sync_timeout
             elif time.monotonic() > deadline:
                 self.counts['sync_timeouts'] += 1
-                self._warn('sync', f'sync at {t_ns * 1e-9:.3f} s: {matched - answered} of '
-                           f'{matched} valve_command publisher(s) and {f_matched - reported} of '
-                           f'{f_matched} follower plant(s) did not answer within '
-                           f'{self._sync_timeout:g} s (determinism lost; '
-                           f'{self.counts["sync_timeouts"]} timeouts so far)')
+                self.get_logger().warning(
+                    f'sync at {t_ns * 1e-9:.3f} s: {matched - answered} of {matched} '
+                    f'valve_command publisher(s) and {f_matched - reported} of {f_matched} '
+                    f'follower plant(s) did not answer within {self._sync_timeout:g} s '
+                    f'(determinism lost; {self.counts["sync_timeouts"]} timeouts so far)',
+                    throttle_duration_sec=WARN_PERIOD)
                 if composed is not None:
                     composed.answer(t_ns)
                 return True

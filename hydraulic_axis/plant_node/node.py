@@ -9,8 +9,6 @@ import contextlib
 import ctypes
 import gc
 import json
-import math
-import time
 
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -28,7 +26,7 @@ from hydraulic_axis.model.jit import without_blas
 from hydraulic_axis.model.warm import loaded_overloads
 from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
 from hydraulic_axis.plant_node.commands import CommandInput
-from hydraulic_axis.plant_node.constants import STEP, WARM_STEPS, WARN_PERIOD
+from hydraulic_axis.plant_node.constants import STEP, WARM_STEPS
 from hydraulic_axis.plant_node.frames import OutputFrames, step_publisher
 from hydraulic_axis.plant_node.health import PlantHealth
 from hydraulic_axis.plant_node.lockstep import LockstepLoop
@@ -154,7 +152,6 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self._start_ns = 0
         self._clamping = False
         self._watchdog_active = False
-        self._last_warn = {}
         self.health = PlantHealth(self)   # /diagnostics, 1 Hz steady clock
         self._ready_overloads = None
         self.composed = None   # ComposedController: a controller node in this process
@@ -295,12 +292,6 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
                                 self.pub_qa, self.pub_qb, self.pub_valve, self.pub_clock,
                                 self.pub_lockstep, *(self.pub_sensed or ()))
                 if pub is not None]
-
-    def _warn(self, key, text):
-        now = time.monotonic()
-        if now - self._last_warn.get(key, -math.inf) >= WARN_PERIOD:
-            self._last_warn[key] = now
-            self.get_logger().warning(text)
 
     # --- stepping ---------------------------------------------------------------------
 

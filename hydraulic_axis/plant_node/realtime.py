@@ -15,6 +15,7 @@ from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, READY_LATE_NS
                                                  STEP_NS, SUBSCRIBER_CHECK_STEPS)
 from hydraulic_axis.plant_node.frames import command_value
 from hydraulic_axis.plant_node.health import CAVITATING
+from hydraulic_axis.rosutil import WARN_PERIOD
 
 
 class RealtimeLoop:
@@ -76,8 +77,9 @@ class RealtimeLoop:
                     stats.ready_late_steps = sum(hist[READY_LATE_NS // 1000:])
                 if late > STEP_NS:
                     overruns += 1
-                    self._warn('overrun', f'step loop {late * 1e-6:.1f} ms behind schedule, '
-                               f'catching up ({overruns} overruns so far)')
+                    self.get_logger().warning(f'step loop {late * 1e-6:.1f} ms behind schedule, '
+                                              f'catching up ({overruns} overruns so far)',
+                                              throttle_duration_sec=WARN_PERIOD)
                 if not publish(sample, sec, nanosec):
                     self._bad_output()
                 if steps >= end_steps:
