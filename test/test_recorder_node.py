@@ -608,6 +608,10 @@ def test_recorder_hosted_in_another_process_executor(tmp_path):
             while rec.counts.get(f'{NS}/joint_states', 0) < 1490 and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
             rec.close()
+            # a hosted recorder lives on after close (~/stop): its subscriptions go with the bag
+            wait_for(lambda: executor.spin_once(timeout_sec=0.05)
+                     or pub.get_subscription_count() == 0, 20,
+                     what="the closed recorder's subscriptions released")
             executor.shutdown()
             rec.destroy_node()
             host.destroy_node()
