@@ -27,8 +27,12 @@ def test_a_recorder_started_late_reports_what_it_missed(tmp_path):
             obs.wait_for_count(f'{NS}/pressure_a', 300, timeout=START)
             with NodeProcess('recorder_node', env=env, log_dir=tmp_path, ros_args=[
                     '-r', f'__ns:={NS}', '-p', f'output:={bag_dir}']) as recorder:
-                wait_for(lambda: f'recording {NS}/pressure_a' in recorder.output(), START,
-                         what='the recorder recording pressure_a')
+                # its first pressure_a message, not only its subscription: matching the
+                # plant's writer can take longer than the 200 steps below on a loaded machine
+                wait_for(lambda: any(line.find(f'{NS}/pressure_a: ') >= 0
+                                     and 'before the first received' in line
+                                     for line in recorder.output().splitlines()), START,
+                         what='the recorder receiving pressure_a (its leading loss logged)')
                 obs.clear()
                 obs.wait_for_count(f'{NS}/pressure_a', 200, timeout=START)
                 assert recorder.stop() == 0, recorder.output()
