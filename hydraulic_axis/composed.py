@@ -86,6 +86,10 @@ class PlantWithRecorderMain(NodeMain):
         return status, plant.publishers() + (
             plant.composed.publishers() if plant.composed is not None else [])
 
+    def release(self):
+        if self.recorder is not None:
+            self.recorder.release_subscriptions()
+
 
 def main(args=None):
     """Run plant and recorder until SIGINT / SIGTERM (:class:`PlantWithRecorderMain`)."""

@@ -15,8 +15,8 @@ The skeleton does the rest in one order for all: ``rclpy.init`` without rclpy's 
 handlers, one executor with every node, the exit statuses of :mod:`hydraulic_axis.errors`
 (``EXIT_OK``; ``EXIT_USAGE`` for a :class:`~hydraulic_axis.errors.UserError`, one error line;
 ``EXIT_FAILURE`` for one of :attr:`NodeMain.failures` or a node that reports its work failed),
-flushing the
-publishers, the teardown watchdog (:func:`hydraulic_axis.rosutil.exit_if_teardown_hangs`), the
+flushing the publishers, the teardown watchdog
+(:func:`hydraulic_axis.rosutil.exit_if_teardown_hangs`), :meth:`NodeMain.release`, the
 executor's shutdown and the nodes' destruction (last created first), ``rclpy.try_shutdown``.
 """
 
@@ -57,6 +57,10 @@ class NodeMain:
     def finish(self, status):
         """The node's own shutdown: ``(status, publishers to flush)``."""
         return status, []
+
+    def release(self):
+        """What the nodes give up before the teardown, with the watchdog armed (the
+        recorder's subscriptions)."""
 
     def log_failure(self, exc):
         """One error line for an exception of :attr:`failures`."""
@@ -101,6 +105,7 @@ class NodeMain:
                 flush_publishers(publishers, warn=self.nodes[0].get_logger().warning)
                 # everything of value is done: a DDS teardown that hangs must not hold the exit
                 exit_if_teardown_hangs(status)
+                self.release()
             if self.executor is not None:
                 self.executor.shutdown()
             if self._spinner is not None:

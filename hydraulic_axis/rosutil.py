@@ -10,6 +10,7 @@
   :class:`ManualCallbackGroup` — the executor never runs them — and take the queued messages
   themselves with ``subscription.handle.take_message(msg_type, raw)``, the call the executor
   itself makes (:class:`SubscriptionWaiter` blocks until one is there).
+- :data:`WARN_PERIOD`: how often a node repeats a warning (rclpy's own throttle).
 """
 
 import contextlib

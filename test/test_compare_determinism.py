@@ -16,6 +16,10 @@ def _run(out):
                             capture_output=True, text=True, timeout=300,
                             stdin=subprocess.DEVNULL)
     assert result.returncode in (0, 1), result.stdout + result.stderr
+    # every node ends without waiting: the recorder's readers are gone before its process is,
+    # so the valve node's flush at exit is not left waiting for their acknowledgements
+    valve_log = (out / 'logs' / 'valve_command_node.log').read_text()
+    assert 'not acknowledged' not in valve_log, valve_log
     return json.loads((out / 'report.json').read_text())
 
 

@@ -46,8 +46,8 @@ def drain_loop(node, executor, stop, when_done=None):
 
 def close_reporting(node) -> bool:
     """Close the bag of an executable's recorder; a bag that cannot be finished is logged as an
-    error (False). The subscriptions stay for the teardown that follows (see
-    :meth:`~hydraulic_axis.recorder.node.RecorderNode.close`)."""
+    error (False). The subscriptions stay until the teardown watchdog is armed
+    (:meth:`RecorderMain.release`)."""
     try:
         node.close(release=False)
     except RecorderFailure as exc:
@@ -80,6 +80,9 @@ class RecorderMain(NodeMain):
         if not close_reporting(self.nodes[0]):
             status = EXIT_FAILURE
         return status, []
+
+    def release(self):
+        self.nodes[0].release_subscriptions()
 
 
 def main(args=None):

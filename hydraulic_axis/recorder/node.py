@@ -463,11 +463,9 @@ class RecorderNode(Node):
     def close(self, release=True):
         """Close the bag (summary and metadata.yaml) and log the counts; idempotent.
 
-        ``release``: then destroy the subscriptions (``~/stop``: the node lives on, and a
-        reliable publisher must not wait for a reader that takes nothing). Always after the bag
-        is closed: a subscription's destruction can hang in Fast DDS while its publisher goes
-        away at the same moment, and the executables (:mod:`hydraulic_axis.recorder.main`)
-        pass False, so that the nodes' teardown, with its watchdog, destroys them instead.
+        ``release``: then :meth:`release_subscriptions` (``~/stop``: the node lives on). The
+        executables (:mod:`hydraulic_axis.recorder.main`) pass False and release them once the
+        teardown watchdog is armed (:meth:`hydraulic_axis.nodemain.NodeMain.release`).
         """
         if self._closed:
             return
@@ -483,8 +481,7 @@ class RecorderNode(Node):
             raise RecorderFailure(f'cannot finish bag {self.output}: {exc}') from None
         finally:
             if release:
-                for topic in list(self._subs):
-                    self._destroy_subscription(topic)
+                self.release_subscriptions()
         counts = {t: n for t, n in self.counts.items() if t in self._registered}
         total = sum(counts.values())
         per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(counts.items()))
@@ -495,6 +492,17 @@ class RecorderNode(Node):
         lines = account.describe()
         log = self.get_logger().warning if account.total else self.get_logger().info
         log('losses: ' + '; '.join(lines))
+
+    def release_subscriptions(self):
+        """Destroy the subscriptions of a closed recorder (idempotent).
+
+        Before the process ends, not with it: each publisher then learns at once that the
+        reader is gone (a reliable one stops waiting for its acknowledgements, e.g. the valve
+        node's flush at exit). After the bag is closed: destroying a Fast DDS reader while its
+        writer goes away can block.
+        """
+        for topic in list(self._subs):
+            self._destroy_subscription(topic)
 
     def _diagnose(self, status):
         """``/diagnostics`` task ``recording``: messages, losses, bytes, free disk."""
