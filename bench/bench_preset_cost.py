@@ -1,9 +1,10 @@
 """Plant.step cost per preset: the paper experiment and always moving, with the compiled
 model's share, and the offline 3 s simulate; one process, 5 repeats of 3000 steps each
-(bench_model.step_cost). doc/model.md's Cost table is three such processes (interleaved with
-three of the commit compared against, run with PYTHONPATH pointing at its tree).
+(bench_model.step_cost). Writes bench/results/preset_cost.json (``make bench``), or OUT.json
+when given. doc/model.md's Cost table is three such processes (interleaved with three of the
+commit compared against, run with PYTHONPATH pointing at its tree).
 
-Run: PYTHONPATH=bench .venv/bin/python bench/bench_preset_cost.py OUT.json
+Run: .venv/bin/python bench/bench_preset_cost.py [OUT.json]
 """
 
 import json
@@ -11,9 +12,10 @@ import os
 import sys
 import time
 
-from bench_model import step_cost
 import numpy as np
 
+from bench_model import step_cost
+from benchutil import write_results
 from hydraulic_axis.model import load_preset, simulate
 from hydraulic_axis.signals import ValveProgram
 
@@ -22,7 +24,7 @@ def busy(t):
     return 1.0 if int(t / 0.25) % 2 == 0 else -1.0
 
 
-def main(path):
+def main(path=None):
     program = ValveProgram()
     paper = load_preset('paper_simulation')
     cases = {'lumped (paper_simulation)': paper,
@@ -45,9 +47,12 @@ def main(path):
               'moving {best:.1f}/{median:.1f}/{worst:.1f} us'.format(**entry['moving']),
               'simulate 3 s %.1f/%.1f ms' % tuple(entry['simulate_3s_ms']), flush=True)
     out['load_after'] = os.getloadavg()
-    with open(path, 'w') as f:
-        json.dump(out, f, indent=1)
+    if path is None:
+        write_results('preset_cost', out)
+    else:
+        with open(path, 'w') as f:
+            json.dump(out, f, indent=1)
 
 
 if __name__ == '__main__':
-    main(sys.argv[1])
+    main(*sys.argv[1:2])
