@@ -25,6 +25,8 @@ in its step loop.
 import sys
 import time
 
+from hydraulic_axis.errors import EXIT_USAGE
+
 #: the entry points each user needs: the plant nodes step one sample at a time, ``simulate``
 #: (hydraulic-axis run / compare / fit) runs the compiled offline loop
 KINDS = ('plant', 'simulate')
@@ -101,7 +103,7 @@ def main(argv=None):
         taken = compile_kernels(kinds)
     except ValueError as exc:
         print(f'hydraulic_axis.model.warm: {exc}', file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     fill_friction_cache()
     where = dispatchers()[0].stats.cache_path if dispatchers() else '?'
     print(f"hydraulic_axis: model kernels ready in numba's cache {where} ("
