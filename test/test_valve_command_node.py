@@ -4,6 +4,7 @@ import re
 import signal
 import statistics
 
+import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
@@ -27,6 +28,10 @@ def program_start_ns(log):
     return int(round(float(found.group(1)) * 1e9))
 
 
+# Real time against the valve node's wall clock: a plant that stalls catches up with the command
+# it holds then, so a stall across an edge shortens the pulse it applies (the piston 25 mm short
+# of the stop once on a loaded machine: some 125 ms; doc/ros.md): alone on the cores (pytest.ini)
+@pytest.mark.exclusive
 def test_paper_experiment_in_real_time():
     with isolated_domain() as env, Observer(namespace=NS) as obs:
         for topic, msg_type in plant_topics().items():
@@ -42,6 +47,7 @@ def test_paper_experiment_in_real_time():
             valve_log = node.output()
             node.stop()
             assert plant.stop(signal.SIGINT) == 0, plant.output()
+            plant_log = plant.output()
         obs.drain()
         commands = obs.messages('valve_command')
         states = [r.msg for r in obs.messages('joint_states')]
@@ -66,7 +72,8 @@ def test_paper_experiment_in_real_time():
     x = [m.position[0] for m in states]
     t = [stamp_ns(m) for m in states]
     assert x[0] == 0.0 and max(x) <= STROKE + 1e-9
-    assert x[-1] >= STROKE - 1e-6, 'the piston must reach and stay at the extended stop'
+    assert x[-1] >= STROKE - 1e-6, ('the piston must reach and stay at the extended stop',
+                                    x[-1], plant_log)
     at_stop = next(i for i, xi in enumerate(x) if xi >= STROKE - 1e-6)
     # in plant time, from the first step that moved the piston (the plant applied the rise)
     onset = next(i for i, xi in enumerate(x) if xi > 0.0)
