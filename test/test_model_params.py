@@ -182,3 +182,13 @@ def test_params_file_with_several_nodes_and_node_parameters(tmp_path):
     other.write_text('/**/recorder:\n  ros__parameters:\n    topic: x\n')
     with pytest.raises(ParamError, match="no ros__parameters section for node 'plant'"):
         load_params(other)
+
+
+def test_a_line_time_step_too_fine_for_a_grid_is_refused_by_name():
+    """A step that divides the plant step but asks for more than LINE_MAX_STEPS line steps
+    (1e-9 s: a million; the grid would not fit in memory) is a ParamError, not a MemoryError;
+    the property test found one."""
+    params = load_preset('paper_simulation').replace(line__model='transmission')
+    with pytest.raises(ParamError, match=r'line.time_step: 1e-09 s is 1000000 line steps'):
+        params.replace(line__time_step=1e-9).line_nodes(1e-3)
+    assert params.replace(line__time_step=5e-6).line_nodes(1e-3) > 1   # 200 steps: allowed

@@ -418,6 +418,10 @@ class Params:
             if steps < 1 or abs(steps * ln.time_step - dt) > 1e-9 * dt:
                 raise ParamError(f'line.time_step: expected a step that divides the plant step '
                                  f'{dt:g} s, got {ln.time_step:g}')
+            if steps > LINE_MAX_STEPS:   # reaches grow with it, the work per step with its square
+                raise ParamError(f'line.time_step: {ln.time_step:g} s is {steps} line steps per '
+                                 f'plant step of {dt:g} s, at most {LINE_MAX_STEPS} (a step of '
+                                 f'{dt / LINE_MAX_STEPS:g} s or longer; 0: automatic)')
             candidates = (steps,)
         else:
             candidates = range(1, LINE_MAX_STEPS + 1)
