@@ -136,7 +136,8 @@ def prepare_kernels(startup):
 
 
 def run(module, name, kernels=False, function='main'):
-    """Start the node of ``module`` (its ``function``), the kernels prepared first if asked."""
+    """Start the node of ``module`` (its ``function``), the kernels prepared first if asked;
+    end the process with its exit status."""
     startup = Startup(name)
     if kernels:
         startup.log('loading the model kernels')
@@ -154,7 +155,14 @@ def run(module, name, kernels=False, function='main'):
     # action of every signal with a Python handler while the interpreter finalizes.
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
-    return status
+    # ... and end here, as plant_with_recorder always did (composed.console): the bags are
+    # closed, the publishers flushed, the nodes and the participant destroyed. What is left is
+    # the interpreter's finalization (module teardown, Fast DDS's static destructors), where the
+    # teardown watchdog's daemon thread can no longer run: a recorder_node was once killed by
+    # ros2 launch 15 s after its bag was closed (inside main or here, not known).
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status or 0)
 
 
 def plant_node():
