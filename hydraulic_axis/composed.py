@@ -23,7 +23,6 @@ parameters or an existing bag, EXIT_FAILURE when the step loop failed or the bag
 written (:mod:`hydraulic_axis.errors`).
 """
 
-import os
 import sys
 
 from hydraulic_axis.errors import EXIT_FAILURE, EXIT_OK
@@ -97,18 +96,7 @@ def main(args=None):
     return PlantWithRecorderMain().run(args)
 
 
-def console():
-    """The ``plant_with_recorder`` executable: :func:`main`, then exit without module teardown.
-
-    Once main returns, the bag is closed, both nodes are destroyed and rclpy is shut down; what
-    is left is the interpreter's teardown of numba, numpy and rclpy, which every
-    ``hydraulic-axis run`` would wait for (doc/ros.md, "Where the time goes").
-    """
-    status = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(status)
-
-
 if __name__ == '__main__':
-    console()
+    from hydraulic_axis.startup import plant_with_recorder
+
+    raise SystemExit(plant_with_recorder())

@@ -135,8 +135,8 @@ def prepare_kernels(startup):
                     'the next start')
 
 
-def run(module, name, kernels=False, function='main'):
-    """Start the node of ``module`` (its ``function``), the kernels prepared first if asked;
+def run(module, name, kernels=False):
+    """Start the node of ``module`` (its ``main``), the kernels prepared first if asked;
     end the process with its exit status."""
     startup = Startup(name)
     if kernels:
@@ -149,13 +149,13 @@ def run(module, name, kernels=False, function='main'):
         return importlib.import_module(module)
 
     loaded = startup.prepare(work, 'loading the model kernels' if kernels else 'starting')
-    status = getattr(loaded, function)()
+    status = loaded.main()
     # Done: a SIGINT / SIGTERM from now on (a launch shutting the other nodes down as this one
     # exits) must not turn the status into "killed by signal": CPython restores the default
     # action of every signal with a Python handler while the interpreter finalizes.
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
-    # ... and end here, as plant_with_recorder always did (composed.console): the bags are
+    # ... and end here (as plant_with_recorder always did, now every node): the bags are
     # closed, the publishers flushed, the nodes and the participant destroyed. What is left is
     # the interpreter's finalization (module teardown, Fast DDS's static destructors), where the
     # teardown watchdog's daemon thread can no longer run: a recorder_node was once killed by
@@ -170,7 +170,7 @@ def plant_node():
 
 
 def plant_with_recorder():
-    return run('hydraulic_axis.composed', 'plant_with_recorder', kernels=True, function='console')
+    return run('hydraulic_axis.composed', 'plant_with_recorder', kernels=True)
 
 
 def valve_command_node():
