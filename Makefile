@@ -70,7 +70,7 @@ simulate: $(STAMP)
 # nodes reserves a ROS domain of its own; the kernels were compiled once, by the venv step).
 # Three on two cores, because much of the suite waits (1 kHz traffic in real time, process
 # start-up, discovery): doc/ros.md#tests has the figures. Then the `exclusive` tests alone, in
-# one process: several nodes at 1 kHz in real time whose every message is checked, which a
+# one process: 1 kHz nodes in real time whose every message or wall-clock timing is judged, which a
 # machine kept busy by other tests starves (pytest.ini). Both phases run; either failing fails.
 # TEST_WORKERS=0: the first phase in one process too. JUNIT=PREFIX: PREFIX-{shared,exclusive}.xml
 TEST_WORKERS ?= 3
