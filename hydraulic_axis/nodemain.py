@@ -16,8 +16,9 @@ handlers, one executor with every node, the exit statuses of :mod:`hydraulic_axi
 (``EXIT_OK``; ``EXIT_USAGE`` for a :class:`~hydraulic_axis.errors.UserError`, one error line;
 ``EXIT_FAILURE`` for one of :attr:`NodeMain.failures` or a node that reports its work failed),
 flushing the publishers, the teardown watchdog
-(:func:`hydraulic_axis.rosutil.exit_if_teardown_hangs`), :meth:`NodeMain.release`, the
-executor's shutdown and the nodes' destruction (last created first), ``rclpy.try_shutdown``.
+(:func:`hydraulic_axis.rosutil.exit_if_teardown_hangs`, also the one that needs no GIL),
+:meth:`NodeMain.release`, the executor's shutdown and the nodes' destruction (last created
+first), ``rclpy.try_shutdown``, the watchdog cancelled.
 """
 
 import sys
@@ -85,6 +86,7 @@ class NodeMain:
         if self.switch_interval is not None:
             sys.setswitchinterval(self.switch_interval)
         status = EXIT_OK
+        watchdog = None
         try:
             self.build(stop)
             self.executor = SingleThreadedExecutor()
@@ -104,7 +106,7 @@ class NodeMain:
                 status, publishers = self.finish(status)
                 flush_publishers(publishers, warn=self.nodes[0].get_logger().warning)
                 # everything of value is done: a DDS teardown that hangs must not hold the exit
-                exit_if_teardown_hangs(status)
+                watchdog = exit_if_teardown_hangs(status, hard=True)
                 self.release()
             if self.executor is not None:
                 self.executor.shutdown()
@@ -113,6 +115,8 @@ class NodeMain:
             for node in reversed(self.nodes):
                 node.destroy_node()
             rclpy.try_shutdown()
+            if watchdog is not None:
+                watchdog.cancel()
         return status
 
 

@@ -161,9 +161,24 @@ def flush_publishers(publishers, warn=None, timeout=FLUSH_TIMEOUT):
 
 
 TEARDOWN_TIMEOUT = 5.0  # [s] for destroying the nodes and the DDS participant at exit
+HARD_TEARDOWN_MARGIN = 2.0  # [s] after TEARDOWN_TIMEOUT: the watchdog that needs no GIL
 
 
-def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT):
+class TeardownWatchdog:
+    """What :func:`exit_if_teardown_hangs` armed; :meth:`cancel` once the teardown is done."""
+
+    def __init__(self, timer, hard):
+        self._timer, self._hard = timer, hard
+
+    def cancel(self):
+        import faulthandler
+
+        self._timer.cancel()
+        if self._hard:
+            faulthandler.cancel_dump_traceback_later()
+
+
+def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT, hard=False):
     """End the process with ``status`` if the rest of its shutdown takes over ``timeout`` [s].
 
     Call it once everything of value is done (bag closed, publishers flushed), before the
@@ -173,7 +188,18 @@ def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT):
     ``DomainParticipant::set_listener`` waiting for a listener call that waited for a mutex,
     for minutes. A daemon timer ends the process instead (the others drop its participant when
     its lease expires).
+
+    The timer is a Python thread: it cannot run while the hung call holds the GIL, and rclpy
+    holds it while it destroys a subscription, a publisher or a node (``Destroyable.destroy``
+    calls rcl without releasing it), the very calls that block in Fast DDS (a recorder once
+    outlived its SIGINT and SIGTERM for 15 s that way, until ``ros2 launch`` killed it). With
+    ``hard``, :func:`faulthandler.dump_traceback_later` (a C thread that needs no GIL) ends the
+    process :data:`HARD_TEARDOWN_MARGIN` later still: it writes ``Timeout (...)!`` and every
+    thread's Python stack to stderr (where the teardown hung) and exits with status 1 (its
+    only status). Cancel the returned :class:`TeardownWatchdog` once the teardown is done
+    (:class:`hydraulic_axis.nodemain.NodeMain` does), so that neither fires in what follows.
     """
+    import faulthandler
     import os
     import sys
 
@@ -186,7 +212,9 @@ def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT):
     timer = threading.Timer(timeout, expire)
     timer.daemon = True
     timer.start()
-    return timer
+    if hard:
+        faulthandler.dump_traceback_later(timeout + HARD_TEARDOWN_MARGIN, exit=True)
+    return TeardownWatchdog(timer, hard)
 
 
 def set_fifo_priority(priority, logger):

@@ -24,11 +24,17 @@ Under the simulated clock the plant holds time at 0 until the recorder has subsc
 output (``sync_min_subscribers: 1``; in two_axes.launch.py each follower axis holds the owner's
 first sync point alike), so the bag holds every step of every output from step 0.
 
-The valve program runs once; the valve node then exits, and the launch ends (the recorder
-closes its bag on the shutdown's SIGINT). Any node that exits, with any status, ends the whole
-launch: none of the three is of use without the others. ``end_with_program:=false`` leaves the
-valve node's normal exit to the including file (two_axes.launch.py ends the launch once every
-axis's valve node has exited, or at once when one fails).
+The valve program runs once; the valve node then exits, and the nodes stop one after another:
+first the plant (SIGINT; before it exits it waits until the recorder has acknowledged every
+output it sent), then, once the plant has exited, the recorder (which so has every message the
+plant published, the last steps included, and closes its bag), and then the launch ends. A
+recorder signalled together with the plant could close its bag while the plant's last messages
+were still in flight (a sample lost in transport is resent only on the writer's next heartbeat):
+a tail missing without any gap to show it. Any node that exits by itself starts the same
+sequence from there; a plant or recorder that fails (non-zero status: a bad parameter, a bag
+that exists) ends the whole launch at once. ``end_with_program:=false`` leaves the valve node's
+normal exit and the recorder's normal exit to the including file (two_axes.launch.py stops the
+plants once every axis's valve node has exited, and ends the launch once every recorder has).
 
 Written for the launch / launch_ros releases of ROS 2 Jazzy (launch 3.4, launch_ros 0.26):
 ``PathJoinSubstitution`` takes text and substitutions only, no nested lists.
@@ -39,9 +45,11 @@ import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, RegisterEventHandler, Shutdown
-from launch.conditions import IfCondition
+from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler, Shutdown
+from launch.conditions import IfCondition, UnlessCondition
 from launch.event_handlers import OnProcessExit
+from launch.events import matches_action
+from launch.events.process import ShutdownProcess
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 
@@ -54,6 +62,11 @@ def default_bag_name(now=None):
     """``rosbag2_YYYY_MM_DD-HH_MM_SS`` of ``now`` (UTC), the name rosbag2 gives a new bag."""
     now = now or datetime.datetime.now(datetime.timezone.utc)
     return now.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+
+
+def stop(action):
+    """Stop the process of ``action`` (SIGINT, escalated by launch to SIGTERM and SIGKILL)."""
+    return EmitEvent(event=ShutdownProcess(process_matcher=matches_action(action)))
 
 
 def generate_launch_description():
@@ -119,14 +132,23 @@ def generate_launch_description():
         recorder,
         plant,
         valve,
-        RegisterEventHandler(OnProcessExit(
-            target_action=recorder,
-            on_exit=[Shutdown(reason='the recorder exited; without it nothing is recorded')])),
+        # the valve program has ended (or the valve node exited): the plant stops first
+        RegisterEventHandler(OnProcessExit(target_action=valve, on_exit=[stop(plant)]),
+                             condition=IfCondition(LaunchConfiguration('end_with_program'))),
+        # the plant has exited, its outputs acknowledged: then the recorder (and a valve node
+        # still running); a failed plant ends everything at once
         RegisterEventHandler(OnProcessExit(
             target_action=plant,
-            on_exit=[Shutdown(reason='the plant exited')])),
+            on_exit=lambda event, context: [stop(recorder), stop(valve)] + (
+                [Shutdown(reason='the plant failed')] if event.returncode else []))),
+        # the recorder has closed its bag (or failed: without it nothing is recorded)
         RegisterEventHandler(OnProcessExit(
-            target_action=valve,
-            on_exit=[Shutdown(reason='the valve program has ended (or the valve node exited)')]),
+            target_action=recorder,
+            on_exit=[Shutdown(reason='the recorder has exited')]),
             condition=IfCondition(LaunchConfiguration('end_with_program'))),
+        RegisterEventHandler(OnProcessExit(
+            target_action=recorder,
+            on_exit=lambda event, context: [Shutdown(reason='the recorder failed')]
+            if event.returncode else None),
+            condition=UnlessCondition(LaunchConfiguration('end_with_program'))),
     ])

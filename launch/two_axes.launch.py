@@ -14,16 +14,20 @@ Arguments: ``axis_1``, ``axis_2`` (namespaces, default axis_1 / axis_2), ``prese
 ``clock_mode``: realtime (default) or simulated. Under the simulated clock there is one
 /clock for the whole domain: the plant of axis 1 owns it (``clock_followers:=1``) and the plant of
 axis 2 follows it in lockstep (``clock_owner:=false``); both run on the same 1 ms grid, each
-with its own valve program. The launch ends when both valve programs have ended; any other node
-of either axis that exits (or a valve node that fails) ends it at once.
+with its own valve program. When both valve programs have ended, the axes stop one after
+another: the plant of one, then, once it has exited, its recorder (which then has every
+message the plant sent), then the next axis's plant; the launch ends once both recorders have
+closed their bags. A plant, recorder or valve node that fails ends it at once.
 """
 
 import datetime
 
 from launch import LaunchDescription
-from launch.actions import (DeclareLaunchArgument, GroupAction, IncludeLaunchDescription,
-                            RegisterEventHandler, Shutdown)
-from launch.event_handlers import OnProcessExit
+from launch.actions import (DeclareLaunchArgument, EmitEvent, GroupAction,
+                            IncludeLaunchDescription, RegisterEventHandler, Shutdown)
+from launch.event_handlers import OnProcessExit, OnProcessStart
+from launch.events import matches_action
+from launch.events.process import ShutdownProcess
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, ThisLaunchFileDir
 
@@ -68,17 +72,45 @@ def generate_launch_description():
                     ('end_with_program', 'false'),
                 ]),
         ]))
-    exited = []
+    # The axes stop one after another: one plant, then (lab_bench.launch.py) its recorder,
+    # then the next plant. A process that destroys its DDS participant while it handles the
+    # removal of another's can deadlock in Fast DDS 2.14 (hydraulic_axis.rosutil); two plants
+    # stopped together once did (the owner hung in its teardown until ros2 launch killed it).
+    plants, stopped, programs_ended, bags_closed = [], [], [], []
+
+    def stop_next_plant():
+        plant = plants[len(stopped)]
+        stopped.append(plant)
+        return [EmitEvent(event=ShutdownProcess(process_matcher=matches_action(plant)))]
 
     def valve_exited(event, context):
-        exited.append(event.returncode)
+        programs_ended.append(event.returncode)
         if event.returncode != 0:
             return [Shutdown(reason='a valve node failed')]
-        if len(exited) == len(AXES):
-            return [Shutdown(reason='the valve programs of all axes have ended')]
+        if len(programs_ended) == len(AXES) and not stopped:
+            return stop_next_plant()
         return None
 
-    entities.append(RegisterEventHandler(OnProcessExit(
-        target_action=lambda action: getattr(action, 'node_executable', None) ==
-        'valve_command_node', on_exit=valve_exited)))
+    def recorder_exited(event, context):
+        bags_closed.append(event.returncode)   # a failed one has ended the launch already
+        if len(bags_closed) == len(AXES):
+            return [Shutdown(reason='the recorders of all axes have closed their bags')]
+        if stopped and len(stopped) < len(plants):
+            return stop_next_plant()
+        return None
+
+    entities += [
+        RegisterEventHandler(OnProcessStart(
+            target_action=executable('plant_node'),
+            on_start=lambda event, context: plants.append(event.action))),
+        RegisterEventHandler(OnProcessExit(target_action=executable('valve_command_node'),
+                                           on_exit=valve_exited)),
+        RegisterEventHandler(OnProcessExit(target_action=executable('recorder_node'),
+                                           on_exit=recorder_exited)),
+    ]
     return LaunchDescription(entities)
+
+
+def executable(name):
+    """Matches the launch_ros Node actions (of every axis) that run executable ``name``."""
+    return lambda action: getattr(action, 'node_executable', None) == name

@@ -58,6 +58,14 @@ EXPORTS = {
     'launch.conditions': {'evaluate_condition_expression', 'IfCondition',
                           'InvalidConditionExpressionError', 'LaunchConfigurationEquals',
                           'LaunchConfigurationNotEquals', 'UnlessCondition'},
+    # launch/launch/events/__init__.py
+    'launch.events': {'matches_action', 'process', 'ExecutionComplete',
+                      'IncludeLaunchDescription', 'Shutdown', 'TimerEvent'},
+    # launch/launch/events/process/__init__.py
+    'launch.events.process': {
+        'matches_executable', 'matches_name', 'matches_pid', 'ProcessExited', 'ProcessIO',
+        'ProcessStarted', 'ProcessStderr', 'ProcessStdin', 'ProcessStdout',
+        'ProcessTargetedEvent', 'RunningProcessEvent', 'ShutdownProcess', 'SignalProcess'},
     # launch/launch/event_handlers/__init__.py
     'launch.event_handlers': {'OnExecutionComplete', 'OnIncludeLaunchDescription',
                               'OnProcessExit', 'OnProcessIO', 'OnProcessStart', 'OnShutdown'},
@@ -122,11 +130,21 @@ SIGNATURES = {
     # keywords that a launch file would pass)
     'OnProcessExit': signature(required=['on_exit'],
                                keywords={'target_action': None, 'on_exit': None}),
+    # launch/launch/event_handlers/on_process_start.py
+    'OnProcessStart': signature(required=['on_start'],
+                                keywords={'target_action': None, 'on_start': None}),
     # launch/launch/launch_description_sources/python_launch_description_source.py
     'PythonLaunchDescriptionSource': signature([('launch_file_path', 'subs')],
                                                ['launch_file_path']),
     # launch/launch/conditions/if_condition.py: IfCondition(predicate_expression)
     'IfCondition': signature([('predicate_expression', 'subs')], ['predicate_expression']),
+    # launch/launch/conditions/unless_condition.py: UnlessCondition(predicate_expression)
+    'UnlessCondition': signature([('predicate_expression', 'subs')], ['predicate_expression']),
+    # launch/launch/events/matchers.py: matches_action(target_action)
+    'matches_action': signature([('target_action', None)], ['target_action']),
+    # launch/launch/events/process/shutdown_process.py: ShutdownProcess(*, process_matcher)
+    'ShutdownProcess': signature(required=['process_matcher'],
+                                 keywords={'process_matcher': None}),
     # launch/launch/substitutions/launch_configuration.py
     'LaunchConfiguration': signature([('variable_name', 'subs')], ['variable_name'],
                                      {'default': None}),
@@ -319,21 +337,34 @@ def test_default_bag_is_named_as_rosbag2_names_a_bag():
     assert re.fullmatch(r'rosbag2_\d{4}_\d\d_\d\d-\d\d_\d\d_\d\d', scope['default_bag_name']())
 
 
-def test_lab_bench_ends_when_any_node_exits():
-    """Each node is the target of an OnProcessExit whose action is Shutdown."""
+def test_lab_bench_stops_the_plant_then_the_recorder_then_ends():
+    """The valve node's exit stops the plant; the plant's exit stops the recorder (and a valve
+    node still running), a failed plant ends everything; the recorder's exit ends the launch
+    (with end_with_program:=false only a failed one: the including file ends it)."""
     tree = ast.parse(LAB_BENCH.read_text())
     node_vars = {n.targets[0].id for n in ast.walk(tree) if isinstance(n, ast.Assign)
                  and isinstance(n.value, ast.Call) and getattr(n.value.func, 'id', '') == 'Node'}
     assert node_vars == {'recorder', 'plant', 'valve'}
-    handled = set()
-    for handler in calls(LAB_BENCH, 'OnProcessExit'):
-        on_exit = kw(handler, 'on_exit')
-        actions = on_exit.elts if isinstance(on_exit, ast.List) else [on_exit]
-        assert all(isinstance(a, ast.Call) and a.func.id == 'Shutdown' for a in actions)
-        handled.add(kw(handler, 'target_action').id)
-    assert handled == node_vars
-    registered = [c.args[0] for c in calls(LAB_BENCH, 'RegisterEventHandler')]
-    assert len(registered) == 3 and all(c.func.id == 'OnProcessExit' for c in registered)
+    handlers = {}
+    for register in calls(LAB_BENCH, 'RegisterEventHandler'):
+        handler = register.args[0]
+        assert handler.func.id == 'OnProcessExit'
+        condition = kw(register, 'condition')
+        handlers.setdefault(kw(handler, 'target_action').id, []).append(
+            (ast.unparse(condition) if condition is not None else None,
+             ast.unparse(kw(handler, 'on_exit'))))
+    assert set(handlers) == node_vars
+    program = "IfCondition(LaunchConfiguration('end_with_program'))"
+    assert handlers['valve'] == [(program, '[stop(plant)]')]
+    [(condition, plant_exit)] = handlers['plant']
+    assert condition is None and 'stop(recorder)' in plant_exit and 'stop(valve)' in plant_exit
+    assert "Shutdown(reason='the plant failed')] if event.returncode" in plant_exit
+    recorder = dict(handlers['recorder'])
+    assert recorder[program] == "[Shutdown(reason='the recorder has exited')]"
+    unless = "UnlessCondition(LaunchConfiguration('end_with_program'))"
+    assert 'if event.returncode else None' in recorder[unless]
+    stop = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == 'stop')
+    assert 'ShutdownProcess(process_matcher=matches_action(action))' in ast.unparse(stop)
     # the valve program ends the launch; the recorder refuses an existing bag
     assert 'shutdown_when_done' in LAB_BENCH.read_text()
     assert "'overwrite': False" in LAB_BENCH.read_text()
@@ -351,7 +382,21 @@ def test_two_axes_includes_lab_bench_once_per_namespace_with_its_own_bag():
     assert "('bag', [bag, '_', namespace])" in ast.unparse(include[0])
     # the launch ends when every axis's valve node has exited, not at the first
     assert "('end_with_program', 'false')" in ast.unparse(include[0])
-    assert len(calls(TWO_AXES, 'OnProcessExit')) == 1 and 'len(AXES)' in TWO_AXES.read_text()
+    # the plants are stopped once every valve node has exited, the launch ends once every
+    # recorder has (each axis's recorder is stopped by its own plant's exit, lab_bench)
+    exits = [ast.unparse(c) for c in calls(TWO_AXES, 'OnProcessExit')]
+    assert exits == ["OnProcessExit(target_action=executable('valve_command_node'), "
+                     'on_exit=valve_exited)',
+                     "OnProcessExit(target_action=executable('recorder_node'), "
+                     'on_exit=recorder_exited)'], exits
+    assert TWO_AXES.read_text().count('len(AXES)') >= 3
+    # one axis after another: the plants in the order they started, the next one once the
+    # recorder of the one before has exited
+    assert [ast.unparse(kw(c, 'target_action')) for c in calls(TWO_AXES, 'OnProcessStart')] == [
+        "executable('plant_node')"]
+    stop_next = next(n for n in ast.walk(ast.parse(TWO_AXES.read_text()))
+                     if isinstance(n, ast.FunctionDef) and n.name == 'stop_next_plant')
+    assert 'ShutdownProcess(process_matcher=matches_action(plant))' in ast.unparse(stop_next)
     groups = calls(TWO_AXES, 'GroupAction')
     assert len(groups) == 1 and kw(groups[0], 'scoped') is None  # scoped=True by default
     module = {n.targets[0].id: ast.literal_eval(n.value) for n in ast.parse(

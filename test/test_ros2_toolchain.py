@@ -57,9 +57,41 @@ def launched(result):
     return out
 
 
+def check_stop_order(out):
+    """The plants and recorders were stopped one at a time, each axis's recorder right after
+    its plant had exited (having waited for the recorder's acknowledgement of every output).
+
+    A recorder signalled together with its plant may close its bag while the plant's last
+    messages are still in flight: a lost tail without a gap to show it. Two processes tearing
+    down their DDS participants at once can deadlock in Fast DDS.
+    """
+    roles = {}   # launch process name -> (namespace, 'plant' or 'recorder')
+    for process, namespace, node in re.findall(
+            r'^\[(\w+-\d+)\] \[\w+\] \[[\d.]+\] \[([\w.]+)\.(plant|recorder)\]', out, re.M):
+        roles[process] = (namespace, node)
+    sequence = []
+    for line in out.splitlines():
+        m = re.match(r"\[INFO\] \[(\w+-\d+)\]: (sending signal 'SIGINT'|process has finished "
+                     r'cleanly)', line)
+        if m and m.group(1) in roles:
+            sequence.append(('stop' if m.group(2).startswith('sending') else 'exit',
+                             *roles[m.group(1)]))
+    namespaces = sorted({ns for ns, _ in roles.values()})
+    assert namespaces and len(roles) == 2 * len(namespaces), out
+    expected = {ns: [('stop', ns, 'plant'), ('exit', ns, 'plant'), ('stop', ns, 'recorder'),
+                     ('exit', ns, 'recorder')] for ns in namespaces}
+    order = [sequence[k][1] for k in range(0, len(sequence), 4)]
+    assert sorted(order) == namespaces and sequence == [
+        step for ns in order for step in expected[ns]], (
+        f'plants and recorders not stopped one at a time, plant before recorder: {sequence}\n'
+        f'{out}')
+
+
 def check_launch_bags(result, run_dir, simulated):
-    """Every bag of one launch complete and lossless; namespace -> bag path."""
+    """Every bag of one launch complete and lossless, each recorder stopped after its plant;
+    namespace -> bag path."""
     out = launched(result)
+    check_stop_order(out)
     bags = bags_closed(out)
     steps, commands, program = plant_steps(out), commands_published(out), programs(out)
     assert bags and set(bags) == set(steps), out

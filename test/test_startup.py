@@ -67,6 +67,32 @@ def test_teardown_watchdog_exits_with_the_status():
     assert 'were not destroyed within 0.2 s; exiting with status 3' in result.stderr
 
 
+def test_hard_teardown_watchdog_ends_a_hang_that_holds_the_gil():
+    """A teardown blocked in C with the GIL held (as rclpy's destroy calls are): the Python
+    timer cannot run, the hard watchdog ends the process and says where it hung."""
+    result = python("""
+        import ctypes
+        from hydraulic_axis.rosutil import exit_if_teardown_hangs
+        exit_if_teardown_hangs(3, timeout=0.2, hard=True)
+        ctypes.PyDLL(None).sleep(60)   # a C call that keeps the GIL: a hung destroy
+    """, timeout=60)
+    assert result.returncode == 1, result.stderr
+    assert 'Timeout (0:00:02.200000)!' in result.stderr, result.stderr
+    assert 'line 5 in <module>' in result.stderr, result.stderr   # the hung call
+    assert 'were not destroyed' not in result.stderr, result.stderr
+
+
+def test_teardown_watchdog_cancelled_fires_neither_timer():
+    result = python("""
+        import time
+        from hydraulic_axis.rosutil import exit_if_teardown_hangs
+        exit_if_teardown_hangs(3, timeout=0.2, hard=True).cancel()
+        time.sleep(2.6)
+        print('alive')
+    """, timeout=60)
+    assert (result.returncode, result.stdout.strip(), result.stderr) == (0, 'alive', '')
+
+
 def test_teardown_watchdog_lets_a_quick_exit_keep_its_status():
     result = python("""
         from hydraulic_axis.rosutil import exit_if_teardown_hangs

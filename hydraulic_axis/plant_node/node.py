@@ -223,7 +223,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
                               self._valve_last, _spool_jumps(self.plant.params),
                               self.pub_sensed, self.tap, self._quiet)
 
-    def _check_subscribers(self):
+    def _check_subscribers(self, t_ns=None):
         """Update the outputs without a subscriber (``_quiet``); True when the set changed.
 
         Called by the real-time loop every :data:`SUBSCRIBER_CHECK_STEPS` steps and by the
@@ -238,7 +238,14 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
                           if pub.get_subscription_count() == 0)
         if quiet == self._quiet:
             return False
+        gone, back = sorted(quiet - self._quiet), sorted(self._quiet - quiet)
         self._quiet = quiet
+        at = f' at {t_ns * 1e-9:.3f} s' if t_ns is not None else ''
+        if gone:
+            self.get_logger().info(f'no subscriber on {", ".join(gone)}{at}: not published '
+                                   'until one subscribes')
+        if back:
+            self.get_logger().info(f'publishing {", ".join(back)} again{at}: subscribed')
         return True
 
     def attach_tap(self):

@@ -95,7 +95,8 @@ class RealtimeLoop:
                 if self._dirty:
                     self._between_steps()
                     publish = self._publisher()
-                if steps % SUBSCRIBER_CHECK_STEPS == 1 and self._check_subscribers():
+                if steps % SUBSCRIBER_CHECK_STEPS == 1 and self._check_subscribers(
+                        sec * 1_000_000_000 + nanosec):
                     publish = self._publisher()
                 sample = step(u)
                 if sample.void_a or sample.void_b:
