@@ -497,9 +497,16 @@ def test_outputs_without_subscribers_are_not_sent_and_a_late_subscriber_gets_eve
                     continue
                 taken.append(got)
             node.destroy_node()
+            # the plant says when an output gains and loses its subscriber (not at its start)
+            wait_for(lambda: 'no subscriber on joint_states at' in proc.output(), START,
+                     what='the plant logging that joint_states lost its subscriber')
         finally:
             rclpy.try_shutdown(context=ctx)
             assert proc.stop() == 0, proc.output()
+    log = proc.output()
+    assert 'no subscriber on' not in log.split('plant ready')[0], log
+    assert re.search(r'joint_states subscribed at \d+\.\d{3} s: published from this step',
+                     log), log
     assert len(taken) == 300
     from rclpy.serialization import deserialize_message
     stamps = [stamp_ns(deserialize_message(data, JointState)) for data, _ in taken]

@@ -117,7 +117,7 @@ class LockstepLoop:
                     # the last look (graph queries, too costly to repeat at every step)
                     if k - checked >= SUBSCRIBER_CHECK_STEPS:
                         checked = k
-                        if self._check_subscribers(t_ns):
+                        if self._check_subscribers(None if first else t_ns):
                             publish = self._publisher()
                     if not first and k - acked >= ack_every:
                         self._wait_acked(t_ns)

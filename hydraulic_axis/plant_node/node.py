@@ -226,6 +226,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
     def _check_subscribers(self, t_ns=None):
         """Update the outputs without a subscriber (``_quiet``); True when the set changed.
 
+        ``t_ns``: the plant time of a look while stepping, whose changes are logged (None: the
+        first look, before the first step).
+
         Called by the real-time loop every :data:`SUBSCRIBER_CHECK_STEPS` steps and by the
         simulated-clock loop at the first sync point that many steps after the last: an output
         nobody subscribes to is not handed to the middleware (the lazy publishing of ROS
@@ -240,12 +243,14 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
             return False
         gone, back = sorted(quiet - self._quiet), sorted(self._quiet - quiet)
         self._quiet = quiet
-        at = f' at {t_ns * 1e-9:.3f} s' if t_ns is not None else ''
-        if gone:
-            self.get_logger().info(f'no subscriber on {", ".join(gone)}{at}: not published '
-                                   'until one subscribes')
-        if back:
-            self.get_logger().info(f'publishing {", ".join(back)} again{at}: subscribed')
+        if t_ns is not None:   # a change while stepping (not the first look, before it)
+            if gone:
+                self.get_logger().info(f'no subscriber on {", ".join(gone)} at '
+                                       f'{t_ns * 1e-9:.3f} s: not published until one '
+                                       'subscribes')
+            if back:
+                self.get_logger().info(f'{", ".join(back)} subscribed at {t_ns * 1e-9:.3f} s: '
+                                       'published from this step')
         return True
 
     def attach_tap(self):
