@@ -23,6 +23,8 @@ from hydraulic_axis.interface import (FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A, 
                                       SUPPLY_PRESSURE)
 from hydraulic_axis.processes import executable, isolated_domain, NodeProcess
 
+PARAMETER_RESEND = 2.0  # [s] Observer.get_parameters / set_parameters: request sent again after
+
 __all__ = ['executable', 'gauge_pressure', 'isolated_domain', 'NodeProcess', 'Observer',
            'plant_topics', 'Received', 'stamp_ns', 'start_plant', 'wait_for']
 
@@ -213,15 +215,34 @@ class Observer:
 
     # --- services and parameters ------------------------------------------------------------
 
-    def call(self, srv_type, service, request=None, timeout=10.0):
-        """Call ``service`` and return its response (TimeoutError if none arrives)."""
+    def call(self, srv_type, service, request=None, timeout=10.0, resend=None):
+        """Call ``service`` and return its response (TimeoutError if none arrives).
+
+        ``resend`` [s]: send the request again after this long without a response, until
+        ``timeout`` (only for a request that may be served twice, e.g. the parameter
+        services). A server that answers right after discovering its client can send the
+        response before its writer has matched the client's reader, and the response is lost
+        (rmw_fastrtps waits only a bounded time for that match; seen once on a loaded machine:
+        no response to ``get_parameters`` in 60 s after ``wait_for_service`` had succeeded).
+        """
         client = self.node.create_client(srv_type, service)
+        request = request if request is not None else srv_type.Request()
         try:
             if not client.wait_for_service(timeout_sec=timeout):
                 raise TimeoutError(f'service {service} not available after {timeout} s')
-            future = client.call_async(request if request is not None else srv_type.Request())
-            wait_for(future.done, timeout, what=f'the response of {service}')
-            return future.result()
+            deadline = time.monotonic() + timeout
+            futures = []
+            while True:
+                futures.append(client.call_async(request))
+                period = min(resend or timeout, max(deadline - time.monotonic(), 0.0))
+                try:
+                    wait_for(lambda: any(f.done() for f in futures), period,
+                             what=f'the response of {service}')
+                    return next(f for f in futures if f.done()).result()
+                except TimeoutError:
+                    if time.monotonic() >= deadline:
+                        raise TimeoutError(f'timed out after {timeout} s waiting for the '
+                                           f'response of {service}') from None
         finally:
             self.node.destroy_client(client)
 
@@ -232,7 +253,8 @@ class Observer:
 
         request = SetParameters.Request()
         request.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
-        return self.call(SetParameters, f'{node_name}/set_parameters', request, timeout).results
+        return self.call(SetParameters, f'{node_name}/set_parameters', request, timeout,
+                         resend=PARAMETER_RESEND).results
 
     def get_parameters(self, node_name, names, timeout=10.0) -> dict:
         """Values of parameters ``names`` of node ``node_name`` as Python values."""
@@ -240,7 +262,8 @@ class Observer:
         from rclpy.parameter import parameter_value_to_python
 
         request = GetParameters.Request(names=list(names))
-        response = self.call(GetParameters, f'{node_name}/get_parameters', request, timeout)
+        response = self.call(GetParameters, f'{node_name}/get_parameters', request, timeout,
+                             resend=PARAMETER_RESEND)
         return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
 
 

@@ -79,6 +79,8 @@ def generate_launch_description():
     plants, stopped, programs_ended, bags_closed = [], [], [], []
 
     def stop_next_plant():
+        if len(stopped) == len(plants):
+            return None
         plant = plants[len(stopped)]
         stopped.append(plant)
         return [EmitEvent(event=ShutdownProcess(process_matcher=matches_action(plant)))]
@@ -95,9 +97,7 @@ def generate_launch_description():
         bags_closed.append(event.returncode)   # a failed one has ended the launch already
         if len(bags_closed) == len(AXES):
             return [Shutdown(reason='the recorders of all axes have closed their bags')]
-        if stopped and len(stopped) < len(plants):
-            return stop_next_plant()
-        return None
+        return stop_next_plant() if stopped else None   # not before the programs ended
 
     entities += [
         RegisterEventHandler(OnProcessStart(
