@@ -23,7 +23,7 @@ from hydraulic_axis.interface import (FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A, 
                                       SUPPLY_PRESSURE)
 from hydraulic_axis.processes import executable, isolated_domain, NodeProcess
 
-PARAMETER_RESEND = 2.0  # [s] Observer.get_parameters / set_parameters: request sent again after
+PARAMETER_RESEND = 2.0  # [s] without a response, get/set_parameters send their request again
 
 __all__ = ['executable', 'gauge_pressure', 'isolated_domain', 'NodeProcess', 'Observer',
            'plant_topics', 'Received', 'stamp_ns', 'start_plant', 'wait_for']
