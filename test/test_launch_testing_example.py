@@ -65,12 +65,13 @@ def generate_test_description():
         executable=sys.executable, arguments=[str(HERE / 'example_p_controller.py')],
         name='p_controller', namespace='hydraulic_axis', output='screen',
         parameters=[{'use_sim_time': True, 'target': TARGET, 'kp': 20.0}])
+    # The plant ends the experiment (stop_after). No Shutdown on its exit: launch_testing shuts
+    # the launch down once the test methods below have returned, and fails those still running
+    # when a launch ends before ("Launch stopped before the active tests finished"), which a
+    # Shutdown on the plant's exit made a race between the test's last lines and the
+    # controller's exit (lost once in a fresh-clone `make test`).
     return launch.LaunchDescription([
-        plant, controller,
-        # the plant ends the experiment (stop_after); then the whole launch ends
-        launch.actions.RegisterEventHandler(launch.event_handlers.OnProcessExit(
-            target_action=plant, on_exit=[launch.actions.Shutdown()])),
-        launch_testing.actions.ReadyToTest(),
+        plant, controller, launch_testing.actions.ReadyToTest(),
     ]), {'plant': plant, 'controller': controller}
 
 
