@@ -156,10 +156,9 @@ def run(module, name, kernels=False):
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
     # ... and end here (as plant_with_recorder always did, now every node): the bags are
-    # closed, the publishers flushed, the nodes and the participant destroyed. What is left is
-    # the interpreter's finalization (module teardown, Fast DDS's static destructors), where the
-    # teardown watchdog's daemon thread can no longer run: a recorder_node was once killed by
-    # ros2 launch 15 s after its bag was closed (inside main or here, not known).
+    # closed, the publishers flushed, the nodes and the participant destroyed, the teardown
+    # watchdogs cancelled (nodemain). What is left is the interpreter's finalization (module
+    # teardown, Fast DDS's static destructors), which no watchdog covers and nothing needs.
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(status or 0)

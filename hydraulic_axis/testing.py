@@ -230,19 +230,19 @@ class Observer:
         try:
             if not client.wait_for_service(timeout_sec=timeout):
                 raise TimeoutError(f'service {service} not available after {timeout} s')
-            deadline = time.monotonic() + timeout
-            futures = []
-            while True:
-                futures.append(client.call_async(request))
-                period = min(resend or timeout, max(deadline - time.monotonic(), 0.0))
-                try:
-                    wait_for(lambda: any(f.done() for f in futures), period,
-                             what=f'the response of {service}')
-                    return next(f for f in futures if f.done()).result()
-                except TimeoutError:
-                    if time.monotonic() >= deadline:
-                        raise TimeoutError(f'timed out after {timeout} s waiting for the '
-                                           f'response of {service}') from None
+            futures = [client.call_async(request)]
+            sent = [time.monotonic()]
+
+            def answered():
+                if any(f.done() for f in futures):
+                    return True
+                if resend is not None and time.monotonic() - sent[0] >= resend:
+                    futures.append(client.call_async(request))
+                    sent[0] = time.monotonic()
+                return False
+
+            wait_for(answered, timeout, what=f'the response of {service}')
+            return next(f for f in futures if f.done()).result()
         finally:
             self.node.destroy_client(client)
 
