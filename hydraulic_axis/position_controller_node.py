@@ -66,7 +66,7 @@ from hydraulic_axis.interface import (CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS
                                       VALVE_COMMAND)
 from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
 from hydraulic_axis.rosparams import declare, NodeParam
-from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter, WARN_PERIOD
+from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter, Throttled
 
 STATE_QOS_CHOICES = ('auto', 'sensor_data', 'reliable')
 LATENCY_BIN_US = 100     # latency histogram: 0.1 ms bins up to 100 ms
@@ -211,6 +211,9 @@ class PositionControllerNode(SteppingThread, Node):
         self.counts = dict(updates=0, states=0, ignored_states=0, watchdog=0, clamped=0,
                            ignored=0, other_joints=0, commands=0, trajectories=0, overruns=0,
                            late_states=0, saturated=0)
+        logger = self.get_logger()
+        self._warn_clamped, self._warn_ignored, self._warn_late_state = (
+            Throttled(logger), Throttled(logger), Throttled(logger))
         self.watchdog_active = False
         self._latency_hist = [0] * LATENCY_BINS
         self._latency_total = [0] * LATENCY_BINS   # since the start (statistics)
@@ -305,17 +308,15 @@ class PositionControllerNode(SteppingThread, Node):
             return position
         self.counts['clamped'] += 1
         clamped = min(max(position, 0.0), self.stroke)
-        self.get_logger().warning(f'{where}: position {position:g} m outside the stroke '
-                                  f'0 .. {self.stroke:g} m, clamped to {clamped:g} m '
-                                  f'({self.counts["clamped"]} clamped so far)',
-                                  throttle_duration_sec=WARN_PERIOD)
+        self._warn_clamped(lambda: f'{where}: position {position:g} m outside the stroke '
+                           f'0 .. {self.stroke:g} m, clamped to {clamped:g} m '
+                           f'({self.counts["clamped"]} clamped so far)')
         return clamped
 
     def _ignore(self, where, why):
         self.counts['ignored'] += 1
-        self.get_logger().warning(
-            f'{where} ignored: {why} ({self.counts["ignored"]} ignored so far)',
-            throttle_duration_sec=WARN_PERIOD)
+        self._warn_ignored(
+            lambda: f'{where} ignored: {why} ({self.counts["ignored"]} ignored so far)')
 
     def _current_state(self, t):
         """Reference state (p, v, a) at ``t`` to start a new trajectory from."""
@@ -560,11 +561,10 @@ class PositionControllerNode(SteppingThread, Node):
                     remaining = deadline - time.monotonic()
                     if remaining <= 0.0:
                         self.counts['late_states'] += 1
-                        self.get_logger().warning(
+                        self._warn_late_state(lambda: (
                             f'/clock {t_c * 1e-9:.3f} s: no joint state stamped '
                             f'{need * 1e-9:.3f} s within sync_wait {self.sync_wait:g} s '
-                            f'({self.counts["late_states"]} late so far)',
-                            throttle_duration_sec=WARN_PERIOD)
+                            f'({self.counts["late_states"]} late so far)'))
                         break
                     state_waiter.wait(min(remaining, 0.05))
                     state = self._take_states()

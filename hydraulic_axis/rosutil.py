@@ -10,11 +10,14 @@
   :class:`ManualCallbackGroup` — the executor never runs them — and take the queued messages
   themselves with ``subscription.handle.take_message(msg_type, raw)``, the call the executor
   itself makes (:class:`SubscriptionWaiter` blocks until one is there).
-- :data:`WARN_PERIOD`: how often a node repeats a warning (rclpy's own throttle).
+- :data:`WARN_PERIOD` and :class:`Throttled`: how often a node repeats a warning, decided
+  before rclpy's logger is called (its own ``throttle_duration_sec`` is applied only after an
+  expensive caller lookup, see :class:`Throttled`).
 """
 
 import contextlib
 import threading
+import time
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException
@@ -69,9 +72,48 @@ class SubscriptionWaiter:
         return bool(ws.get_ready_entities('subscription'))
 
 
-#: [s] repeated warnings of a node at most this often (rclpy's ``throttle_duration_sec``,
-#: per call site)
+#: [s] a repeated warning of a node is logged at most this often (per :class:`Throttled`)
 WARN_PERIOD = 5.0
+
+
+class Throttled:
+    """One repeated log message, said at most once per ``period``; the rest counted.
+
+    rclpy's own ``throttle_duration_sec`` is applied inside ``RcutilsLogger.log`` *after* it
+    has found its caller's file, function and line (``inspect.getframeinfo``, which calls
+    ``os.path.realpath`` and ``linecache.checkcache``: file-system calls on every call), so a
+    throttled warning on a 1 kHz path costs more than a plant step each time it is merely
+    considered (ros2/rclpy ``rclpy/impl/rcutils_logger.py``: ``CallerId`` is built before the
+    ``LoggingFilter`` chain runs). Here the check is one clock read and a comparison; the
+    logger is called, without rclpy's throttle, only when the message is due, and says how
+    many like it were held back since the last one.
+
+    ``text`` given to :meth:`__call__` may be a string or a function returning one (built only
+    when the message is due).
+    """
+
+    def __init__(self, logger, level='warning', period=WARN_PERIOD):
+        self._log = getattr(logger, level)
+        self._period_ns = int(period * 1e9)
+        self._next_ns = 0
+        self.held = 0   # messages held back since the last one said
+
+    def __call__(self, text):
+        """Log ``text`` if the last message is ``period`` old; True when it was logged."""
+        now = time.monotonic_ns()
+        if now < self._next_ns:
+            self.held += 1
+            return False
+        self._next_ns = now + self._period_ns
+        if callable(text):
+            text = text()
+        if self.held:
+            text += (f' ({self.held} more like it in the last '
+                     f'{self._period_ns * 1e-9:g} s not logged)')
+            self.held = 0
+        self._log(text)
+        return True
+
 
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 FASTDDS_RMWS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
@@ -217,23 +259,45 @@ def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT, hard=False):
     return TeardownWatchdog(timer, hard)
 
 
-def set_fifo_priority(priority, logger):
-    """SCHED_FIFO ``priority`` for the calling thread when > 0; False (warned) if refused.
+#: SCHED_FIFO priority the nodes' time-critical threads ask for by default (``thread_priority``;
+#: ros2_control's controller_manager asks for the same)
+DEFAULT_FIFO_PRIORITY = 50
 
-    Needs CAP_SYS_NICE or an rtprio limit; without them the thread keeps normal scheduling and
-    the node says so once, rather than failing.
+
+def set_fifo_priority(priority, logger, what='thread'):
+    """SCHED_FIFO ``priority`` for the calling thread when > 0; True when it got it.
+
+    Says once in the log what the thread ``what`` runs with: SCHED_FIFO, normal scheduling
+    because ``thread_priority`` is 0, or normal scheduling because the system refused (it needs
+    CAP_SYS_NICE or an rtprio limit: ``ulimit -r``, /etc/security/limits.conf), as a warning
+    rather than a failure. Threads the calling thread creates later start with normal
+    scheduling (SCHED_RESET_ON_FORK).
     """
     import os
 
     if priority <= 0:
+        logger.info(f'{what}: normal scheduling (thread_priority 0)')
         return False
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(0, os.SCHED_FIFO | getattr(os, 'SCHED_RESET_ON_FORK', 0),
+                              os.sched_param(priority))
     except (OSError, AttributeError) as exc:
-        logger.warning(f'thread_priority {priority}: SCHED_FIFO not permitted ({exc}); '
-                       'normal scheduling')
+        logger.warning(f'{what}: SCHED_FIFO priority {priority} not permitted ({exc}); normal '
+                       'scheduling, so other processes can delay it (grant CAP_SYS_NICE or an '
+                       'rtprio limit, or set thread_priority:=0 to ask for none)')
         return False
+    logger.info(f'{what}: real-time scheduling, SCHED_FIFO priority {priority}')
     return True
+
+
+def set_timer_slack(ns=1):
+    """Let the calling thread's sleeps end on time (Linux timer slack, default 50 us)."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(29, ctypes.c_ulong(ns), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
 
 
 def spin_until_shutdown(executor, stop):

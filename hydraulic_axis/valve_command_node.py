@@ -3,15 +3,18 @@
 The program itself is :class:`hydraulic_axis.signals.ValveProgram`; this node only samples it
 with the node clock, so it follows ``/clock`` under ``use_sim_time``.
 
-Real (system) time: the program starts once ``wait_for_subscribers`` subscribers are matched
-on ``valve_command`` (the plant); from then on the node publishes ``program(now - start)`` at
-``rate`` (also the zeros, so the plant's watchdog stays fed) and, in addition, exactly at every
-switching edge of the program (a one-shot timer 5 ms ahead of the edge, then a busy wait to the
-edge), so an edge lands on its scheduled time independent of ``rate`` and of executor latency
-below 5 ms; an edge published more than 1 ms (one plant step) late is warned about and counted.
+Real (system) time: one thread of its own, the program thread, publishes; the executor (main
+thread) serves only parameters and services. The program starts once ``wait_for_subscribers``
+subscribers are matched on ``valve_command`` (the plant); from then on the thread publishes
+``program(now - start)`` at ``rate`` (also the zeros, so the plant's watchdog stays fed) and,
+in addition, exactly at every switching edge of the program: it sleeps until
+:data:`EDGE_LEAD_NS` before the edge and busy-waits the rest, so an edge lands on its scheduled
+time independent of ``rate``; an edge published more than 1 ms (one plant step) late is warned
+about and counted. The thread asks for SCHED_FIFO (``thread_priority``, default 50, said once in
+the log whether it got it), so other processes delay neither the wake-up nor the busy wait.
 Objects allocated at start-up are frozen out of the garbage collector's reach (``gc.freeze``),
-so that no full collection delays an edge. On a loaded machine only ``thread_priority``
-(SCHED_FIFO) keeps other processes from delaying the wake-up or preempting the busy wait.
+so that no full collection delays an edge. (Publishing from rclpy timers instead cost the
+executor's wait-set rebuild at every wake: several times the publishing itself.)
 
 Simulated time (``use_sim_time: true``): the node answers every ``/clock`` message with exactly
 one command, the program's value at that clock time. The program starts at the first ``/clock``
@@ -37,10 +40,11 @@ from hydraulic_axis.errors import EXIT_OK
 from hydraulic_axis.interface import CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS, VALVE_COMMAND
 from hydraulic_axis.nodemain import NodeMain
 from hydraulic_axis.rosparams import declare, NodeParam
-from hydraulic_axis.rosutil import ManualCallbackGroup, set_fifo_priority, SubscriptionWaiter
+from hydraulic_axis.rosutil import (DEFAULT_FIFO_PRIORITY, ManualCallbackGroup, set_fifo_priority,
+                                    set_timer_slack, SubscriptionWaiter)
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
-EDGE_LEAD_NS = 5_000_000  # edge timers fire this early, then busy-wait to the edge [ns]
+EDGE_LEAD_NS = 1_000_000  # the program thread wakes this early for an edge, then busy-waits [ns]
 EDGE_TOLERANCE_NS = 1_000_000  # an edge published later than this (one plant step) is warned
 
 
@@ -68,10 +72,11 @@ PARAMETERS = (
               description='exit (status 0) hold_time after the program has ended'),
     NodeParam('hold_time', float, 1.0, min=0.0, max=3600.0, read_only=True,
               description='valve kept closed after the end before the exit [s]'),
-    NodeParam('thread_priority', int, 0, min=0, max=99, read_only=True,
-              description='real time: SCHED_FIFO priority of the thread that publishes the '
-                          'edges, 0 = normal scheduling (needs CAP_SYS_NICE or an rtprio '
-                          'limit) [-]'),
+    NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
+              description='real time: SCHED_FIFO priority the program thread (it publishes '
+                          'the commands and edges) asks for, said once in the log whether it '
+                          'got it (it needs CAP_SYS_NICE or an rtprio limit); 0 = normal '
+                          'scheduling [-]'),
 )
 PROGRAM_FIELDS = ('start_delay', 'on_time', 'pause', 'repetitions', 'amplitude', 'direction',
                   'ramp_time')
@@ -96,19 +101,17 @@ class ValveCommandNode(Node):
         self.published = 0
         self.late_edges = 0
         self._msg = Float64()
-        self._edge_timers = []
         self._last_clock_ns = None
         self._announced_end = False
         self.pub = self.create_publisher(Float64, VALVE_COMMAND, COMMAND_QOS)
-        self._clock_thread = None
         if self.sim_time:
             self._clock_sub = self.create_subscription(
                 Clock, CLOCK, lambda msg: None, CLOCK_SUBSCRIPTION_QOS,
                 callback_group=ManualCallbackGroup())
-            self._clock_thread = threading.Thread(target=self._clock_loop, name='clock',
-                                                  daemon=True)
+            self._thread = threading.Thread(target=self._clock_loop, name='clock', daemon=True)
         else:
-            self.create_timer(1.0 / self.rate, self._on_rate)
+            self._thread = threading.Thread(target=self._program_loop, name='program',
+                                            daemon=True)
         edges = ', '.join(f'{t:g} s -> {v:+g}' for t, v in self.program.edges())
         pace = 'simulated time: one command per /clock' if self.sim_time else f'{self.rate:g} Hz'
         self.get_logger().info(
@@ -120,30 +123,6 @@ class ValveCommandNode(Node):
     def _start(self, now_ns):
         self.start_ns = now_ns
         self.get_logger().info(f'program started at t = {now_ns * 1e-9:.6f} s (node clock)')
-        if not self.sim_time:
-            for t, _ in self.program.edges():
-                self._arm_edge(now_ns + int(round(t * 1e9)))
-
-    def _arm_edge(self, when_ns):
-        """Publish at ``when_ns``: a timer EDGE_LEAD early, then a short busy wait."""
-        delay = (when_ns - self._now_ns() - EDGE_LEAD_NS) * 1e-9
-
-        def fire():
-            timer.cancel()
-            woke = now = self._now_ns()
-            while now < when_ns:
-                now = self._now_ns()
-            self._publish(now)
-            late = self._now_ns() - when_ns
-            if late > EDGE_TOLERANCE_NS:
-                self.late_edges += 1
-                timer_late = woke - (when_ns - EDGE_LEAD_NS)
-                self.get_logger().warning(
-                    f'edge at {(when_ns - self.start_ns) * 1e-9:g} s published '
-                    f'{late * 1e-6:.2f} ms late (timer {timer_late * 1e-6:.2f} ms late)')
-
-        timer = self.create_timer(max(delay, 1e-6), fire)
-        self._edge_timers.append(timer)
 
     def _publish(self, now_ns):
         t = (now_ns - self.start_ns) * 1e-9
@@ -157,28 +136,58 @@ class ValveCommandNode(Node):
             if self.shutdown_when_done and t >= self.program.end_time + self.hold_time:
                 self.done.set()
 
-    def _on_rate(self):
-        now = self._now_ns()
-        if self.start_ns is None:
-            if self.pub.get_subscription_count() < self.wait_for_subscribers:
+    def _program_loop(self):
+        """Real time: publish at ``rate`` and at every edge until done or stopped."""
+        set_timer_slack()
+        set_fifo_priority(self.thread_priority, self.get_logger(), 'program thread')
+        now_ns, wait = time.time_ns, self._stop.wait   # the node clock is system time here
+        while self.pub.get_subscription_count() < self.wait_for_subscribers:
+            if wait(0.01):
                 return
-            self._start(now)
-        self._publish(now)
+        start = now_ns()
+        self._start(start)
+        period = int(round(1e9 / self.rate))
+        edges = [start + int(round(t * 1e9)) for t, _ in self.program.edges()]
+        tick = start
+        while not self.done.is_set():
+            edge = edges[0] if edges else None
+            target = tick if edge is None or tick < edge else edge
+            ahead = target - now_ns() - (EDGE_LEAD_NS if target == edge else 0)
+            if ahead > 0 and wait(ahead * 1e-9):
+                return
+            if target == edge:
+                woke = now = now_ns()
+                while now < edge:
+                    now = now_ns()
+                self._publish(now)
+                edges.pop(0)
+                self._check_edge(edge, woke, now_ns())
+            else:
+                now = now_ns()
+                self._publish(now)
+            while tick <= now:   # the ticks missed while late are not sent late
+                tick += period
+
+    def _check_edge(self, edge, woke, sent):
+        """Count and warn about an edge published more than one plant step late."""
+        late = sent - edge
+        if late > EDGE_TOLERANCE_NS:
+            self.late_edges += 1
+            self.get_logger().warning(
+                f'edge at {(edge - self.start_ns) * 1e-9:g} s published {late * 1e-6:.2f} ms '
+                f'late (woke {(woke - edge + EDGE_LEAD_NS) * 1e-6:.2f} ms late)')
 
     def start(self):
-        """Start the clock thread (simulated time), or give the calling thread, which spins the
-        executor and so publishes the edges, SCHED_FIFO (real time, ``thread_priority`` > 0)."""
+        """Start the thread that publishes: the program thread (real time) or the clock thread
+        (simulated time)."""
         gc.collect()
         gc.freeze()
-        if self._clock_thread is not None:
-            self._clock_thread.start()
-        else:
-            set_fifo_priority(self.thread_priority, self.get_logger())
+        self._thread.start()
 
     def stop(self):
         self._stop.set()
-        if self._clock_thread is not None and self._clock_thread.is_alive():
-            self._clock_thread.join(timeout=5.0)
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
 
     def _clock_loop(self):
         """Answer every /clock message with one command (simulated time, lockstep)."""

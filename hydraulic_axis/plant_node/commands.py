@@ -5,7 +5,6 @@ import math
 from std_msgs.msg import Float64
 
 from hydraulic_axis.plant_node.frames import command_value
-from hydraulic_axis.rosutil import WARN_PERIOD
 
 
 class CommandInput:
@@ -31,9 +30,8 @@ class CommandInput:
     def _accept(self, value, now_ns):
         if not math.isfinite(value):
             self.counts['ignored'] += 1
-            self.get_logger().warning(f'ignored non-finite valve command ({value!r}); '
-                                      f'{self.counts["ignored"]} ignored so far',
-                                      throttle_duration_sec=WARN_PERIOD)
+            self._warn_ignored(lambda: f'ignored non-finite valve command ({value!r}); '
+                               f'{self.counts["ignored"]} ignored so far')
             return
         if value > 1.0 or value < -1.0:
             self.counts['clamped'] += 1

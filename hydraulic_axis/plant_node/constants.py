@@ -12,4 +12,7 @@ TIME_RUNS = 'simulated time runs from'
 # "plant ready" means the loop is hot: the statistics report the lateness of the first second
 READY_STEPS = 1000      # steps of the first second after "plant ready"
 READY_LATE_NS = 5_000_000  # a step of the first second starting later than this counts as late
+# a step starting later than this is a late step: warned about while running, counted in the
+# statistics, /diagnostics and the bag (doc/ros.md, "Real time and overload")
+LAG_WARN_NS = 5_000_000
 WARM_STEPS = 200        # steps of a scratch copy of the model before "plant ready"

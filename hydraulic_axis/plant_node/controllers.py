@@ -38,7 +38,7 @@ import time
 
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.interface import CLOCK, VALVE_COMMAND
-from hydraulic_axis.rosutil import WARN_PERIOD
+from hydraulic_axis.rosutil import Throttled
 
 #: the ``controller`` names that need no module path
 ALIASES = {'position_controller':
@@ -137,6 +137,7 @@ class ComposedController:
         self._ack_every = max(min(p.qos_profile.depth for p in pubs), 1)
         self._acked = 0
         self.ack_timeouts = 0
+        self._warn_ack = Throttled(plant.get_logger())
         self.pending = []             # (t_ns, sample) published since the last sync point
         self.answers = 0              # commands published by the node
         self.unanswered = 0           # sync points the node published no command at
@@ -250,10 +251,9 @@ class ComposedController:
         for pub in self._pubs:
             if not pub.wait_for_all_acked(timeout):
                 self.ack_timeouts += 1
-                self._plant.get_logger().warning(
+                self._warn_ack(lambda: (
                     f'{pub.topic_name}: commands not acknowledged by every reliable subscriber '
-                    f'within {self._plant._sync_timeout:g} s; going on',
-                    throttle_duration_sec=WARN_PERIOD)
+                    f'within {self._plant._sync_timeout:g} s; going on'))
 
     def answer(self, t_ns):
         """Simulated clock, sync point ``t_ns``: states, then /clock; commands taken."""

@@ -26,7 +26,8 @@ from hydraulic_axis.model import kernel
 from hydraulic_axis.plant_node.constants import HIST_US, STEP, STEP_NS
 
 SLICE = 1000
-STEPS, CAVITATING = 0, 1      # indices of PlantHealth.live
+# indices of PlantHealth.live: written by the step loops, read (PERIOD_MAX_LATE reset) here
+STEPS, CAVITATING, LATE_STEPS, PERIOD_MAX_LATE, SLIPPED = range(5)
 OVERRUN_BIN = STEP_NS // 1000  # lateness bins [us] from which a step counts as an overrun
 
 #: thresholds (WARN, ERROR) of the plant's report; None: no threshold
@@ -34,6 +35,9 @@ THRESHOLDS = {
     'steps per second': ('< 990 Hz', '< 900 Hz'),
     'lateness p99': ('> 500 us', '> 1000 us'),
     'overruns': ('> 0', '> 10'),
+    'largest lag': ('> 5 ms', '> 50 ms'),
+    'late steps': ('> 0', None),
+    'time skipped': (None, '> 0 s'),
     'real-time factor': ('< 0.9 x real_time_factor', None),
     'sync timeouts': ('> 0', None),
     'ack timeouts': ('> 0', None),
@@ -77,10 +81,10 @@ class PlantHealth:
 
     def __init__(self, node, period=1.0):
         self.node = node
-        self.live = [0, 0]
+        self.live = [0] * 5
         self._hist_seen = [0] * (HIST_US + 1)
-        self._last = {'steps': 0, 'cavitating': 0, 'wall': time.monotonic(),
-                      'counts': dict(node.counts)}
+        self._last = {'steps': 0, 'cavitating': 0, 'late': 0, 'slipped': 0,
+                      'wall': time.monotonic(), 'counts': dict(node.counts)}
         self.diagnostics = Diagnostics(node, period=period, timer=False)
         self.diagnostics.add('step loop', self.report)
         self.timer = node.create_timer(period, self.diagnostics.update,
@@ -101,8 +105,10 @@ class PlantHealth:
             delta = _hist_delta(node.stats.hist, self._hist_seen)
             period_steps = sum(delta.values())
             steps = last['steps'] + period_steps
-        self._last = {'steps': steps, 'cavitating': cavitating, 'wall': wall,
-                      'counts': counts}
+        late, slipped = self.live[LATE_STEPS], self.live[SLIPPED]
+        period_lag, self.live[PERIOD_MAX_LATE] = self.live[PERIOD_MAX_LATE], 0
+        self._last = {'steps': steps, 'cavitating': cavitating, 'late': late, 'slipped': slipped,
+                      'wall': wall, 'counts': counts}
         running = node._thread.is_alive()
         if not running and node.failed:
             status.error('step loop failed')
@@ -121,6 +127,14 @@ class PlantHealth:
                          warn_above=500.0, error_above=1000.0)
             status.value('overruns', sum(n for b, n in delta.items() if b >= OVERRUN_BIN),
                          warn_above=0, error_above=10)
+            # the plant's lateness account (realtime.py): what a stall did in this period
+            status.value('largest lag', period_lag * 1e-6, unit='ms', warn_above=5.0,
+                         error_above=50.0)
+            status.value('late steps', late - last['late'], warn_above=0)
+            status.value('late steps total', late)
+            status.value('time skipped', (slipped - last['slipped']) * 1e-9, unit='s',
+                         error_above=0.0)
+            status.value('time skipped total', slipped * 1e-9, unit='s')
         status.value('steps', steps)
         status.value('watchdog trips', new['watchdog'], warn_above=0)
         status.value('watchdog trips total', counts['watchdog'])

@@ -32,7 +32,6 @@ from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, STEP_NS,
                                                  SUBSCRIBER_CHECK_STEPS, TIME_RUNS)
 from hydraulic_axis.plant_node.frames import clock_value
 from hydraulic_axis.plant_node.health import CAVITATING, STEPS
-from hydraulic_axis.rosutil import WARN_PERIOD
 
 
 class LockstepLoop:
@@ -188,11 +187,10 @@ class LockstepLoop:
             ack['wait_max_ns'] = waited
         if late:
             self.counts['ack_timeouts'] += 1
-            self.get_logger().warning(
+            self._warn_ack(lambda: (
                 f'flow control at {t_ns * 1e-9:.3f} s: {", ".join(late)} not acknowledged by '
                 f'every reliable subscriber within {self._sync_timeout:g} s; going on (a '
-                f'subscriber may lose messages; {self.counts["ack_timeouts"]} timeouts so far)',
-                throttle_duration_sec=WARN_PERIOD)
+                f'subscriber may lose messages; {self.counts["ack_timeouts"]} timeouts so far)'))
 
     def _first_clock(self):
         """Follower: the step of the owner's first sync point seen; None when stopping."""
@@ -299,12 +297,11 @@ class LockstepLoop:
                 deadline = time.monotonic() + self._sync_timeout
             elif time.monotonic() > deadline:
                 self.counts['sync_timeouts'] += 1
-                self.get_logger().warning(
+                self._warn_sync(lambda: (
                     f'sync at {t_ns * 1e-9:.3f} s: {matched - answered} of {matched} '
                     f'valve_command publisher(s) and {f_matched - reported} of {f_matched} '
                     f'follower plant(s) did not answer within {self._sync_timeout:g} s '
-                    f'(determinism lost; {self.counts["sync_timeouts"]} timeouts so far)',
-                    throttle_duration_sec=WARN_PERIOD)
+                    f'(determinism lost; {self.counts["sync_timeouts"]} timeouts so far)'))
                 if composed is not None:
                     composed.answer(t_ns)
                 return True

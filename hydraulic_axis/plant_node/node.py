@@ -6,7 +6,6 @@
 """
 
 import contextlib
-import ctypes
 import gc
 import json
 
@@ -35,18 +34,11 @@ from hydraulic_axis.plant_node.parameters import (ALL_PARAMETERS, NODE_PARAMETER
 from hydraulic_axis.plant_node.realtime import RealtimeLoop
 from hydraulic_axis.plant_node.stats import StepStats
 from hydraulic_axis.rosparams import declare
-from hydraulic_axis.rosutil import ManualCallbackGroup, set_fifo_priority, SubscriptionWaiter
+from hydraulic_axis.rosutil import (ManualCallbackGroup, set_fifo_priority, set_timer_slack,
+                                    SubscriptionWaiter, Throttled)
 
 
 NO_CONTROLLER = ('', 'none')   # values of the controller parameter that compose none
-
-
-def _set_timer_slack(ns=1):
-    """Let the calling thread's sleeps end on time (Linux timer slack, default 50 us)."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(29, ctypes.c_ulong(ns), 0, 0, 0)
-    except (OSError, AttributeError):
-        pass
 
 
 class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, SteppingThread,
@@ -91,6 +83,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self._end_steps = (int(round(p['stop_after'] / STEP)) + 1 if p['stop_after'] > 0
                            else 2 ** 62)
         self._priority = p['thread_priority']
+        self._max_catch_up_ns = int(round(p['max_catch_up'] * 1e9))
 
         Plant(params, STEP).step(0.0)  # load or compile the model kernel before timing starts
         self.plant = Plant(params, STEP)
@@ -146,6 +139,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self.stats = StepStats()
         self.counts = dict(commands=0, ignored=0, clamped=0, watchdog=0, sync_timeouts=0,
                            ack_timeouts=0, resets=0, bad_outputs=0)
+        logger = self.get_logger()   # repeated warnings, one Throttled per kind
+        self._warn_ignored, self._warn_ack, self._warn_sync = (
+            Throttled(logger), Throttled(logger), Throttled(logger))
         self.ack_stats = dict(waits=0, wait_total_ns=0, wait_max_ns=0, sync_wait_total_ns=0)
         self._command = 0.0
         self._last_command_ns = None
@@ -326,9 +322,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
 
     def _run_loop(self):
         """The stepping thread (:class:`~hydraulic_axis.nodemain.SteppingThread`)."""
-        _set_timer_slack()
+        set_timer_slack()
         if not self.simulated:
-            set_fifo_priority(self._priority, self.get_logger())
+            set_fifo_priority(self._priority, self.get_logger(), 'stepping thread')
         # Everything allocated so far (rclpy, numpy, numba, ...) is moved out of the collector's
         # reach: a full collection would otherwise stall a step for many periods. (No
         # collection first: it found nothing to free after the start-up and took time; the

@@ -14,6 +14,7 @@ from hydraulic_axis.interface import (JOINT_NAME, JOINT_STATES_FRAME, PRESSURE_A
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params
 from hydraulic_axis.plant_node.constants import CLOCK_MODES, STEP
 from hydraulic_axis.rosparams import descriptor, NodeParam, TYPE_NAMES
+from hydraulic_axis.rosutil import DEFAULT_FIFO_PRIORITY
 
 SPECS = {spec.name: spec for spec in PARAM_SPECS}
 # node parameter -> the pressure topic whose header.frame_id it is
@@ -65,9 +66,15 @@ NODE_PARAMETERS = (
         'matched [-]')),
     NodeParam('spin_margin', float, 1e-4, unit='s', min=0.0, max=1e-3, description=(
         'realtime mode: busy-wait this long before each deadline instead of sleeping [s]')),
-    NodeParam('thread_priority', int, 0, min=0, max=99, read_only=True, description=(
-        'realtime mode: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling '
-        '(needs CAP_SYS_NICE or an rtprio limit) [-]')),
+    NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
+              description=(
+                  'realtime mode: SCHED_FIFO priority the stepping thread asks for (said once '
+                  'in the log whether it got it; it needs CAP_SYS_NICE or an rtprio limit), '
+                  '0 = normal scheduling [-]')),
+    NodeParam('max_catch_up', float, 1.0, unit='s', min=0.0, max=60.0, read_only=True,
+              description=(
+                  'realtime mode: a lag up to this long is caught up in a burst of steps; a '
+                  'longer one is skipped and plant time falls behind the wall clock [s]')),
     NodeParam('stop_after', float, 0.0, unit='s', min=0.0, max=1e9, read_only=True, description=(
         'stop stepping once the step at this plant time (time since the first step) is '
         'published, and exit with status 0 (a batch run); 0 = run until stopped [s]')),

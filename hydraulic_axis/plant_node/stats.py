@@ -1,7 +1,7 @@
 """Step-loop statistics of the plant node (:class:`StepStats`)."""
 
 from hydraulic_axis.diagnostics import histogram_percentile
-from hydraulic_axis.plant_node.constants import HIST_US, STEP_NS
+from hydraulic_axis.plant_node.constants import HIST_US, LAG_WARN_NS, STEP_NS
 
 
 class StepStats:
@@ -25,6 +25,12 @@ class StepStats:
         self.ready_max_late_ns = None
         self.ready_late_steps = None
         self.jit_after_ready = None   # kernels compiled or loaded after "plant ready"
+        # real time: steps more than LAG_WARN_NS late, lag skipped (max_catch_up) and how often,
+        # and how long the loop computed past a stop request (the steps already due)
+        self.late_steps = 0
+        self.slipped_ns = 0
+        self.slips = 0
+        self.stop_catch_up_ns = None
 
     def add(self, late_ns, start_ns):
         """Count one step that started ``late_ns`` after its deadline, at ``start_ns``."""
@@ -64,4 +70,10 @@ class StepStats:
                                              else self.ready_max_late_ns / 1000.0),
             'first_second_late_steps': self.ready_late_steps,
             'jit_after_ready': self.jit_after_ready,
+            'late_steps': self.late_steps,
+            'late_step_bound_ms': LAG_WARN_NS * 1e-6,
+            'slipped_s': self.slipped_ns * 1e-9,
+            'slips': self.slips,
+            'stop_catch_up_ms': (None if self.stop_catch_up_ns is None
+                                 else self.stop_catch_up_ns * 1e-6),
         }
