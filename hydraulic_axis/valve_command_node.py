@@ -28,6 +28,7 @@ After the program's end the valve stays closed; with ``shutdown_when_done`` the 
 """
 
 import gc
+import struct
 import threading
 import time
 
@@ -45,6 +46,10 @@ from hydraulic_axis.rosutil import (DEFAULT_FIFO_PRIORITY, ManualCallbackGroup, 
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
 EDGE_LEAD_NS = 1_000_000  # the program thread wakes this early for an edge, then busy-waits [ns]
+# std_msgs/Float64 serialized (little-endian CDR: encapsulation header, then the double),
+# published as bytes: rclpy's conversion of a message object costs more than the publish
+CDR_LE = b'\x00\x01\x00\x00'
+_FLOAT64 = struct.Struct('<4sd')
 EDGE_TOLERANCE_NS = 1_000_000  # an edge published later than this (one plant step) is warned
 
 
@@ -100,7 +105,6 @@ class ValveCommandNode(Node):
         self.start_ns = None
         self.published = 0
         self.late_edges = 0
-        self._msg = Float64()
         self._last_clock_ns = None
         self._announced_end = False
         self.pub = self.create_publisher(Float64, VALVE_COMMAND, COMMAND_QOS)
@@ -126,8 +130,7 @@ class ValveCommandNode(Node):
 
     def _publish(self, now_ns):
         t = (now_ns - self.start_ns) * 1e-9
-        self._msg.data = float(self.program(t))
-        self.pub.publish(self._msg)
+        self.pub.publish(_FLOAT64.pack(CDR_LE, float(self.program(t))))
         self.published += 1
         if t >= self.program.end_time:
             if not self._announced_end:

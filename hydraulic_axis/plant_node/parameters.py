@@ -64,8 +64,9 @@ NODE_PARAMETERS = (
     NodeParam('clock_followers', int, 0, min=0, max=1000, read_only=True, description=(
         'simulated mode, clock owner: hold time at 0 until this many follower plants are '
         'matched [-]')),
-    NodeParam('spin_margin', float, 1e-4, unit='s', min=0.0, max=1e-3, description=(
-        'realtime mode: busy-wait this long before each deadline instead of sleeping [s]')),
+    NodeParam('spin_margin', float, 0.0, unit='s', min=0.0, max=1e-3, description=(
+        'realtime mode: busy-wait this long before each deadline instead of sleeping (a '
+        'core held that long every step; 0: sleep to the deadline) [s]')),
     NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
               description=(
                   'realtime mode: SCHED_FIFO priority the stepping thread asks for (said once '

@@ -4,6 +4,7 @@ See :mod:`hydraulic_axis.recorder` for why the subscriptions are drained in batc
 loop and not by per-message callbacks.
 """
 
+import gc
 import time
 
 import rclpy
@@ -73,6 +74,10 @@ class RecorderMain(NodeMain):
         self.nodes.append(RecorderNode(drain_timer=False))
 
     def serve(self, stop):
+        # what start-up allocated is out of the collector's reach: a full collection would walk
+        # all of rclpy, numpy and mcap while messages queue up (as in the plant, node.py)
+        gc.collect()
+        gc.freeze()
         drain_loop(self.nodes[0], self.executor, stop)
         return EXIT_OK
 
