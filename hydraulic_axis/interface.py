@@ -25,6 +25,11 @@ DIAGNOSTICS = '/diagnostics'
 JOINT_COMMANDS = 'joint_commands'      # position controller: set point (JointState)
 JOINT_TRAJECTORY = 'joint_trajectory'  # position controller: trajectory_msgs/JointTrajectory
 ROBOT_DESCRIPTION = 'robot_description'
+#: diagnostic_msgs/DiagnosticStatus, latched: the plant's step-loop account (lateness, late
+#: steps, time skipped), published once as the plant stops; a recorder copies it into the bag's
+#: custom_data (STEP_STATISTICS_KEY)
+STEP_STATISTICS = 'step_statistics'
+STEP_STATISTICS_KEY = 'hydraulic_axis.step_statistics'
 
 PRESSURE_TOPICS = (PRESSURE_A, PRESSURE_B, SUPPLY_PRESSURE)
 #: transducer reading topic -> the pressure topic whose frame id it carries
@@ -58,6 +63,7 @@ _PROFILES = {
     'REFERENCE_QOS': (10, True, False),                # joint_commands, joint_trajectory
     'RELIABLE_STATE_QOS': (100, True, False),          # joint_states, state_qos: reliable
     'DESCRIPTION_QOS': (1, True, True),                # robot_description (a latched state)
+    'STATISTICS_QOS': (1, True, True),                 # step_statistics (latched)
 }
 _built = {}
 

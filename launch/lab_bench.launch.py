@@ -16,6 +16,12 @@ Arguments (``ros2 launch hydraulic_axis lab_bench.launch.py -s`` lists them):
 - ``controller``: a controller composed into the plant's process (plant parameter
   ``controller``: ``position_controller`` or ``module:Class``, doc/servo.md); it commands the
   valve, so the valve node is not started and the launch runs until stopped. Default none.
+- ``repetitions``, ``direction``: the valve program's pulses (valve_command_node parameters;
+  default 1, extend: the paper's experiment). ``repetitions:=30 direction:=alternate`` runs 61 s
+  of the piston going out and back.
+- ``thread_priority``: SCHED_FIFO priority the plant's stepping thread and the valve node's
+  program thread ask for (real time; default 50, each says in its log whether it got it);
+  0 = normal scheduling.
 - ``bag``: bag directory the recorder creates; default ``rosbag2_YYYY_MM_DD-HH_MM_SS`` (UTC,
   the time of the launch), so that launches one after another in one directory record one
   bag each. An existing bag is refused (the recorder exits, and so does the launch).
@@ -25,9 +31,11 @@ output (``sync_min_subscribers: 1``; in two_axes.launch.py each follower axis ho
 first sync point alike), so the bag holds every step of every output from step 0.
 
 The valve program runs once; the valve node then exits, and the nodes stop one after another:
-first the plant (SIGINT; before it exits it waits until the recorder has acknowledged every
-output it sent), then, once the plant has exited, the recorder (which so has every message the
-plant published, the last steps included, and closes its bag), and then the launch ends. A
+first the plant (SIGINT; a plant that lagged behind real time first computes every step due
+before the signal, so it has simulated the program's end in plant time; then it waits until the
+recorder has acknowledged every output it sent), then, once the plant has exited, the recorder
+(which so has every message the plant published, the last steps included, and closes its bag),
+and then the launch ends. A
 recorder signalled together with the plant could close its bag while the plant's last messages
 were still in flight (a sample lost in transport is resent only on the writer's next heartbeat):
 a tail missing without any gap to show it. Any node that exits by itself starts the same
@@ -91,13 +99,17 @@ def generate_launch_description():
                      'sync_min_subscribers': 1,
                      'clock_owner': LaunchConfiguration('clock_owner'),
                      'clock_followers': LaunchConfiguration('clock_followers'),
-                     'controller': controller}])
+                     'controller': controller,
+                     'thread_priority': LaunchConfiguration('thread_priority')}])
     valve = Node(package=PACKAGE, executable='valve_command_node', name='valve_command',
                  namespace=namespace, output='screen',
                  parameters=[{'use_sim_time': use_sim_time,
                               # start once the plant and the recorder listen
                               'wait_for_subscribers': 2,
-                              'shutdown_when_done': True}],
+                              'shutdown_when_done': True,
+                              'repetitions': LaunchConfiguration('repetitions'),
+                              'direction': LaunchConfiguration('direction'),
+                              'thread_priority': LaunchConfiguration('thread_priority')}],
                  # a composed controller commands the valve instead
                  condition=IfCondition(EqualsSubstitution(controller, 'none')))
     return LaunchDescription([
@@ -120,6 +132,14 @@ def generate_launch_description():
                               description='controller composed into the plant process '
                                           '(position_controller or module:Class) instead of '
                                           'the valve program; none: the valve program'),
+        DeclareLaunchArgument('repetitions', default_value='1',
+                              description='valve program: number of pulses'),
+        DeclareLaunchArgument('direction', default_value='extend',
+                              choices=['extend', 'retract', 'alternate'],
+                              description='valve program: pulse sign (alternate: out and back)'),
+        DeclareLaunchArgument('thread_priority', default_value='50',
+                              description='real time: SCHED_FIFO priority of the plant and '
+                                          'valve threads (0: normal scheduling)'),
         DeclareLaunchArgument('bag', default_value=default_bag_name(),
                               description='bag directory the recorder creates (must not '
                                           'exist); default: rosbag2_<UTC date-time of the '

@@ -11,6 +11,7 @@ Arguments: ``axis_1``, ``axis_2`` (namespaces, default axis_1 / axis_2), ``prese
 ``preset_2`` (as lab_bench's ``preset``) and ``bag`` (prefix of the two bag directories
 ``<bag>_<axis>``; default ``rosbag2_YYYY_MM_DD-HH_MM_SS``, UTC time of the launch).
 
+``repetitions``, ``direction``, ``thread_priority``: as in lab_bench.launch.py, for both axes.
 ``clock_mode``: realtime (default) or simulated. Under the simulated clock there is one
 /clock for the whole domain: the plant of axis 1 owns it (``clock_followers:=1``) and the plant of
 axis 2 follows it in lockstep (``clock_owner:=false``); both run on the same 1 ms grid, each
@@ -42,6 +43,14 @@ def generate_launch_description():
     entities = [
         DeclareLaunchArgument('bag', default_value=stamp,
                               description='prefix of the bag directories <bag>_<axis>'),
+        DeclareLaunchArgument('repetitions', default_value='1',
+                              description="each axis's valve program: number of pulses"),
+        DeclareLaunchArgument('direction', default_value='extend',
+                              choices=['extend', 'retract', 'alternate'],
+                              description="each axis's valve program: pulse sign"),
+        DeclareLaunchArgument('thread_priority', default_value='50',
+                              description='real time: SCHED_FIFO priority of the plant and '
+                                          'valve threads (0: normal scheduling)'),
         DeclareLaunchArgument('clock_mode', default_value='realtime',
                               choices=['realtime', 'simulated'],
                               description='realtime, or simulated: one /clock for both axes, '
@@ -63,6 +72,8 @@ def generate_launch_description():
                     ('namespace', namespace),
                     ('preset', LaunchConfiguration(f'preset_{index}')),
                     ('clock_mode', LaunchConfiguration('clock_mode')),
+                    *((name, LaunchConfiguration(name))
+                      for name in ('repetitions', 'direction', 'thread_priority')),
                     ('clock_owner', 'true' if index == 1 else 'false'),
                     ('clock_followers', str(len(AXES) - 1) if index == 1 else '0'),
                     ('bag', [bag, '_', namespace]),

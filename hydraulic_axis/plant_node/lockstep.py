@@ -92,6 +92,7 @@ class LockstepLoop:
         sec, nanosec = divmod(k * STEP_NS, 1_000_000_000)
         cpu0 = time.process_time()   # the process's CPU over the stepping (every thread)
         wall0, k0 = clock(), k
+        k_first = k
         last = 0
         first = True
         try:
@@ -165,6 +166,7 @@ class LockstepLoop:
                     sec += 1
         finally:
             stats.steps, stats.max_period_dev_ns, stats.last_ns = steps, max_dev, last or None
+            stats.last_stamp_ns = (k_first + steps - 1) * STEP_NS if steps else None
             stats.hist[0] += steps
             live[STEPS] = steps
             self.ack_stats['sync_wait_total_ns'] = sync_wait

@@ -8,17 +8,22 @@
 import contextlib
 import gc
 import json
+import time
 
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
+from hydraulic_axis.diagnostics import Status
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.interface import (CLOCK, CLOCK_LOCKSTEP, CLOCK_QOS, COMMAND_QOS, FLOW_A,
                                       FLOW_B, JOINT_STATES, OUTPUT_DEPTH, output_qos, PRESSURE_A,
-                                      PRESSURE_B, SENSOR_TOPICS, SUPPLY_PRESSURE, VALVE_COMMAND,
+                                      PRESSURE_B, SENSOR_TOPICS, STATISTICS_QOS,
+                                      STEP_STATISTICS, SUPPLY_PRESSURE, VALVE_COMMAND,
                                       VALVE_STATE)
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 from hydraulic_axis.model.jit import without_blas
@@ -101,6 +106,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self.pub_qa = self.create_publisher(Float64, FLOW_A, qos)
         self.pub_qb = self.create_publisher(Float64, FLOW_B, qos)
         self.pub_valve = self.create_publisher(JointState, VALVE_STATE, qos)
+        # the step loop's account, once, as the plant stops (publish_statistics)
+        self.pub_statistics = self.create_publisher(DiagnosticStatus, STEP_STATISTICS,
+                                                    STATISTICS_QOS)
         self._valve_last = [None, 0, 0.0]
         self.tap = None   # OutputTap of an in-process recorder (attach_tap)
         self._quiet = frozenset()   # outputs without subscribers (_check_subscribers)
@@ -267,6 +275,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
             topics.update(self.composed.tap_topics())
         if self.pub_clock is not None:
             topics[CLOCK] = (self.pub_clock.topic_name, _type_name(Clock))
+        topics[STEP_STATISTICS] = (self.pub_statistics.topic_name, _type_name(DiagnosticStatus))
         self.tap = OutputTap(topics, max_backlog=self.ack_steps)
         return self.tap
 
@@ -399,6 +408,33 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         if self.stats_file:
             with open(self.stats_file, 'w') as f:
                 json.dump(s, f, indent=2)
+        self.publish_statistics(s)
+
+    def publish_statistics(self, s):
+        """Publish the account ``s`` (:meth:`statistics`) once on ``step_statistics``.
+
+        A DiagnosticStatus named like the ``/diagnostics`` task (``plant: step loop``), its
+        level from the whole run: WARN for late steps or a lateness p99 above 500 us, ERROR
+        for time skipped or outputs refused; every entry of ``s`` as a key/value pair (a
+        recorder copies them into the bag's custom_data). A tapped recorder gets it in memory.
+        """
+        status = Status()
+        if not self.simulated:
+            status.value('late steps', s['late_steps'], warn_above=0)
+            status.value('lateness p99', s['lateness_p99_us'], unit='us', warn_above=500.0)
+            status.value('time skipped', s['slipped_s'], unit='s', error_above=0.0)
+        status.value('bad outputs', s['bad_outputs'], error_above=0)
+        msg = DiagnosticStatus(
+            level=bytes([status.level]), name=f'{self.get_name()}: step loop',
+            message=status.message(), hardware_id=self.health.diagnostics.hardware_id,
+            values=[KeyValue(key=key, value=json.dumps(value)) for key, value in s.items()])
+        data = serialize_message(msg)
+        self.pub_statistics.publish(data)
+        tap = self.tap.topics.get(STEP_STATISTICS) if self.tap is not None else None
+        if tap is not None:
+            tap.datas.append(data)
+            tap.log_times.append(self.stats.last_stamp_ns or 0)
+            tap.publish_times.append(time.time_ns())
 
 
 def main(args=None):
@@ -417,7 +453,8 @@ def main(args=None):
 
 def _finish(node):
     node.log_statistics()
-    return node.publishers() + (node.composed.publishers() if node.composed else [])
+    return node.publishers() + [node.pub_statistics] + (
+        node.composed.publishers() if node.composed else [])
 
 
 if __name__ == '__main__':

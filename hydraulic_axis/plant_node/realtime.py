@@ -12,9 +12,12 @@ Late steps (doc/ros.md, "Real time and overload")
   :data:`LAG_WARN_NS` late is a *late step*: counted, and warned about while it happens (at most
   every ``WARN_PERIOD``, with the lag).
 - Commands are applied in plant time, also in a burst: a command takes effect from the first
-  step whose deadline (in system time) is not before the command's reception by the middleware
-  (``received_timestamp``), not from the step that happened to take it. A stall therefore does
-  not move a valve edge in plant time; on time, the two are the same step.
+  step whose deadline (in system time) is not before the command was sent (:func:`sent_ns`:
+  the publisher's ``source_timestamp``, or the reception if that is earlier, a publisher whose
+  clock runs ahead), not from the step that happened to take it. A stall therefore does not
+  move a valve edge in plant time; on time, the two are the same step. (The reception time
+  alone would not do: a stalled plant's middleware threads stall with it, and stamp what was
+  sent during the stall only when they run again.)
 - A lag beyond ``max_catch_up`` is not caught up: the whole periods of it are skipped. The plant's
   stamps go on 1 ms apart without a gap (the model is never stepped over a longer interval), so
   its time falls behind the wall clock by the skipped amount (``slipped``), said in the log, the
@@ -34,6 +37,16 @@ from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, LAG_WARN_NS, 
 from hydraulic_axis.plant_node.frames import command_value
 from hydraulic_axis.plant_node.health import CAVITATING, LATE_STEPS, PERIOD_MAX_LATE, SLIPPED
 from hydraulic_axis.rosutil import Throttled
+
+
+def sent_ns(info):
+    """When a taken message was sent, in this machine's system time [ns] (0: unknown).
+
+    ``info``: the message info of ``take_message``. The source timestamp, unless the reception
+    is earlier (the publisher's clock is ahead of ours) or the middleware gave none.
+    """
+    sent, received = info['source_timestamp'], info['received_timestamp']
+    return received if received and (not sent or received < sent) else sent
 
 
 class RealtimeLoop:
@@ -135,7 +148,7 @@ class RealtimeLoop:
                 due = deadline + to_system
                 if held is None:
                     held = take(Float64, True)
-                while held is not None and held[1]['received_timestamp'] <= due:
+                while held is not None and sent_ns(held[1]) <= due:
                     accept(command_value(held[0]), deadline)
                     held = take(Float64, True)
                 u = command_now(deadline)
@@ -158,6 +171,7 @@ class RealtimeLoop:
             stats.late_steps, stats.slipped_ns, stats.slips = late_steps, slipped, slips
             stats.max_late_ns, stats.max_period_dev_ns = max_late, max_dev
             stats.last_ns = last or None
+            stats.last_stamp_ns = epoch + (steps - 1) * STEP_NS if steps else None
             stats.stop_catch_up_ns = (clock() - stop_at) if stop_at is not None else None
 
     def _skipped(self, skip_ns, total_ns, stopping):

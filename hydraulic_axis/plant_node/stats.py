@@ -20,6 +20,7 @@ class StepStats:
         self.max_period_dev_ns = 0
         self.first_ns = None
         self.last_ns = None
+        self.last_stamp_ns = None   # the stamp of the last step published (plant time) [ns]
         # real time: of the first READY_STEPS steps, the latest start and how many started more
         # than READY_LATE_NS late (None until the loop got that far)
         self.ready_max_late_ns = None

@@ -1,10 +1,12 @@
 """The node ``recorder`` (:class:`RecorderNode`); see :mod:`hydraulic_axis.recorder`."""
 
 import bisect
+import json
 import os
 import shutil
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -12,14 +14,15 @@ from rclpy.event_handler import (EventHandler, QoSSubscriptionEventType,
                                  UnsupportedEventTypeError)
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 from hydraulic_axis.bag.losses import header_stamps, Losses, SEQUENCE_UNSUPPORTED
 from hydraulic_axis.bag.writer import unique_directory
-from hydraulic_axis.diagnostics import Diagnostics
+from hydraulic_axis.diagnostics import Diagnostics, LEVEL_NAMES
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.interface import CLOCK
+from hydraulic_axis.interface import CLOCK, STEP_STATISTICS, STEP_STATISTICS_KEY
 from hydraulic_axis.msgtypes import import_message_class
 from hydraulic_axis.recorder import options
 from hydraulic_axis.recorder.clock import ReceptionClock
@@ -27,6 +30,7 @@ from hydraulic_axis.recorder.discovery import header_first, subscription_qos, wa
 from hydraulic_axis.rosutil import ManualCallbackGroup
 
 LOSS_LOG_PERIOD_NS = 1_000_000_000  # at most one loss warning per topic and second
+STATISTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticStatus'   # a plant's step_statistics
 
 
 class RecorderFailure(RuntimeError):
@@ -91,6 +95,7 @@ class RecorderNode(Node):
         self._closed = False
         self._subs = {}
         self._types = {}
+        self._step_statistics = {}   # topic -> a plant's step-loop account (_note_statistics)
         self._offered = {}
         self._registered = set()
         self._last_log = {}
@@ -367,6 +372,7 @@ class RecorderNode(Node):
         datas, infos = _take_all(sub)
         if not datas or self._paused:
             return
+        self._note_statistics(topic, datas)
         if self._use_sim_time:
             pending = self._pending.get(topic)
             if pending is None:
@@ -402,6 +408,7 @@ class RecorderNode(Node):
             account.middleware_lost += dropped
             self._report_losses(topic)
         datas, logs, pubs = tap.take()
+        self._note_statistics(topic, datas)
         if not datas or self._paused:
             return
         try:
@@ -530,10 +537,31 @@ class RecorderNode(Node):
         status.value('bag', self.output)
 
     def _store_losses(self):
-        """Put the loss account into the bag's custom_data (only the recorded topics)."""
+        """Put the loss account into the bag's custom_data (only the recorded topics), and
+        the step-loop accounts of the plants recorded (:meth:`_note_statistics`)."""
         account = self.losses.subset(self._registered)
         for key, value in account.custom_data().items():
             self._writer.set_custom_data(key, value)
+        if self._step_statistics:
+            self._writer.set_custom_data(STEP_STATISTICS_KEY, json.dumps(
+                self._step_statistics, sort_keys=True))
+
+    def _note_statistics(self, topic, datas):
+        """Keep the newest step-loop account a plant published on ``topic`` (its
+        ``step_statistics``: the key/value pairs, JSON values) for the bag's custom_data."""
+        if not datas or topic.rsplit('/', 1)[-1] != STEP_STATISTICS or \
+                self._types.get(topic) != STATISTICS_TYPE:
+            return
+        try:
+            msg = deserialize_message(datas[-1], DiagnosticStatus)
+            account = {kv.key: json.loads(kv.value) for kv in msg.values}
+        except (ValueError, TypeError) as exc:   # a foreign publisher of the name
+            self.get_logger().warning(f'{topic}: not a step-loop account ({exc}); not in '
+                                      'custom_data')
+            return
+        account['level'] = LEVEL_NAMES.get(msg.level[0], str(msg.level[0]))
+        account['message'] = msg.message
+        self._step_statistics[topic] = account
 
     def _on_stop(self, request, response):
         try:
