@@ -93,10 +93,16 @@ class Throttled:
     """
 
     def __init__(self, logger, level='warning', period=WARN_PERIOD):
-        self._log = getattr(logger, level)
+        if level not in ('info', 'warning', 'error'):
+            raise ValueError(f'Throttled: level {level!r}')
+        self._logger, self._level = logger, level
         self._period_ns = int(period * 1e9)
         self._next_ns = 0
         self.held = 0   # messages held back since the last one said
+
+    def restart(self):
+        """Hold every message for one ``period`` from now, as if one had just been logged."""
+        self._next_ns = time.monotonic_ns() + self._period_ns
 
     def __call__(self, text):
         """Log ``text`` if the last message is ``period`` old; True when it was logged."""
@@ -111,7 +117,14 @@ class Throttled:
             text += (f' ({self.held} more like it in the last '
                      f'{self._period_ns * 1e-9:g} s not logged)')
             self.held = 0
-        self._log(text)
+        # one call site per severity: rclpy keeps its per-call-site state by file and line
+        # and refuses a severity other than the first at a site
+        if self._level == 'warning':
+            self._logger.warning(text)
+        elif self._level == 'error':
+            self._logger.error(text)
+        else:
+            self._logger.info(text)
         return True
 
 

@@ -15,4 +15,7 @@ READY_LATE_NS = 5_000_000  # a step of the first second starting later than this
 # a step starting later than this is a late step: warned about while running, counted in the
 # statistics, /diagnostics and the bag (doc/ros.md, "Real time and overload")
 LAG_WARN_NS = 5_000_000
+SEVERE_LAG_NS = 50_000_000   # a lag this long is always said (shorter ones at most once a second)
+# before catching up a lag, the commands sent during it are waited for this long at most
+CATCH_UP_WAIT_NS = 50_000_000
 WARM_STEPS = 200        # steps of a scratch copy of the model before "plant ready"

@@ -28,12 +28,14 @@ Late steps (doc/ros.md, "Real time and overload")
   records the whole program.
 """
 
+from collections import deque
 import time
 
 from std_msgs.msg import Float64
 
-from hydraulic_axis.plant_node.constants import (HIST_NS, HIST_US, LAG_WARN_NS, READY_LATE_NS,
-                                                 READY_STEPS, STEP_NS, SUBSCRIBER_CHECK_STEPS)
+from hydraulic_axis.plant_node.constants import (CATCH_UP_WAIT_NS, HIST_NS, HIST_US, LAG_WARN_NS,
+                                                 READY_LATE_NS, READY_STEPS, SEVERE_LAG_NS,
+                                                 STEP_NS, SUBSCRIBER_CHECK_STEPS)
 from hydraulic_axis.plant_node.frames import command_value
 from hydraulic_axis.plant_node.health import CAVITATING, LATE_STEPS, PERIOD_MAX_LATE, SLIPPED
 from hydraulic_axis.rosutil import Throttled
@@ -49,6 +51,43 @@ def sent_ns(info):
     return received if received and (not sent or received < sent) else sent
 
 
+class LagReport:
+    """What the log says of a plant running late: one episode is the run of steps more than
+    :data:`LAG_WARN_NS` late. Its start is warned about with the lag, a long one every
+    ``WARN_PERIOD`` while it lasts, and its end with the largest lag and the steps it took;
+    starts and ends at most once a second each (the ones held back are counted in the next),
+    except those of a lag of :data:`SEVERE_LAG_NS` or more, which are always said."""
+
+    def __init__(self, logger):
+        self._start = Throttled(logger, period=1.0)
+        self._still = Throttled(logger)
+        self._end = Throttled(logger, period=1.0)
+        self._severe = Throttled(logger, period=0.0)
+        self._since = self._largest = self._steps = 0
+
+    def begin(self, step, late_ns):
+        self._since, self._largest, self._steps = step, late_ns, 0
+        self._still.restart()
+        say = self._severe if late_ns >= SEVERE_LAG_NS else self._start
+        say(lambda: f'step loop {late_ns * 1e-6:.1f} ms behind schedule at plant time '
+                    f'{(step - 1) * 1e-3:.3f} s: catching up')
+
+    def late(self, late_ns):
+        self._steps += 1
+        if late_ns > self._largest:
+            self._largest = late_ns
+        self._still(lambda: f'step loop still {late_ns * 1e-6:.1f} ms behind schedule, '
+                            f'{self._steps} steps late in this episode')
+
+    def end(self, step, total):
+        largest, since, steps = self._largest, self._since, self._steps
+        say = self._severe if largest >= SEVERE_LAG_NS else self._end
+        say(lambda: (
+            f'step loop back on schedule at plant time {(step - 1) * 1e-3:.3f} s, after '
+            f'{(step - since) * 1e-3:.3f} s behind (largest lag {largest * 1e-6:.1f} ms, '
+            f'{steps} steps more than {LAG_WARN_NS * 1e-6:g} ms late; {total} so far)'))
+
+
 class RealtimeLoop:
     """Mixin of :class:`~hydraulic_axis.plant_node.node.PlantNode`: the 1 kHz wall-clock loop."""
 
@@ -62,7 +101,8 @@ class RealtimeLoop:
         step = self.plant.step
         composed = self.composed
         max_catch_up = self._max_catch_up_ns
-        warn_lag = Throttled(self.get_logger())
+        lag = LagReport(self.get_logger())
+        lagging = False
         self._error_slip = Throttled(self.get_logger(), 'error')
         # outputs nobody subscribes to are not published from the first step on (their first
         # subscriber gets sequence number 1: nothing it missed was ever sent)
@@ -84,7 +124,8 @@ class RealtimeLoop:
         last = 0
         deadline = t0
         stop_at = None    # steady time of the stop request: steps due before it are computed
-        held = None       # a command taken early: received after the deadline of this step
+        queued = deque()  # commands taken, not yet due (sent after this step's deadline)
+        await_commands = self._await_commands
         try:
             while True:
                 if stop_at is None and stop():
@@ -132,11 +173,17 @@ class RealtimeLoop:
                     if late > LAG_WARN_NS:
                         late_steps += 1
                         live[LATE_STEPS] = late_steps
-                        warn_lag(lambda: (
-                            f'step loop {late * 1e-6:.1f} ms behind schedule (plant time '
-                            f'{(steps - 1) * 1e-3:.3f} s), catching up; {late_steps} steps '
-                            f'more than {LAG_WARN_NS * 1e-6:g} ms late so far, the largest lag '
-                            f'{max_late * 1e-6:.1f} ms'))
+                        if not lagging:
+                            lagging = True
+                            lag.begin(steps, late)
+                            await_commands(queued, now + to_system)
+                        lag.late(late)
+                    elif lagging:
+                        lagging = False
+                        lag.end(steps, late_steps)
+                elif lagging:
+                    lagging = False
+                    lag.end(steps, late_steps)
                 if not publish(sample, sec, nanosec):
                     self._bad_output()
                 if steps >= end_steps:
@@ -144,13 +191,17 @@ class RealtimeLoop:
                     break
                 if composed is not None:   # its command, in memory, for the step below
                     composed.state(sec * 1_000_000_000 + nanosec, sample, now)
-                # the commands received before this step's deadline, in order
+                # the commands sent before this step's deadline, in order
                 due = deadline + to_system
-                if held is None:
-                    held = take(Float64, True)
-                while held is not None and sent_ns(held[1]) <= due:
-                    accept(command_value(held[0]), deadline)
-                    held = take(Float64, True)
+                while True:
+                    if not queued:
+                        taken = take(Float64, True)
+                        if taken is None:
+                            break
+                        queued.append(taken)
+                    if sent_ns(queued[0][1]) > due:
+                        break
+                    accept(command_value(queued.popleft()[0]), deadline)
                 u = command_now(deadline)
                 if self._dirty:
                     self._between_steps()
@@ -173,6 +224,33 @@ class RealtimeLoop:
             stats.last_ns = last or None
             stats.last_stamp_ns = epoch + (steps - 1) * STEP_NS if steps else None
             stats.stop_catch_up_ns = (clock() - stop_at) if stop_at is not None else None
+
+    def _await_commands(self, queued, since_ns):
+        """Before a catch-up: take commands until one sent at or after ``since_ns`` (system
+        time) has come, for at most :data:`CATCH_UP_WAIT_NS`.
+
+        After a stall of the whole process, the middleware's threads deliver what was sent
+        meanwhile only once they run again; a burst computed at once would pass those commands'
+        times before they are there (doc/ros.md, "Real time and overload"). A publisher delivers
+        in order, so a command sent after the stall means the earlier ones are all taken. Only
+        while a command publisher is matched; a silent one costs the wait once per episode.
+        """
+        if self.sub_command is None or not self.sub_command.get_publisher_count():
+            return
+        if queued and sent_ns(queued[-1][1]) >= since_ns:
+            return
+        take, end = self._take, time.monotonic_ns() + CATCH_UP_WAIT_NS
+        while True:
+            taken = take(Float64, True)
+            if taken is not None:
+                queued.append(taken)
+                if sent_ns(taken[1]) >= since_ns:
+                    return
+                continue
+            remaining = end - time.monotonic_ns()
+            if remaining <= 0:
+                return
+            self._waiter.wait(remaining * 1e-9)
 
     def _skipped(self, skip_ns, total_ns, stopping):
         """Say that the loop skipped ``skip_ns`` of lag (``max_catch_up``)."""

@@ -1,0 +1,208 @@
+"""An overloaded real-time plant, made for real: its process frozen (SIGSTOP) while it runs.
+
+What doc/ros.md ("Real time and overload") promises of a plant that falls behind the wall clock:
+it warns while it runs, with the lag; its statistics, its ``step_statistics`` and the bag's
+custom_data count the late steps and the largest lag; a stall is caught up without moving a
+valve edge in plant time; a lag beyond ``max_catch_up`` is skipped and said; and a plant asked
+to stop while it lags first computes every step due before the request, so the bag covers the
+valve program. The freeze is a real stall (every thread of the process stops, its middleware
+too); the checks read what the plant reports and what the bag holds, not the wall clock.
+"""
+
+import json
+import os
+import re
+import signal
+import time
+
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+
+from hydraulic_axis.bag import open_bag
+from hydraulic_axis.interface import STEP_STATISTICS_KEY
+from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
+
+NS = '/hydraulic_axis'
+START = 60.0
+STEP_NS = 1_000_000
+
+
+def program_start_ns(log):
+    found = re.search(r'program started at t = ([0-9.]+) s', log)
+    assert found, log
+    return int(round(float(found.group(1)) * 1e9))
+
+
+def freeze(process, at_ns, length_s, during=None):
+    """SIGSTOP ``process`` at system time ``at_ns`` for ``length_s``; ``during()`` meanwhile."""
+    time.sleep(max(at_ns - time.time_ns(), 0) * 1e-9)
+    os.kill(process.pid, signal.SIGSTOP)
+    try:
+        frozen = time.time_ns()
+        if during is not None:
+            during()
+        time.sleep(max(frozen + int(length_s * 1e9) - time.time_ns(), 0) * 1e-9)
+    finally:
+        os.kill(process.pid, signal.SIGCONT)
+    return frozen
+
+
+def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen=False):
+    """Recorder, plant and valve node in real time; ``stall(start_ns)`` -> (at_ns, length_s).
+
+    Returns (plant log, plant statistics, bag, valve log, frozen at [ns], stop sent [ns]).
+    """
+    bag_dir = tmp_path / 'bag'
+    stats_file = tmp_path / 'stats.json'
+    stop_sent = frozen = None
+    with isolated_domain() as env:
+        recorder = NodeProcess('recorder_node', env=env, ros_args=[
+            '-r', f'__ns:={NS}', '-p', f'output:={bag_dir}'])
+        plant = NodeProcess('plant_node', env=env, ros_args=[
+            '-r', f'__ns:={NS}', '-p', f'stats_file:={stats_file}', *plant_args])
+        valve = None
+        try:
+            wait_for(lambda: 'plant ready' in plant.output(), START, what='plant ready')
+            valve = NodeProcess('valve_command_node', env=env, ros_args=[
+                '-r', f'__ns:={NS}', '-p', 'wait_for_subscribers:=2', '-p', 'start_delay:=0.5',
+                '-p', f'on_time:={on_time}', '-p', 'shutdown_when_done:=true',
+                '-p', 'hold_time:=0.3'])
+            wait_for(lambda: 'program started' in valve.output(), START, what='the program')
+            start = program_start_ns(valve.output())
+            if stall is not None:
+                if stop_while_frozen:   # the launch's stop, while the plant cannot run
+                    assert valve.wait(timeout=START) == 0, valve.output()
+                at_ns, length = stall(start)
+                if stop_while_frozen:
+                    def send_stop():
+                        nonlocal stop_sent
+                        stop_sent = time.time_ns()
+                        plant.process.send_signal(signal.SIGINT)
+                    frozen = freeze(plant, at_ns, length, send_stop)
+                else:
+                    frozen = freeze(plant, at_ns, length)
+            assert valve.wait(timeout=START) == 0, valve.output()
+            if stop_sent is None:
+                stop_sent = time.time_ns()
+            assert plant.stop(timeout=30) == 0, plant.output()
+            assert recorder.stop(timeout=30) == 0, recorder.output()
+        finally:
+            for process in (valve, plant, recorder):
+                if process is not None:
+                    process.stop()
+    return (plant.output(), json.loads(stats_file.read_text()), open_bag(bag_dir),
+            valve.output(), frozen, stop_sent)
+
+
+def warned_lags(log):
+    """The largest lags [ms] of the plant's "back on schedule" lines (one per episode)."""
+    return [float(m) for m in re.findall(r'back on schedule .*largest lag ([0-9.]+) ms', log)]
+
+
+def valve_states(bag):
+    """[(stamp ns, command applied)] of the bag's valve_state."""
+    out = []
+    for data in bag.read_topic(f'{NS}/valve_state').data:
+        msg = deserialize_message(data, JointState)
+        out.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
+                    msg.position[0]))
+    return out
+
+
+def joint_stamps(bag):
+    stamps = []
+    for data in bag.read_topic(f'{NS}/joint_states').data:
+        msg = deserialize_message(data, JointState)
+        stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+    return stamps
+
+
+def edges(states):
+    """Plant times [ns] at which the applied command rose to 1 and fell back to 0."""
+    rise = next(t for t, u in states if u == 1.0)
+    fall = next(t for t, u in states if t > rise and u == 0.0)
+    return rise, fall
+
+
+def command_times(valve_log_start_ns, on_time):
+    return (valve_log_start_ns + 500_000_000,
+            valve_log_start_ns + 500_000_000 + int(on_time * 1e9))
+
+
+def account_of(bag):
+    accounts = json.loads(bag.custom_data[STEP_STATISTICS_KEY])
+    assert list(accounts) == [f'{NS}/step_statistics'], accounts
+    return accounts[f'{NS}/step_statistics']
+
+
+def assert_complete(bag, stamps):
+    assert bag.losses().total == 0, bag.losses().describe()
+    gaps = [(a, b) for a, b in zip(stamps, stamps[1:]) if b - a != STEP_NS]
+    assert not gaps, gaps[:5]
+
+
+def test_a_stall_across_an_edge_is_caught_up_in_plant_time(tmp_path):
+    # the process frozen for 0.4 s from 0.15 s before the fall edge: the fall command is sent
+    # (and queued) while the plant cannot run
+    length = 0.4
+    log, stats, bag, valve_log, frozen, stop_sent = run_axis(
+        tmp_path, stall=lambda start: (start + 1_350_000_000, length))
+
+    # said while it ran, with the lag, and counted everywhere
+    assert warned_lags(log) and max(warned_lags(log)) >= 300.0, log
+    assert stats['late_steps'] >= 300, stats
+    assert stats['lateness_max_us'] >= 300_000.0, stats
+    assert stats['slipped_s'] == 0.0 and stats['slips'] == 0, stats
+    account = account_of(bag)
+    assert account['level'] == 'WARN' and 'late steps' in account['message'], account
+    assert account['late_steps'] == stats['late_steps']
+    assert account['lateness_max_us'] == stats['lateness_max_us']
+
+    # caught up: every step in the bag (from the recorder's subscription on), none lost,
+    # stamps 1 ms apart
+    stamps = joint_stamps(bag)
+    assert_complete(bag, stamps)
+
+    # the edges where the valve node sent them, in plant time: a command applies from the step
+    # whose deadline follows its sending, stamped at most 1 ms before it (doc/ros.md). The
+    # fall was sent during the freeze; taken as the plant caught up, it still lands on its time
+    # (applying it from the step that took it would put it ~150 ms early).
+    start = program_start_ns(valve_log)
+    rise_sent, fall_sent = command_times(start, 1.0)
+    rise, fall = edges(valve_states(bag))
+    assert frozen < fall_sent < frozen + int(length * 1e9), 'the freeze spans the fall'
+    assert -1_500_000 <= fall - fall_sent <= 1_500_000, (fall - fall_sent) * 1e-6
+    assert -1_500_000 <= rise - rise_sent <= 20_000_000, (rise - rise_sent) * 1e-6
+
+    # the bag covers the program: the plant ran past the last command the valve node sent
+    assert stamps[-1] >= stop_sent - 2 * STEP_NS > fall_sent
+
+
+def test_a_lag_beyond_max_catch_up_is_skipped_and_said(tmp_path):
+    log, stats, bag, _, _, _ = run_axis(
+        tmp_path, plant_args=['-p', 'max_catch_up:=0.1'],
+        stall=lambda start: (start + 300_000_000, 0.5))
+
+    assert 'more than max_catch_up 100 ms: not caught up' in log, log
+    assert stats['slips'] >= 1 and stats['slipped_s'] >= 0.35, stats
+    account = account_of(bag)
+    assert account['level'] == 'ERROR' and 'time skipped' in account['message'], account
+    assert account['slipped_s'] == stats['slipped_s']
+    # skipped, not torn: the stamps go on 1 ms apart, nothing lost
+    stamps = joint_stamps(bag)
+    assert_complete(bag, stamps)
+
+
+def test_a_plant_stopped_while_lagging_first_computes_the_steps_due(tmp_path):
+    # SIGINT arrives while the process is frozen (after the valve node has exited): the plant
+    # lags 0.4 s when it sees it, and must still publish up to the moment it was asked to stop
+    log, stats, bag, valve_log, frozen, stop_sent = run_axis(
+        tmp_path, on_time=0.5, stop_while_frozen=True,
+        stall=lambda start: (time.time_ns(), 0.4))
+
+    assert stop_sent is not None and frozen <= stop_sent
+    stamps = joint_stamps(bag)
+    assert_complete(bag, stamps)
+    assert stamps[-1] >= stop_sent - 2 * STEP_NS, (stop_sent - stamps[-1]) * 1e-6
+    assert stats['stop_catch_up_ms'] > 0.0 and stats['late_steps'] >= 300, stats
+    assert account_of(bag)['level'] == 'WARN'
