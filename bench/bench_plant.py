@@ -133,8 +133,9 @@ def realtime(duration, priority, spin_margin=None, composed=False):
 FLOOR_CASES = ('sleep only', 'sleep + Plant.step')
 
 
-def floor(duration, spin_margin_s, work):
-    """CPU [% of a core] and lateness [us] of a bare 1 kHz loop (see the module docstring)."""
+def floor(duration, spin_margin_s, work, priority=0):
+    """CPU [% of a core] and lateness [us] of a bare 1 kHz loop (see the module docstring);
+    ``priority`` > 0: the loop's thread asks for SCHED_FIFO (as the plant's stepping thread)."""
     import ctypes
     import threading
 
@@ -152,6 +153,12 @@ def floor(duration, spin_margin_s, work):
             ctypes.CDLL(None).prctl(29, ctypes.c_ulong(1), 0, 0, 0)
         except (OSError, AttributeError):
             pass
+        if priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+                result['fifo'] = True
+            except OSError:
+                result['fifo'] = False
         clock, sleep = time.monotonic_ns, time.sleep
         margin = int(spin_margin_s * 1e9)
         steps = int(duration * 1000)

@@ -50,6 +50,8 @@ EDGE_LEAD_NS = 1_000_000  # the program thread wakes this early for an edge, the
 # published as bytes: rclpy's conversion of a message object costs more than the publish
 CDR_LE = b'\x00\x01\x00\x00'
 _FLOAT64 = struct.Struct('<4sd')
+SLEEP_MAX = 0.05   # [s] the program thread's waits up to this long are plain sleeps
+SERVE_TIMEOUT = 0.5   # [s] the executor's turn (SIGINT / SIGTERM noticed within this)
 EDGE_TOLERANCE_NS = 1_000_000  # an edge published later than this (one plant step) is warned
 
 
@@ -101,6 +103,7 @@ class ValveCommandNode(Node):
         self.thread_priority = p['thread_priority']
         self.sim_time = self.get_parameter('use_sim_time').value
         self.done = threading.Event()
+        self.on_done = None   # called once done is set (from the publishing thread)
         self._stop = threading.Event()
         self.start_ns = None
         self.published = 0
@@ -138,12 +141,15 @@ class ValveCommandNode(Node):
                 self.get_logger().info(f'program ended at t = {t:.3f} s: valve closed')
             if self.shutdown_when_done and t >= self.program.end_time + self.hold_time:
                 self.done.set()
+                if self.on_done is not None:
+                    self.on_done()
 
     def _program_loop(self):
         """Real time: publish at ``rate`` and at every edge until done or stopped."""
         set_timer_slack()
         set_fifo_priority(self.thread_priority, self.get_logger(), 'program thread')
-        now_ns, wait = time.time_ns, self._stop.wait   # the node clock is system time here
+        now_ns = time.time_ns   # the node clock is system time here
+        wait = self._wait
         while self.pub.get_subscription_count() < self.wait_for_subscribers:
             if wait(0.01):
                 return
@@ -170,6 +176,15 @@ class ValveCommandNode(Node):
                 self._publish(now)
             while tick <= now:   # the ticks missed while late are not sent late
                 tick += period
+
+    def _wait(self, timeout):
+        """Sleep ``timeout`` [s]; True when stopped. Short waits are plain sleeps (a
+        ``threading.Event`` wait costs twice as much CPU per wake-up), longer ones wait on the
+        stop event."""
+        if timeout <= SLEEP_MAX:
+            time.sleep(timeout)
+            return self._stop.is_set()
+        return self._stop.wait(timeout)
 
     def _check_edge(self, edge, woke, sent):
         """Count and warn about an edge published more than one plant step late."""
@@ -255,9 +270,12 @@ class ValveCommandMain(NodeMain):
 
     def serve(self, stop):
         node = self.nodes[0]
+        node.on_done = self.executor.wake   # the program's end wakes the loop below at once
         node.start()
+        # the executor serves parameters only: a long timeout costs nothing but the delay to
+        # notice SIGINT / SIGTERM (each turn rebuilds rclpy's wait set in Python)
         while not stop.is_set() and not node.done.is_set() and rclpy.ok():
-            self.executor.spin_once(timeout_sec=0.1)
+            self.executor.spin_once(timeout_sec=SERVE_TIMEOUT)
         if node.done.is_set():
             node.get_logger().info(f'done: {node.published} commands published'
                                    + (f', {node.late_edges} edges late' if node.late_edges else '')
