@@ -15,12 +15,14 @@ import re
 import signal
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from hydraulic_axis.bag import open_bag
-from hydraulic_axis.interface import STEP_STATISTICS_KEY
-from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
+from hydraulic_axis.diagnostics import ERROR, level, values
+from hydraulic_axis.interface import DIAGNOSTICS, STEP_STATISTICS_KEY
+from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_for
 
 NS = '/hydraulic_axis'
 START = 60.0
@@ -47,15 +49,18 @@ def freeze(process, at_ns, length_s, during=None):
     return frozen
 
 
-def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen=False):
+def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen=False,
+             diagnostics=None):
     """Recorder, plant and valve node in real time; ``stall(start_ns)`` -> (at_ns, length_s).
 
-    Returns (plant log, plant statistics, bag, valve log, frozen at [ns], stop sent [ns]).
+    Returns (plant log, plant statistics, bag, valve log, frozen at [ns], stop sent [ns]);
+    ``diagnostics``: a list that gets the plant's ``/diagnostics`` statuses.
     """
     bag_dir = tmp_path / 'bag'
     stats_file = tmp_path / 'stats.json'
     stop_sent = frozen = None
-    with isolated_domain() as env:
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        obs.subscribe(DIAGNOSTICS, DiagnosticArray)
         recorder = NodeProcess('recorder_node', env=env, ros_args=[
             '-r', f'__ns:={NS}', '-p', f'output:={bag_dir}'])
         plant = NodeProcess('plant_node', env=env, ros_args=[
@@ -86,6 +91,10 @@ def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen
                 stop_sent = time.time_ns()
             assert plant.stop(timeout=30) == 0, plant.output()
             assert recorder.stop(timeout=30) == 0, recorder.output()
+            obs.drain()
+            if diagnostics is not None:
+                diagnostics.extend(status for array in obs.values(DIAGNOSTICS)
+                                   for status in array.status if status.name == 'plant: step loop')
         finally:
             for process in (valve, plant, recorder):
                 if process is not None:
@@ -179,9 +188,14 @@ def test_a_stall_across_an_edge_is_caught_up_in_plant_time(tmp_path):
 
 
 def test_a_lag_beyond_max_catch_up_is_skipped_and_said(tmp_path):
+    statuses = []
     log, stats, bag, _, _, _ = run_axis(
         tmp_path, plant_args=['-p', 'max_catch_up:=0.1'],
-        stall=lambda start: (start + 300_000_000, 0.5))
+        stall=lambda start: (start + 300_000_000, 0.5), diagnostics=statuses)
+    # /diagnostics said it in the second that followed: ERROR, the lag and the time skipped
+    said = [s for s in statuses if level(s) == ERROR and 'time skipped' in s.message]
+    assert said, [(level(s), s.message) for s in statuses]
+    assert float(values(said[0])['largest lag [ms]']) >= 50.0, values(said[0])
 
     assert 'more than max_catch_up 100 ms: not caught up' in log, log
     assert stats['slips'] >= 1 and stats['slipped_s'] >= 0.35, stats
@@ -206,3 +220,54 @@ def test_a_plant_stopped_while_lagging_first_computes_the_steps_due(tmp_path):
     assert stamps[-1] >= stop_sent - 2 * STEP_NS, (stop_sent - stamps[-1]) * 1e-6
     assert stats['stop_catch_up_ms'] > 0.0 and stats['late_steps'] >= 300, stats
     assert account_of(bag)['level'] == 'WARN'
+
+
+def fifo_threads(pid):
+    """(thread id, rt priority) of every SCHED_FIFO thread of process ``pid`` (/proc)."""
+    out = []
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        fields = open(f'/proc/{pid}/task/{tid}/stat').read().rsplit(')', 1)[1].split()
+        # after the name: state is field 3 of stat(5); rt_priority 40 and policy 41
+        if int(fields[38]) == os.SCHED_FIFO:
+            out.append((int(tid), int(fields[37])))
+    return out
+
+
+def fifo_permitted():
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except OSError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
+def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
+    permitted = fifo_permitted()
+    with isolated_domain() as env:
+        for args, expected in (((), 50), (('-p', 'thread_priority:=0'), None)):
+            plant = NodeProcess('plant_node', env=env, ros_args=['-r', f'__ns:={NS}', *args])
+            valve = NodeProcess('valve_command_node', env=env, ros_args=[
+                '-r', f'__ns:={NS}', '-p', 'repetitions:=100', *args])
+            try:
+                wait_for(lambda: 'plant ready' in plant.output(), START, what='plant ready')
+                wait_for(lambda: 'program started' in valve.output(), START,
+                         what='the program')
+                threads = {'plant': fifo_threads(plant.pid), 'valve': fifo_threads(valve.pid)}
+            finally:
+                assert valve.stop() == 0 and plant.stop() == 0
+            for name, process, what in (('plant', plant, 'stepping thread'),
+                                        ('valve', valve, 'program thread')):
+                log = process.output()
+                said = [line for line in log.splitlines() if f'{what}:' in line]
+                assert len(said) == 1, (name, log)   # once
+                if expected is None:
+                    assert 'normal scheduling (thread_priority 0)' in said[0], said
+                    assert threads[name] == [], threads
+                elif permitted:
+                    assert 'SCHED_FIFO priority 50' in said[0] and 'WARN' not in said[0], said
+                    # the one thread that asked, nothing else of the process
+                    assert [prio for _, prio in threads[name]] == [expected], threads
+                else:
+                    assert 'not permitted' in said[0] and 'WARN' in said[0], said
+                    assert threads[name] == [], threads

@@ -1,9 +1,11 @@
 """``hydraulic-axis info BAG``: summarise a bag like ``ros2 bag info``."""
 
 import datetime
+import json
 import os
 
 from hydraulic_axis.bag.reader import open_bag
+from hydraulic_axis.interface import STEP_STATISTICS_KEY
 
 
 def add_arguments(parser):
@@ -26,6 +28,31 @@ def human_time(ns):
     seconds, rest = divmod(int(ns), 1_000_000_000)
     stamp = datetime.datetime.fromtimestamp(seconds, tz=datetime.timezone.utc)
     return f'{stamp:%b %d %Y %H:%M:%S}.{rest:09d} UTC ({int(ns)} ns)'
+
+
+def step_loop_lines(bag):
+    """One line per plant whose step-loop account the bag holds (custom_data, doc/ros.md
+    "Real time and overload")."""
+    text = (bag.custom_data or {}).get(STEP_STATISTICS_KEY)
+    if not text:
+        return []
+    try:
+        accounts = json.loads(text)
+    except ValueError:
+        return [f'{STEP_STATISTICS_KEY} is not JSON']
+    out = []
+    for topic, a in sorted(accounts.items()):
+        try:
+            line = (f"{topic}: {a.get('level', '?')}, {a['steps']} steps, "
+                    f"{a.get('clock_mode', 'realtime')}")
+            if a.get('clock_mode') != 'simulated':
+                line += (f", lateness p99 {a['lateness_p99_us']:.0f} us, max "
+                         f"{a['lateness_max_us'] * 1e-3:.1f} ms, {a['late_steps']} late steps "
+                         f"(> {a['late_step_bound_ms']:g} ms), {a['slipped_s']:g} s skipped")
+        except (KeyError, TypeError, ValueError, AttributeError):
+            line = f'{topic}: an account without the expected figures'
+        out.append(line)
+    return out
 
 
 def format_info(bag):
@@ -64,6 +91,11 @@ def format_info(bag):
     row('Losses', found[0])
     for text in found[1:]:
         lines.append(' ' * width + text)
+    for i, text in enumerate(step_loop_lines(bag)):
+        if i == 0:
+            row('Step loop', text)
+        else:
+            lines.append(' ' * width + text)
     duration = bag.duration
     row('Duration', f'{duration / 1e9:.9f}s')
     if bag.message_count:
