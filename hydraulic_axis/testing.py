@@ -54,14 +54,14 @@ def stamp_ns(msg) -> int:
 
 
 class Observer:
-    """A test's own rclpy node: collects messages per topic, waits for the graph, calls services.
+    r"""A test's own rclpy node: collects messages per topic, waits for the graph, calls services.
 
     Runs in a fresh rclpy Context, created on entry and shut down on exit (use it inside
     :func:`isolated_domain`). Subscriptions are drained by a background thread (every
     ``drain_period``) without per-message executor callbacks, so 1 kHz topics cost little; the
     same thread spins an executor for service and parameter clients::
 
-        with isolated_domain() as env, NodeProcess('plant_node', env=env) as plant, \\
+        with isolated_domain() as env, NodeProcess('plant_node', env=env) as plant, \
                 Observer(namespace='/hydraulic_axis') as obs:
             obs.subscribe('joint_states', JointState)
             obs.wait_for_count('joint_states', 1000)

@@ -91,7 +91,7 @@ def dependencies(text, package):
 
 @functools.lru_cache(maxsize=None)
 def message_definition(type_name):
-    """Concatenated ``ros2msg`` definition of ``type_name`` as rosbag2 writes it.
+    r"""Concatenated ``ros2msg`` definition of ``type_name`` as rosbag2 writes it.
 
     Parameters
     ----------
@@ -102,7 +102,7 @@ def message_definition(type_name):
     -------
     str
         Root ``.msg`` text followed by each dependency (depth-first, sorted, once each) as
-        ``'\\n' + '=' * 80 + '\\nMSG: pkg/Type\\n' + text``.
+        ``'\n' + '=' * 80 + '\nMSG: pkg/Type\n' + text``.
 
     Raises
     ------

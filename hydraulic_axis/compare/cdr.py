@@ -121,8 +121,8 @@ def _joint_index(index, names):
 
 
 def parse_field(text):
-    """``'position[piston]'`` -> (``'position'``, ``'piston'``); ``'data'`` -> (``'data'``, None).
-    """
+    """Split a field: ``'position[piston]'`` -> ``('position', 'piston')``, ``'data'`` ->
+    ``('data', None)``."""
     match = FIELD_RE.match(text or '')
     if not match:
         raise UserError(f'message field {text!r}: expected NAME, NAME[INDEX] or NAME[JOINT]')
