@@ -9,7 +9,8 @@ STAMP := $(VENV)/.installed
 # Isolated discovery by default; tests reserve their own domain IDs on top of this.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test test-quick lint bench simulate clean venv soak ros-tools
+.PHONY: run test test-quick lint bench simulate clean venv soak ros-tools test-compat \
+	release-tools test-colcon
 
 venv: $(STAMP)
 
@@ -91,6 +92,46 @@ QUICK_TESTS := $(wildcard test/test_model_*.py test/test_bag_*.py) test/test_sig
 test-quick: $(STAMP)
 	$(PY) -m pytest -m 'not slow' $(QUICK_TESTS)
 
+# Ubuntu 24.04's libraries (what `rosdep install` gives a Jazzy user: numpy 1.26.4, scipy 1.11.4,
+# matplotlib 3.6.3, PyYAML 6.0.1, numba 0.59.1; requirements-compat.txt) in a venv of their own,
+# .venv-compat: the tests that need no DDS, then the offline commands as the README and doc/fit.md
+# show them (simulate, compare, fit, sweep) into a scratch directory. numba's cache of this venv
+# is its own (NUMBA_CACHE_DIR): the two numba versions must not share the source tree's cache.
+COMPAT_VENV := .venv-compat
+COMPAT_PY := $(COMPAT_VENV)/bin/python
+COMPAT_STAMP := $(COMPAT_VENV)/.installed
+COMPAT_ENV := NUMBA_CACHE_DIR=$(CURDIR)/$(COMPAT_VENV)/numba-cache
+COMPAT_TESTS := $(QUICK_TESTS) test/test_cli_exit.py test/test_cluster.py \
+	test/test_compare_determinism.py test/test_description.py test/test_fit_calibration.py \
+	test/test_foxglove_layout.py test/test_outputs.py test/test_sobol_confidence.py \
+	test/test_compat_static.py test/test_package_hygiene.py
+COMPAT_OUT := $(COMPAT_VENV)/commands
+$(COMPAT_STAMP): requirements-compat.txt setup.py setup.cfg package.xml
+	test -x $(COMPAT_PY) || $(PYTHON) -m venv $(COMPAT_VENV)
+	$(COMPAT_PY) -m pip install --quiet --disable-pip-version-check -r requirements-compat.txt
+	$(COMPAT_PY) -m pip install --quiet --disable-pip-version-check --no-deps \
+	    --no-build-isolation -e .
+	$(COMPAT_ENV) $(COMPAT_PY) -m hydraulic_axis.model.warm
+	touch $(COMPAT_STAMP)
+
+test-compat: $(COMPAT_STAMP)
+	$(COMPAT_PY) -c 'import numpy, scipy, matplotlib, yaml, numba, pyarrow; \
+	    print("test-compat:", *(f"{m.__name__} {m.__version__}" for m in \
+	    (numpy, scipy, matplotlib, yaml, numba, pyarrow)))'
+	$(COMPAT_ENV) $(COMPAT_PY) -m pytest -m 'not exclusive' $(COMPAT_TESTS)
+	rm -rf $(COMPAT_OUT) && mkdir -p $(COMPAT_OUT)
+	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis simulate --out $(COMPAT_OUT)/sim
+	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis compare $(COMPAT_OUT)/sim/trace.csv \
+	    --out $(COMPAT_OUT)/compare; status=$$?; test $$status -le 1
+	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis fit --preset lab_rig \
+	    --param friction.coulomb=200:0:1500 --param friction.stribeck=600:0:3000 \
+	    --out $(COMPAT_OUT)/fit
+	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis sweep --method sobol --samples 64 \
+	    --preset lab_rig --param friction.coulomb=200:0:1000 \
+	    --param friction.stribeck=600:0:2000 --out $(COMPAT_OUT)/sweep
+	test -s $(COMPAT_OUT)/sweep/table.csv && test -s $(COMPAT_OUT)/sweep/table.parquet
+	@echo "make test-compat: passed on Ubuntu 24.04's library versions"
+
 # also part of `make test` (test/test_flake8.py)
 lint: $(STAMP)
 	$(PY) -m flake8
@@ -105,4 +146,4 @@ soak:
 	$(PYTHON) tools/soak.py $(SOAK_ARGS)
 
 clean:
-	rm -rf $(VENV) build install log *.egg-info
+	rm -rf $(VENV) $(COMPAT_VENV) build install log *.egg-info

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 from hydraulic_axis.model import load_preset, simulate, zielke
 from hydraulic_axis.model.reference import line_chamber_step
@@ -30,7 +31,7 @@ def ringing(x, t):
     square-wave shape of a line's ringing)."""
     i = np.nonzero(np.diff(np.sign(x)) != 0)[0]
     crossings = t[i] - x[i] * (t[i + 1] - t[i]) / (x[i + 1] - x[i])
-    lobes = np.array([np.trapezoid(np.abs(x[a + 1:b + 1]), t[a + 1:b + 1])
+    lobes = np.array([trapezoid(np.abs(x[a + 1:b + 1]), t[a + 1:b + 1])
                       for a, b in zip(i[:-1], i[1:])])
     return 0.5 / np.mean(np.diff(crossings[:13])), float(np.mean(np.log(lobes[:10] / lobes[2:12])))
 
