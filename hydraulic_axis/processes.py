@@ -59,7 +59,18 @@ def isolated_domain():
 
 
 def executable(name: str) -> str:
-    """Path of one of the package's console scripts, next to the running interpreter first."""
+    """Path of one of the package's console scripts.
+
+    The one installed with this copy of the package first: ``PREFIX/lib/hydraulic_axis/NAME``
+    when the package is ``PREFIX/lib/pythonX.Y/site-packages/hydraulic_axis`` (``colcon build``;
+    so ``colcon test`` runs the workspace's executables, not those of another installation).
+    Then next to the running interpreter (a venv), then on PATH.
+    """
+    package = Path(__file__).resolve().parent
+    for prefix in list(package.parents)[3:5]:   # PREFIX[/local]/lib/pythonX.Y/site-packages
+        candidate = prefix / 'lib' / 'hydraulic_axis' / name
+        if candidate.is_file():
+            return str(candidate)
     candidate = Path(sys.executable).parent / name
     if candidate.exists():
         return str(candidate)

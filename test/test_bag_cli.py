@@ -15,8 +15,9 @@ import yaml
 
 from helpers import sample_messages, write_bag
 from hydraulic_axis.bag import open_bag
+from hydraulic_axis.processes import executable
 
-CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
+CLI = executable('hydraulic-axis')
 
 KILLED_WRITER = r"""
 import os, sys

@@ -1,9 +1,7 @@
 """``hydraulic-axis compare`` as a user runs it: a subprocess, real files, exit status 0/1/2."""
 
 import json
-from pathlib import Path
 import subprocess
-import sys
 
 import pytest
 from rclpy.serialization import serialize_message
@@ -13,8 +11,9 @@ import yaml
 from helpers import check_png_figure
 from hydraulic_axis.bag import BagWriter
 from hydraulic_axis.compare.measurements import default_path
+from hydraulic_axis.processes import executable
 
-EXE = str(Path(sys.executable).parent / 'hydraulic-axis')
+EXE = executable('hydraulic-axis')
 
 
 def compare(*args):

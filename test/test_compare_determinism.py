@@ -1,13 +1,12 @@
 """Issue 8 item 5: three simulated-clock runs of the experiment give identical report.json."""
 
 import json
-from pathlib import Path
 import subprocess
-import sys
 
 from hydraulic_axis.bag import open_bag
+from hydraulic_axis.processes import executable
 
-CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
+CLI = executable('hydraulic-axis')
 RUNS = 3
 
 

@@ -1,16 +1,15 @@
 """`hydraulic-axis run` end to end: three node processes over DDS, a bag, the comparison."""
 
 import json
-from pathlib import Path
 import subprocess
-import sys
 
 import pytest
 
 from helpers import check_png_figure
 from hydraulic_axis.bag import open_bag
+from hydraulic_axis.processes import executable
 
-CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
+CLI = executable('hydraulic-axis')
 AXIS = '/hydraulic_axis/'
 FEATURES = ('flow_a_lpm', 'flow_b_lpm', 'velocity_mps', 'end_stop_time_s', 'p_a_motion_bar',
             'p_b_motion_bar', 'p_a_peak_bar', 'p_b_peak_bar', 'p_a_end_bar', 'p_b_end_bar')

@@ -6,9 +6,7 @@ with ``compare --atmospheric-pressure``.
 """
 
 import json
-from pathlib import Path
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -20,8 +18,9 @@ from hydraulic_axis.compare.bagtrace import read_bag, write_bag
 from hydraulic_axis.compare.traces import from_model
 from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE, PRESSURE_FRAMES, to_gauge
 from hydraulic_axis.errors import EXIT_USAGE
+from hydraulic_axis.processes import executable
 
-CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
+CLI = executable('hydraulic-axis')
 
 
 @pytest.fixture(scope='module')

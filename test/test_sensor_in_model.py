@@ -1,8 +1,6 @@
 """The pressure transducers integrated in the model (sensor.*): exact whatever the output step."""
 
-from pathlib import Path
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -14,6 +12,7 @@ from hydraulic_axis.compare.sensor import SensorModel
 from hydraulic_axis.compare.traces import from_model, load_trace
 from hydraulic_axis.model import kernel as k
 from hydraulic_axis.model import load_preset, ParamError, Params, Plant, simulate
+from hydraulic_axis.processes import executable
 from hydraulic_axis.signals import ValveProgram
 
 BAR = 1e5
@@ -176,7 +175,7 @@ def test_in_model_sensor_beats_the_post_filter_on_1ms_outputs():
 
 @pytest.mark.slow
 def test_simulate_cli_writes_the_sensor_columns(tmp_path):
-    cli = str(Path(sys.executable).parent / 'hydraulic-axis')
+    cli = executable('hydraulic-axis')
     out = tmp_path / 'sim'
     result = subprocess.run([cli, 'simulate', '--preset', 'paper_simulation', '--set',
                              'sensor.model=second_order', '--duration', '1.2', '--out',
