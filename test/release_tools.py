@@ -94,7 +94,11 @@ def rosdep_env(scratch, extra_sources=()):
     snapshot = rosdistro_snapshot()
     out = subprocess.run(['bash', str(snapshot / 'setup.sh'), str(scratch)], check=True,
                          capture_output=True, text=True).stdout
-    env = dict(os.environ)
+    # without the prefixes of installed ROS packages: with --ignore-src rosdep leaves out the
+    # keys of the packages it finds there (here the venv's ROS wheels), and every key is checked
+    env = {k: v for k, v in os.environ.items()
+           if k not in ('AMENT_PREFIX_PATH', 'ROS_PACKAGE_PATH', 'CMAKE_PREFIX_PATH',
+                        'COLCON_PREFIX_PATH')}
     for line in out.splitlines():
         words = shlex.split(line)
         if words and words[0] == 'export':

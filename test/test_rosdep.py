@@ -90,7 +90,7 @@ def declared(root):
 def local_modules(root):
     """Top-level names that are the project's own: the package, the tests' helper modules."""
     names = {'hydraulic_axis'}
-    for folder in ('test', 'bench'):
+    for folder in ('test', 'bench', 'tools'):
         names |= {p.stem for p in (root / folder).glob('*.py')}
     return names
 
