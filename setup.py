@@ -102,7 +102,9 @@ setup(
     maintainer_email='hydraulic-axis@example.com',
     description='Simulated laboratory hydraulic servo axis for ROS 2 (Gregov and Siminiati 2010)',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon's pytest step runs when the package has a pytest test dependency: extras_require's
+    # 'test' (setuptools >= 72 dropped tests_require, so colcon saw none and ran no test)
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             # hydraulic_axis.startup: SIGINT / SIGTERM honoured and a word said from the start

@@ -14,6 +14,7 @@ exit statuses, the plant node over DDS), so that this test stays a few minutes l
 
 import os
 from pathlib import Path
+import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -71,7 +72,10 @@ def test_colcon_test_and_test_result_pass(workspace):
                     timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr + log
     summary = result.stdout.strip().splitlines()[-1]
-    assert summary.startswith('Summary:') and ' 0 errors, 0 failures' in summary, result.stdout
+    match = re.fullmatch(r'Summary: (\d+) tests, 0 errors, 0 failures, (\d+) skipped', summary)
+    # a package whose pytest test dependency colcon does not see gets no pytest step at all:
+    # 0 tests, and colcon test and test-result both succeed
+    assert match and int(match.group(1)) > 20, result.stdout
     xml = ws / 'build' / 'hydraulic_axis' / 'pytest.xml'
     cases = {c.get('name'): c for c in ET.parse(xml).getroot().iter('testcase')}
     installed = cases['test_the_tests_use_the_installed_copy_under_colcon']
