@@ -171,10 +171,13 @@ def table_columns(names, features, points, blocks, results, reason='interrupted'
 
 
 def write_tables(cols, out):
+    """Write table.csv, and table.parquet where pyarrow can be imported.
+
+    Returns None, or the one line saying why table.parquet was not written: pyarrow is missing,
+    or refuses the numpy at hand (pyarrow >= 26 needs numpy 2; Ubuntu 24.04 has numpy 1.26).
+    """
     import csv
 
-    import pyarrow as pa
-    import pyarrow.parquet as pq
     keys = list(cols)
     with open(out / 'table.csv', 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
@@ -188,6 +191,13 @@ def write_tables(cols, out):
                 else:
                     row.append(v.item() if isinstance(v, np.generic) else v)
             w.writerow(row)
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        return f'table.parquet not written: pyarrow cannot be imported ({reason}); ' \
+               'table.csv holds the same rows'
     arrays = {}
     for k in keys:
         v = cols[k]
@@ -196,6 +206,7 @@ def write_tables(cols, out):
         else:
             arrays[k] = pa.array(v.tolist() if isinstance(v, np.ndarray) else v)
     pq.write_table(pa.table(arrays), out / 'table.parquet')
+    return None
 
 
 def _spearman(x, y):
@@ -494,6 +505,7 @@ def run(args) -> int:
     journal = Journal(out / JOURNAL, fresh=not resuming)
     started = time.perf_counter()
     workers = 0
+    tables_note = None
     try:
         with Interrupts() as stop:
             with Engine(args.scheduler, args.workers, not args.no_progress, stop,
@@ -507,7 +519,7 @@ def run(args) -> int:
                 cols = table_columns(names, features, points, blocks, results,
                                      results.lost if results.lost and not stop.requested
                                      else 'interrupted')
-                write_tables(cols, out)
+                tables_note = write_tables(cols, out)
                 sens = sensitivity(args.method, names, features, cols, blocks, args.seed)
                 unresolved = unresolved_indices(sens)
                 summary = write_sensitivity(args, params, points, results, cols, sens,
@@ -543,6 +555,8 @@ def run(args) -> int:
     for name in OUTPUTS:
         if (out / name).exists():
             print(f'wrote {out / name}')
+    if tables_note:
+        print(f'sweep: {tables_note}', file=sys.stderr)
     sys.stdout.flush()
     if interrupted or results.lost:
         return stopped_status('sweep', '' if interrupted else results.lost, results.done, out)
