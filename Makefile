@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: run test test-quick lint bench simulate clean venv soak ros-tools test-compat \
-	release-tools test-colcon
+	release-tools
 
 venv: $(STAMP)
 
@@ -131,6 +131,12 @@ test-compat: $(COMPAT_STAMP)
 	    --param friction.stribeck=600:0:2000 --out $(COMPAT_OUT)/sweep
 	test -s $(COMPAT_OUT)/sweep/table.csv && test -s $(COMPAT_OUT)/sweep/table.parquet
 	@echo "make test-compat: passed on Ubuntu 24.04's library versions"
+
+# rosdep, bloom and catkin_pkg from PyPI (requirements-release.txt) in a venv of their own, made
+# once and cached in ~/.cache/hydraulic_axis (test/release_tools.py; test_rosdep.py uses it);
+# prints its bin directory. doc/release.md: rosdep against ../shared/rosdistro, bloom-generate.
+release-tools:
+	@$(PYTHON) test/release_tools.py
 
 # also part of `make test` (test/test_flake8.py)
 lint: $(STAMP)
