@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Bag library throughput in-process: BagWriter.write, open_bag().messages(), read_topics().
 
 The bag is what the comparison reads: 60 s x 1 kHz x 6 topics (360 000 messages) of the plant's

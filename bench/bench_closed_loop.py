@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The 1 kHz position loop closed over ROS: composed with the plant against across processes.
 
 Every run measures, one after the other on the same machine:

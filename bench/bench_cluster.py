@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The sweep engine on an external Dask cluster beside the LocalCluster, and its failure times.
 
 Beside bench_fit.py's local figures: a ``dask scheduler`` process and 2 ``dask worker``

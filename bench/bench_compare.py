@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """`compare` on a 60 s bag at 1 kHz with all the plant's topics (target: <= 2 s).
 
 The bag is built from the model (a 60 s valve programme), serialised with

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Benchmark: the plant's first and second start after ``colcon build``, before and after.
 
 For each source (``--ref``, default ``main``: the package as that git ref has it, and the

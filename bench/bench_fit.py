@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Simulations per second of the 3 s experiment on Dask (1 and 2 workers), and a 4-parameter fit.
 
 Goal (issue 11): >= 1000 simulations of the paper's 3 s experiment (preset paper_simulation, valve

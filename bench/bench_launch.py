@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The first ``ros2 launch`` after a fresh ``colcon build`` and the second, as a user runs them.
 
 Each run builds the package in a new colcon workspace, then runs

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Model benchmark: cost of one 1 ms Plant.step with lumped and with transmission lines, the
 offline 3 s experiment, numba start-up, and a solve_ivp solution of the same (lumped) model at
 the same accuracy, side by side.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Benchmark of plant_node: the real-time step loop and the simulated-clock speed.
 
 Real-time mode, ``--duration`` s (60 by default) with valve_command_node and a subscriber to

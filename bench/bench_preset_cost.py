@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Plant.step cost per preset: the paper experiment and always moving, with the compiled
 model's share, and the offline 3 s simulate; one process, 5 repeats of 3000 steps each
 (bench_model.step_cost). Writes bench/results/preset_cost.json (``make bench``), or OUT.json

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Recorder benchmark: CPU at the plant's nominal load and the highest lossless throughput.
 
 1. Nominal load: the plant's six topics at 1 kHz each (JointState, 3 x FluidPressure,

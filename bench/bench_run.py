@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """`hydraulic-axis run` wall time, start-up included, and the plant's start-up alone.
 
 Targets (issue 10): the paper's 3 s experiment with ``--clock simulated`` in <= 3 s wall; a

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The transducer + logger model: features against the plant's output rate, and its cost.
 
 For each preset of ``hydraulic_axis.compare.report_presets()`` the paper's experiment is

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The transducers integrated in the model (sensor.*): step cost, and the features' dependence on
 the plant's output rate with the sensor in the model against the post-filter of the samples.
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Position loop benchmark: step and trajectory response with the solenoid and the
 proportional valve (offline, the model with the controller's control law in-process), one
 step over ROS (plant_node + position_controller_node under the simulated clock, lockstep at

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Cost of one plant step's publishing, with and without the valve_state frame.
 
 In process: a PlantNode-like set of publishers (joint_states, pressure_a/b, flow_a/b and

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Timing figures the tests no longer assert: valve edges against the program, replay pacing.
 
 1. Valve edges (real time): plant_node + valve_command_node (SCHED_FIFO 50 where permitted),

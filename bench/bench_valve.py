@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Valve benchmark: cost of one SpoolModel.step (the per-step spool in Plant.step) and of
 spool_trajectory (the offline simulate path) for every valve model.
 

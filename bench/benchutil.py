@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """What every benchmark writes beside its figures: the machine, the date, the load."""
 
 import json

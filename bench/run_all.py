@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """`make bench`: run every bench/bench_*.py in turn; each prints its figures and writes
 bench/results/<name>.json. This collects them into bench/results/summary.json."""
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Simulated laboratory hydraulic servo axis (Gregov and Siminiati 2010) for ROS 2."""
 
 import os

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """argparse types shared by the commands: a bad value is one line that names the option."""
 
 import argparse

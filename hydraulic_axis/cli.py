@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis``: the package's command-line tools, one subcommand per module.
 
 Each subcommand module provides ``add_arguments(parser)`` and ``run(args) -> int`` (and may

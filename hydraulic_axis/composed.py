@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``plant_with_recorder``: the plant and the recorder composed into one process.
 
 As rosbag2 composes its recorder with the nodes it records, this executable runs

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The position loop of the axis without ROS: control law, trajectory interpolation, metrics.
 
 :class:`PositionLaw` is the control law of ``position_controller_node`` and of the offline

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """ROS message conventions of the plant's outputs, shared by the node, the bag reader and tests.
 
 ``sensor_msgs/FluidPressure.fluid_pressure`` is an *absolute* pressure in pascals and its

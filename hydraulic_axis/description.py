@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The axis as a robot description (URDF), from the model parameters, and its ros2_control block.
 
 Links: ``base_link`` (the mounting), ``cylinder`` (the barrel, fixed; the frame_id of the

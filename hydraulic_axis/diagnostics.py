@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Node health on ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``), once a second.
 
 A small, dependency-free counterpart of the C++ ``diagnostic_updater``: a node registers one

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The exception type for mistakes a user can correct, and the exit statuses of the tools.
 
 Command-line tools print a UserError's message as one line and exit with status 2; nodes log

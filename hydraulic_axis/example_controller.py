@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """A position controller of one's own, in plain rclpy: the example of doc/servo.md.
 
 Runs as a process of its own (``python -m hydraulic_axis.example_controller --ros-args -r

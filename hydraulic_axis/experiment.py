@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis run``: the paper's laboratory experiment over ROS 2, recorded and compared.
 
 Starts ``plant_with_recorder`` (the plant node and the recorder node composed into one process,

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The axis's ROS interface in one place: topic names, QoS profiles, frame and joint names.
 
 Every node of the package takes its topics, QoS and frame ids from here, so that publisher and

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The Python class of a ROS message type named ``pkg/msg/Type`` (the recorder, replay, compare).
 
 The one place that turns a type name from the graph or a bag into the generated class: the

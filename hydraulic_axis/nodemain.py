@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The one skeleton of every node executable's ``main``: start, serve, stop, exit status.
 
 :class:`NodeMain` is what ``plant_node``, ``position_controller_node``, ``valve_command_node``,

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Output files of the command-line tools, replaced without loss and never someone else's.
 
 A tool writes its files into a directory through :class:`OwnedOutputs`. Each new file is first

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Where the package's data (config/, launch/) lives: colcon install, pip install, source tree."""
 
 import os

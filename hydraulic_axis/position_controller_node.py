@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``position_controller_node``: the axis's position loop (node ``position_controller``).
 
 Closes the position loop on the plant's ``joint_states`` (sensor_msgs/JointState, joint

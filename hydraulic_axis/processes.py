@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The package's executables as child processes in a private ROS domain.
 
 ``hydraulic-axis run`` starts its nodes with these, and :mod:`hydraulic_axis.testing`

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis replay BAG``: publish a bag's messages again with their recorded timing.
 
 Messages go out as the CDR bytes stored in the bag (never deserialised), paced on their log time

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The nodes' ROS parameters: one record per parameter and one descriptor builder.
 
 Every node declares its parameters from a table of :class:`NodeParam` records, the fields of

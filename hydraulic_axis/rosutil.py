@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Small rclpy pieces the nodes share.
 
 - Start-up and shutdown: :func:`rclpy_init` (with the package's Fast DDS profile),

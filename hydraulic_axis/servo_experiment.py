@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis servo``: the position loop over ROS 2, composed with the plant, against the
 offline closed loop.
 

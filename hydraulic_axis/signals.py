@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The PLC valve program as a pure function of time (no ROS).
 
 The rig's PLC is programmed with the signal length, the pause between signals and the number of

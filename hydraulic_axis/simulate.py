@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis simulate``: the paper's experiment offline (no ROS), trace + figure + table.
 
 Default: preset ``paper_simulation``, 3 s, valve +1 from 1 s to 2 s, output in ``out/simulate/``.

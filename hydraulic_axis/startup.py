@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The node executables' start-up: a word within a second, and SIGINT / SIGTERM honoured.
 
 Each console script of a node (``plant_node``, ``plant_with_recorder``, ``valve_command_node``,

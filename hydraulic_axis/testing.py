@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Helpers for topic-level tests against the simulated axis (real processes, real DDS).
 
 Users import this to test their own controllers against the plant (see also

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Publish deterministic traffic at a fixed rate: ``python -m hydraulic_axis.traffic``.
 
 The recorder's tests and benchmarks use it, and so can a test of a recorder of your own.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``valve_command_node``: the rig's PLC program on ``valve_command`` (node ``valve_command``).
 
 The program itself is :class:`hydraulic_axis.signals.ValveProgram`; this node only samples it

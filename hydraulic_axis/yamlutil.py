@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``safe_load`` through libyaml where PyYAML has it (faster than its Python parser).
 
 Same YAML, same Python values (the constructor and the tag resolution are PyYAML's either

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The lab bench of Gregov & Siminiati (2010) on a ROS 2 Jazzy installation.
 
 plant_node + valve_command_node + recorder_node in one namespace (default /hydraulic_axis),

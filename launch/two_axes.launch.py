@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Two lab-bench axes side by side in one ROS domain, each in its own namespace.
 
 Each axis is lab_bench.launch.py (plant, valve command, recorder) in its own namespace with its

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """A controller of a user's own, for test/test_launch_testing_example.py: a P position loop.
 
 Reads the piston position from ``joint_states`` and publishes ``valve_command`` =

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Helpers the tests share (not part of the package): a sample bag and a PNG check.
 
 The test files import them as ``from helpers import ...`` (pytest puts ``test/`` on the path).

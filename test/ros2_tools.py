@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The ROS 2 Jazzy tools as a user runs them: a colcon workspace, ``source install/setup.bash``,
 ``ros2 launch`` / ``ros2 run`` / ``ros2 param`` / ``ros2 topic`` / ``ros2 service`` in bash.
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis info`` and ``hydraulic-axis reindex`` as a user runs them (subprocesses)."""
 
 import hashlib

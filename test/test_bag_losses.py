@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Loss accounts: counting, stored in metadata.yaml custom_data, read back, shown, acted on."""
 
 import os

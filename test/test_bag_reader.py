@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """open_bag: complete, split and truncated bags read back message for message."""
 
 import os

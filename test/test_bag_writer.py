@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """BagWriter: real CDR messages into real MCAP files, read back with mcap + mcap_ros2."""
 
 import os

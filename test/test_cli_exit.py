@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Exit statuses that cannot be confused: verdict 0/1, bad input 2, node failure 3, bug 70.
 
 Real processes: ``hydraulic-axis`` as installed, or its dispatcher in a fresh interpreter with

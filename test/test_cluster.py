@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``sweep`` and ``fit`` on a Dask cluster of separate processes: a ``dask scheduler`` and
 ``dask worker`` processes started here (by PID, on loopback ports, killed by PID).
 

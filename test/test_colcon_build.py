@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """`colcon build` of the package: the ament layout a ROS 2 machine gets (ros2 run, share/)."""
 
 import os

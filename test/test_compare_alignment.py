@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Edge-exact alignment: the comparison takes the opening edge from the plant's valve_state."""
 
 import pytest

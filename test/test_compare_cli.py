@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis compare`` as a user runs it: a subprocess, real files, exit status 0/1/2."""
 
 import json

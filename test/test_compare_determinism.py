@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Issue 8 item 5: three simulated-clock runs of the experiment give identical report.json."""
 
 import json

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Feature extraction on traces whose answer is known: analytic shapes and the model itself,
 at several sample rates and time offsets."""
 

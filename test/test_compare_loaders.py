@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Trace loaders: trace.csv, data-logger CSV in any unit, bags (real CDR, real MCAP files),
 the vectorised CDR decoder against rclpy, and the features file."""
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The transducer + data-logger model of the comparison path (hydraulic_axis/compare/sensor.py)."""
 
 import math

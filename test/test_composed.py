@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """plant_with_recorder: the plant and the recorder in one process, outputs recorded in memory.
 
 Real processes over DDS in an isolated domain; bags read back from disk; no wall-time assertion.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Controllers composed with the plant (plant parameter ``controller``): the same trajectory as
 across processes, lossless in the bag, and in real time the command of a state applied to the
 very next step.

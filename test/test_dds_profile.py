@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The package's Fast DDS profile: used only when the user has none, and accepted by Fast DDS."""
 
 import os

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The URDF of the axis: well-formed, parsed by urdf_parser_py, limits from the preset."""
 
 import xml.etree.ElementTree as ET

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """hydraulic_axis.diagnostics: levels from thresholds, and the array on /diagnostics."""
 
 from diagnostic_msgs.msg import DiagnosticArray

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """`hydraulic-axis run` end to end: three node processes over DDS, a bag, the comparison."""
 
 import json

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The first start of a node: what it says, SIGINT / SIGTERM at any moment, "plant ready" hot.
 
 Real processes of the package's executables (hydraulic_axis.startup). A cold numba cache is made

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis fit``: parameter recovery from a synthetic logger trace, identifiability
 warnings, and the fitted params file in ``simulate`` and ``plant_node`` (real processes).
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis fit`` on the documented logger format: calibrated intervals, a fitted time
 offset instead of the biased pressure-rise alignment, and failures that say so.
 

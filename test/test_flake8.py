@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The code follows ament's flake8 settings (STYLE.md): pyflakes, pycodestyle at 99 columns,
 google import order, single quotes. The configuration is the [flake8] section of setup.cfg."""
 

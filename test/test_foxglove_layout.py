@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """config/foxglove_layout.json: a complete layout whose every path exists on the axis topics."""
 
 import json

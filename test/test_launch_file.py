@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """launch/*.launch.py against the launch and launch_ros releases of ROS 2 Jazzy.
 
 Neither launch nor launch_ros is installable from a package registry (no wheel on PyPI), so the

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The launch files under the simulated clock lose nothing: every bag is complete from step 0.
 
 What launch/lab_bench.launch.py and launch/two_axes.launch.py start with ``clock_mode:=

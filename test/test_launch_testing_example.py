@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Example of the ROS 2 convention for topic-level tests: a ``launch_testing`` test of a controller
 of your own (test/example_p_controller.py) against the plant (doc/ros.md, "A launch_testing test
 of your own controller").

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Leading losses for real: a recorder started late against a running plant.
 
 The plant publishes every output from its first step on because a subscriber of each is there

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Transmission lines against analytic results, the lumped limit against the solve_ivp
 reference, mass-conserving cavitation and the valve edge overlaps.
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Oil conservation of the transmission lines and the floor of every line node.
 
 The oil balance (plant.OilBalance, kept by the kernel): per side, the oil that came in through

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Parameter specs, validation, presets and the derivation of the preset's valve coefficients."""
 
 import math

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Model physics against hand calculations: orifice law, steady motion, stiction, end stops,
 leakage, pump + relief, spool lag, and the Plant API."""
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Property test: every parameter set the validation accepts gives finite, bounded states."""
 
 import math

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Fixed-step Plant against the stiff solve_ivp reference of the same equations."""
 
 import numpy as np

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Spool models of hydraulic_axis.model.valve against their exact (analytic) trajectories."""
 
 import math

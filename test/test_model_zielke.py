@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Unsteady line friction against an independent reference: the exact Laplace-domain line with
 Zielke's frequency-dependent friction (hydraulic_axis.model.reference.line_chamber_step,
 Bessel functions, inverted numerically), and the weighting fit against Zielke's W(tau)."""

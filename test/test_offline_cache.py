@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The disk cache of the offline columns of ``hydraulic-axis run`` (real files, real pickles)."""
 
 import shutil

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``simulate --out`` and ``compare --out``: no file lost, none of the user's overwritten.
 
 Real processes and real files; the interruption case drives OwnedOutputs itself with a writer

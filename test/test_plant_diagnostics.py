@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The plant's /diagnostics from a real plant_node process over DDS (levels, overrun, watchdog)."""
 
 import os

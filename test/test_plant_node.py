@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """plant_node as a real process over DDS, observed by an rclpy node in the test."""
 
 import math

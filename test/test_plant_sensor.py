@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """plant_node's transducer readings over DDS: pressure_a_sensor / pressure_b_sensor."""
 
 from sensor_msgs.msg import FluidPressure

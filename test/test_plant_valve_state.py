@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """plant_node's valve_state over DDS: the command it applied, stamped on the plant's clock."""
 
 from rclpy.serialization import deserialize_message

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """position_controller_node with plant_node, both as real processes over DDS."""
 
 import math

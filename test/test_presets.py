@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Presets with provenance: every value tagged, derived values recomputed, the rig's physics."""
 
 import math

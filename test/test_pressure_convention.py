@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Absolute pressures on the wire, gauge pressures in the model and the comparison.
 
 A bag holds sensor_msgs/FluidPressure as the plant publishes it (absolute [Pa]); reading it

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The README is short and starts with the two commands; generated blocks are current where they
 live; every relative link of the README and the doc pages reaches a file and, if named, a heading.
 """

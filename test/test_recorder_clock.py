@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The recorder's reception clock alone: no rclpy, no DDS."""
 
 from hydraulic_axis.recorder.clock import ReceptionClock

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The recorder's /diagnostics against a real recorder_node and publisher over DDS."""
 
 import json

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """recorder_node against real publishers over DDS, bags written to disk and read back with mcap."""
 
 import json

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """hydraulic-axis replay: a bag published again over DDS into real subscribers."""
 
 import signal

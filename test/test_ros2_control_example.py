@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The ros2_control example in config/ and its topic contract, with a stand-in plugin.
 
 ros2_control is not installable here, so the stand-in below does on the wire what

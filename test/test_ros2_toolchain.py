@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """What a ROS 2 Jazzy user does, with the real tools: ``colcon build`` in a fresh workspace,
 ``source install/setup.bash``, then the ``ros2 launch`` / ``ros2 run`` commands of the README and
 doc/ros.md, ``ros2 param``, ``ros2 topic``, ``ros2 service``, ``ros2 pkg``.

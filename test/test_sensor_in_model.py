@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The pressure transducers integrated in the model (sensor.*): exact whatever the output step."""
 
 import subprocess

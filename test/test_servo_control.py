@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The position loop without ROS: control law, trajectory interpolation, closed loop, metrics."""
 
 import math

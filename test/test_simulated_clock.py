@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The simulated clock end to end: flow control against a recorder, several axes in lockstep.
 
 Real processes over DDS in an isolated domain; the bag is read back from disk and its messages

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Sobol' indices with their confidence: bootstrap intervals in the table, the JSON and the
 figure; an index whose interval is wider than the index is flagged, and the base points that
 would resolve it are predicted (checked on the Ishigami function, whose indices are known)."""

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Start-up and shutdown helpers of the node processes, each in a fresh interpreter."""
 
 import subprocess

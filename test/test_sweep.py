@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis sweep``: same table on one and two Dask workers, Parquet = CSV, the Sobol
 estimators against an analytic function, designs, interruption keeps the finished rows."""
 

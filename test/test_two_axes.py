@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Two axes side by side in one ROS domain, real-time clock: no cross-talk.
 
 What launch/two_axes.launch.py starts, as separate processes: a plant and a recorder in each of

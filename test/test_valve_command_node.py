@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """valve_command_node alone (driven by a test /clock) and with plant_node (the paper's run)."""
 
 import re

@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Soak check of the test suite: ``make test`` on fresh clones, N times in a row, plus loaded runs.
 
 Each run clones the repository (the committed state of ``--ref``, default HEAD) into a new

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Figure of the lab_rig study (doc/model.md, "The rig's unknowns"): the sweep's features against
 the measurement's tolerance bands.
 

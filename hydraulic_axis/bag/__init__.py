@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """rosbag2-compatible MCAP bags: write (crash-safe, split), read (also truncated), summarise.
 
 rclpy is imported only by the QoS helpers (:mod:`hydraulic_axis.bag.qos`), loaded on first use.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis info BAG``: summarise a bag like ``ros2 bag info``."""
 
 import datetime

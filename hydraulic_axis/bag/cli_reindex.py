@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis reindex BAG [--out DIR]``: make a complete bag from a truncated one."""
 
 from hydraulic_axis.bag.reindex import reindex

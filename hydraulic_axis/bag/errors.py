@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The bag library's error type."""
 
 from hydraulic_axis.errors import UserError

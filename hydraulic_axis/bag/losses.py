@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Loss accounting of a recording: what the recorder counted, stored in the bag, read back.
 
 Three independent detectors, per topic:

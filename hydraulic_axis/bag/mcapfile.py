@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """A lean MCAP writer for the recorder's hot path (chunked, indexed, with summary and CRCs).
 
 Writes what ``mcap.writer.Writer`` (mcap 1.x) writes with chunking, every index type,

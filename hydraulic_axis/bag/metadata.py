@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """rosbag2 ``metadata.yaml`` (version 9) for an MCAP bag: build, write, read."""
 
 import os

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Message definitions (``ros2msg`` schema text) built the way rosbag2 builds them.
 
 rosbag2 (``LocalMessageDefinitionSource``) stores the root ``.msg`` file as installed, followed by

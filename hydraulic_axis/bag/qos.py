@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Conversion between rclpy QoS profiles and rosbag2's ``offered_qos_profiles`` YAML.
 
 The only module of :mod:`hydraulic_axis.bag` that imports rclpy.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``offered_qos_profiles`` YAML (rosbag2 version 9 form) without rclpy.
 
 A profile is a dict with the keys of :data:`QOS_KEYS`; enum policies are strings

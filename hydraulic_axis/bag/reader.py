@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Read MCAP bags: a bag directory, a single ``.mcap``, or a truncated ``.mcap`` (no footer).
 
 Complete files are located through their summary (``mcap``'s reader); a file without a valid

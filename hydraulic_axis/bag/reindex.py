@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Rewrite a truncated (or any) bag into a complete one: summary in every file + metadata.yaml."""
 
 import os

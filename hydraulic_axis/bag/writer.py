@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Write rosbag2-compatible MCAP bags (a directory of ``<name>_<i>.mcap`` + ``metadata.yaml``)."""
 
 import os

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Compare a simulated trace or bag with measurement data (features file, logger CSV or bag).
 
 Python entry point (``hydraulic-axis run`` uses it)::

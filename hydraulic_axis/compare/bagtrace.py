@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Read a :class:`~hydraulic_axis.compare.trace.Trace` from a bag (directory or ``.mcap``).
 
 Which topic and message field feeds which channel is configurable; the defaults are this

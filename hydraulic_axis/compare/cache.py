@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """A disk cache of :func:`~hydraulic_axis.compare.offline_columns` (``hydraulic-axis run``).
 
 The offline columns of a run's report (the other presets simulated offline and compared with the

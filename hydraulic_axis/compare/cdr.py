@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Vectorised decoding of one numeric field from many CDR messages of the same type.
 
 The plant's messages have a fixed layout once the lengths of their strings and sequences are

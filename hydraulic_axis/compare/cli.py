@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis compare SIM [--measurement FILE] [--json] [--plot FILE] [--out DIR]``.
 
 Exit status: 0 every measured feature within tolerance, 1 some outside, 2 bad input.

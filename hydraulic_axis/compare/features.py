@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Features of one extension stroke, aligned on the valve-opening edge.
 
 Events (all times on the trace's own clock, found with linear interpolation between samples so

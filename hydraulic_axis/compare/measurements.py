@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Measured features (``config/measurements/*.yaml``): loading and validation.
 
 A features file holds, per feature of :data:`hydraulic_axis.compare.features.FEATURES`, its

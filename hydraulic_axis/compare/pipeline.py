@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The comparison pipeline: load, sense, extract, compare, write (``compare`` and ``run``)."""
 
 from pathlib import Path

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``comparison.png``: simulated vs. measured p_A and p_B, like the paper's Figs. 10-13."""
 
 import math

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Compare simulated features (and traces) with a measurement; the verdict as JSON and Markdown."""
 
 import dataclasses

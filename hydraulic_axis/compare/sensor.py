@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Pressure transducer and data-logger model: what the rig's instruments make of a pressure.
 
 The comparison puts every simulated trace through this model before extracting features, so

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """One recorded or simulated experiment: :class:`Trace`, its channels and their units.
 
 Every loader (:mod:`hydraulic_axis.compare.traces` for CSV files and the model,

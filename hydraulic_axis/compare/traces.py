@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Load a pressure/motion trace into one :class:`Trace`: SI units, one time base, numpy arrays.
 
 Three sources are read:

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Parameter identification (``hydraulic-axis fit``) and studies (``hydraulic-axis sweep``).
 
 ``problem`` (free parameters, experiments) -> ``objective`` (weighted residuals of one model

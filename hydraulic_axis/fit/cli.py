@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis fit``: fit model parameters to measurements, with intervals.
 
 Exit status: 0 converged, every fitted feature within its uncertainty, the residual variance

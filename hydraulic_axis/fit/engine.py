@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Where the simulations of a fit or sweep run: Dask distributed, local or remote.
 
 Every simulation of a fit (finite-difference Jacobian columns, multi-start runs, population

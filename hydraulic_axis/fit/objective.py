@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Residuals of the model against the experiments, each weighted by its stated uncertainty.
 
 For experiment e with parameter values theta:

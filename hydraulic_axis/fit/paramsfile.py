@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Write a complete parameter set as a ROS params file (``/**/plant: ros__parameters:``).
 
 The file holds every model parameter (the groups of ``Params``, like

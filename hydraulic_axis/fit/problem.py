@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """What is fitted or swept: parameters (by name, bounds, start) and experiments.
 
 A problem file (YAML) holds both; the command line can give the same for one experiment::

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The fit's outputs: fitted params file, report.json, report.md and residuals.png."""
 
 import json

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The optimisers: bounded least squares (trf), multi-start, differential evolution.
 
 All work in the unit cube ``z`` (each parameter scaled between its bounds). Simulations run on

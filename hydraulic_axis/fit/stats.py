@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Parameter uncertainty from the Jacobian at the optimum, and identifiability warnings.
 
 With weighted residuals r (each divided by its stated uncertainty) and their Jacobian J with

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis sweep``: parameter studies of the experiment's features, on Dask.
 
 Methods (``--method``):

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Valve + differential cylinder model of Gregov & Siminiati (2010); physics only, no ROS.
 
 ``Params`` (validated, frozen) -> ``Plant`` (1 ms steps, compiled RK4 substeps, lumped or

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """numba for the package: imported without what the compiled model does not use.
 
 Every module of ``hydraulic_axis`` takes ``njit`` from here. Two parts of numba's start-up

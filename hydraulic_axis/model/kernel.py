@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Compiled right-hand side and fixed-step integrator of the valve + lines + cylinder model.
 
 Equations (1)-(11) of Gregov & Siminiati (2010) in SI units, gauge pressures, tank at 0 Pa,

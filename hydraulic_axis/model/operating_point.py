@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Valve coefficients derived from the paper's reported operating point (PAPER.md, 2 and 4).
 
 The paper reports, during the extension at constant speed with p_S = 210 bar: Q_A = 15.9 l/min

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Model parameters: self-describing specs, frozen dataclasses, validation, YAML presets.
 
 Every parameter has a dotted name (``group.field``) that is also its ROS parameter name; the

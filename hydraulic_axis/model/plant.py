@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The plant: fixed-step wrapper around the compiled kernel, and the offline ``simulate``."""
 
 import csv

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Stiff reference solution of the same equations with scipy's solve_ivp (Radau/BDF).
 
 Written independently of the compiled kernel (plain Python right-hand side) so that a test

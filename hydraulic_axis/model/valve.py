@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Spool dynamics of the 4/3 directional valve: where the spool is, given the command history.
 
 The spool position y is dimensionless, -1..1, the fraction of the full opening (+1: P->A and

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Compile the model's kernels ahead of use, so that numba's on-disk cache is warm.
 
 Every compiled function of the model is ``njit(cache=True)``; numba compiles it on its first

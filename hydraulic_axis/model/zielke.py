@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Zielke's frequency-dependent laminar friction and its recursive approximations.
 
 Zielke (1968): the wall shear of laminar flow in a pipe of radius R after an arbitrary flow

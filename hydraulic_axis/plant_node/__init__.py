@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``plant_node``: the hydraulic axis at 1 kHz over ROS 2 (node ``plant``).
 
 A thin adapter around :class:`hydraulic_axis.model.Plant`: every model parameter is a ROS

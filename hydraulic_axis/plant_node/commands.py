@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Valve command input of the plant node: taking raw commands, range checks, the watchdog."""
 
 import math

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Timing constants of the plant node shared by its modules."""
 
 STEP = 1e-3             # [s] fixed output step (1 kHz)

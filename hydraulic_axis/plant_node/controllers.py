@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Controllers composed with the plant: state and command in memory, at every step.
 
 As ros2_control runs its controllers in the process of the hardware interface, the plant's

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Output frames of the plant node: pre-serialized CDR messages and the raw publish path.
 
 The outputs are published as CDR bytes built once (:class:`OutputFrames`) with only the stamp

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``/diagnostics`` of the plant node: the step loop's health once a second (wall clock).
 
 The step loops pay almost nothing for it. In real time the executor thread reads the loop's

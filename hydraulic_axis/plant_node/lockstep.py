@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Simulated-clock step loop of the plant node (``clock_mode: simulated``): lockstep, flow control.
 
 The clock owner (``clock_owner: true``, the default) owns time (starting at 0) and publishes

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The plant node itself: construction, parameters, services, the stepping thread, statistics.
 
 :class:`PlantNode` combines the parts of the package: :class:`ParameterCallbacks`

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Parameters of the plant node: descriptors, the doc table, and the set-parameter callbacks.
 
 Every model parameter (``PARAM_SPECS``) is a ROS parameter; :data:`NODE_PARAMETERS` adds the

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Real-time step loop of the plant node (``clock_mode: realtime``).
 
 Step k starts at the absolute deadline ``t0 + k * 1 ms`` of the steady clock, sleeping until

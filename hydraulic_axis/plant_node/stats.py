@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Step-loop statistics of the plant node (:class:`StepStats`)."""
 
 from hydraulic_axis.diagnostics import histogram_percentile

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """In-process readers of the plant's outputs: the recorder composed into the plant's process.
 
 rosbag2 runs its recorder as a component in the same process as the nodes it records, so that

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``recorder_node``: record topics into a rosbag2-compatible MCAP bag (node ``recorder``).
 
 Messages are taken as the serialized CDR bytes that arrived (raw subscriptions) and written

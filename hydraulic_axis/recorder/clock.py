@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The recorder's reception clock: sim time as a function of a message's reception time.
 
 Under ``use_sim_time`` the recorder keeps the reception times of the ``/clock`` messages and

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Which topics the recorder takes, and with what subscription QoS.
 
 The topic filter (as rosbag2's ``TopicFilter``): explicit ``topics``, else every topic in the

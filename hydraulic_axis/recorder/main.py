@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The ``recorder_node`` executable: the drain loop and :func:`main` (:class:`RecorderMain`).
 
 See :mod:`hydraulic_axis.recorder` for why the subscriptions are drained in batches by this

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The node ``recorder`` (:class:`RecorderNode`); see :mod:`hydraulic_axis.recorder`."""
 
 import bisect

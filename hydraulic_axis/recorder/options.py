@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The recorder's parameters: their declarations and :class:`RecorderOptions`, one frozen record.
 
 As rosbag2's record options: the node reads its parameters once, at construction, into a
