@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """``hydraulic-axis info`` and ``hydraulic-axis reindex`` as a user runs them (subprocesses)."""
 
 import hashlib
@@ -15,8 +17,9 @@ import yaml
 
 from helpers import sample_messages, write_bag
 from hydraulic_axis.bag import open_bag
+from hydraulic_axis.processes import executable
 
-CLI = str(Path(sys.executable).parent / 'hydraulic-axis')
+CLI = executable('hydraulic-axis')
 
 KILLED_WRITER = r"""
 import os, sys

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Vectorised decoding of one numeric field from many CDR messages of the same type.
 
 The plant's messages have a fixed layout once the lengths of their strings and sequences are
@@ -121,8 +123,8 @@ def _joint_index(index, names):
 
 
 def parse_field(text):
-    """``'position[piston]'`` -> (``'position'``, ``'piston'``); ``'data'`` -> (``'data'``, None).
-    """
+    """Split a field: ``'position[piston]'`` -> ``('position', 'piston')``, ``'data'`` ->
+    ``('data', None)``."""
     match = FIELD_RE.match(text or '')
     if not match:
         raise UserError(f'message field {text!r}: expected NAME, NAME[INDEX] or NAME[JOINT]')
