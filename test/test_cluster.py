@@ -140,7 +140,7 @@ def test_a_lost_worker_s_tasks_run_on_the_other(cluster, reference, tmp_path):
     out = tmp_path / 'sweep'
     run = start_run('sweep', [*SWEEP, '--scheduler', cluster.address], out)
     try:
-        wait_until(lambda: records(out / 'journal.pkl') >= 2, 'the first results', [run])
+        wait_until(lambda: records(out / 'journal.jsonl') >= 2, 'the first results', [run])
         first.kill()
         first.wait()
         stdout, stderr = run.communicate(timeout=WAIT)
@@ -159,7 +159,7 @@ def test_no_worker_left_stops_with_one_line_and_resume_completes(cluster, refere
     run = start_run('sweep', [*SWEEP, '--scheduler', cluster.address, '--worker-timeout', '4'],
                     out)
     try:
-        wait_until(lambda: records(out / 'journal.pkl') >= 2, 'the first results', [run])
+        wait_until(lambda: records(out / 'journal.jsonl') >= 2, 'the first results', [run])
         only.kill()
         only.wait()
         stdout, stderr = run.communicate(timeout=WAIT)
@@ -209,7 +209,7 @@ def test_a_killed_fit_resumes_to_the_uninterrupted_result(cluster, reference, tm
     run = fit_held_in_gathering(cluster, out)
     run.kill()  # SIGKILL: nothing written but the journal
     run.wait()
-    assert records(out / 'journal.pkl') >= 1 and not (out / 'report.json').exists()
+    assert records(out / 'journal.jsonl') >= 1 and not (out / 'report.json').exists()
     again = hydraulic_axis('fit', '--resume', str(out), '--scheduler', cluster.address)
     assert again.returncode == 0, again.stdout + again.stderr
     report = json.loads((out / 'report.json').read_text())

@@ -291,7 +291,7 @@ def test_sigint_in_every_phase_exits_130_with_the_finished_rows(tmp_path, phase)
     summary = json.loads((out / 'sensitivity.json').read_text())
     assert summary['interrupted'] and summary['finished'] == len(done)
     assert not (out / 'sensitivity.png').exists() and not (out / 'scatter.png').exists()
-    assert (out / 'journal.pkl').exists() and (out / 'run.json').exists()
+    assert (out / 'journal.jsonl').exists() and (out / 'run.json').exists()
 
 
 @pytest.mark.slow   # Dask clusters as processes: not the quick loop

@@ -22,7 +22,9 @@ from hydraulic_axis.fit.solve import METHODS, SMOOTH_WINDOWS_S
 
 OUTPUTS = ('fitted_params.yaml', 'report.json', 'report.md', 'residuals.png')
 #: in --out: every finished simulation (engine.Journal) and the run's arguments (--resume)
-JOURNAL = 'journal.pkl'
+JOURNAL = 'journal.jsonl'
+#: the pickle journal of earlier versions: refused by --resume, never read
+LEGACY_JOURNAL = 'journal.pkl'
 MANIFEST = 'run.json'
 #: options --resume takes anew (where the simulations run, not what they compute)
 ENGINE_OPTIONS = ('scheduler', 'workers', 'no_progress', 'chunk', 'worker_timeout')
@@ -43,7 +45,7 @@ def add_engine_arguments(parser):
                         'cluster has had no worker for S seconds (default 20)')
     parser.add_argument('--resume', metavar='DIR', help='continue the run whose --out is DIR '
                         '(killed or interrupted): its arguments from DIR/run.json, only the '
-                        'simulations without a record in DIR/journal.pkl are run; '
+                        'simulations without a record in DIR/journal.jsonl are run; '
                         '--scheduler, --workers, --no-progress, --worker-timeout may be given '
                         'anew')
 
@@ -146,7 +148,8 @@ def program_arguments(items):
 
 def prepare_out(out, overwrite, names=OUTPUTS, resuming=False):
     out = Path(out)
-    existing = [n for n in tuple(names) + (JOURNAL, MANIFEST) if (out / n).exists()]
+    existing = [n for n in tuple(names) + (JOURNAL, LEGACY_JOURNAL, MANIFEST)
+                if (out / n).exists()]
     if existing and not overwrite and not resuming:
         hint = f'--resume {out} to continue it, ' if JOURNAL in existing else ''
         raise UserError(f'--out {out}: holds {", ".join(existing)} from an earlier run; give '
@@ -193,6 +196,10 @@ def resume_arguments(args, command, add_arguments) -> argparse.Namespace:
     if kind != command:
         raise UserError(f'--resume {where}: holds a {kind} run, not a {command}')
     if not (where / JOURNAL).exists():
+        if (where / LEGACY_JOURNAL).exists():
+            raise UserError(f'--resume {where / LEGACY_JOURNAL}: a journal in the pickle format '
+                            f'of earlier versions; not read (unpickling a file can run any '
+                            f'code); start the run again without --resume')
         raise UserError(f'--resume {where}: no {JOURNAL} there')
     resumed = argparse.Namespace(**dict(blank, **stored))
     for key in ENGINE_OPTIONS:

@@ -24,6 +24,7 @@ probed for a Dask handshake before the client connects (:func:`probe_scheduler`)
 """
 
 import hashlib
+import json
 import logging
 import math
 import os
@@ -304,17 +305,23 @@ def check_scheduler(address) -> str:
 
 
 class Journal:
-    """Every finished simulation on disk as it completes: an append-only file of records.
+    """Every finished simulation on disk as it completes: an append-only file of JSON lines.
 
-    A record is an 8-byte little-endian length and a pickle of ``(key, result)``; ``key`` is
-    the SHA-256 of the mapped function's name and its item (:func:`item_key`). Each record is
-    flushed when its task's results arrive, so a run killed at any moment (SIGKILL) loses only
-    what was still running; a record cut short by the kill is dropped (and cut off) when the
-    journal is opened again. ``--resume DIR`` opens it and runs only the items without a
-    record. Pickle: open only journals you wrote yourself.
+    Line 1 is :data:`MAGIC`; then one record per line, ``{"key": HEX, "value": V}``: ``key``
+    is the SHA-256 of the mapped function's name and its item (:func:`item_key`), ``V`` the
+    result in the tagged JSON of :func:`to_json_value` (numbers, strings, lists, tuples,
+    dicts and numpy arrays and scalars as dtype, shape and the raw bytes; nothing that can
+    carry code: reading a journal only ever builds data). Each record is flushed when its
+    task's results arrive, so a run killed at any moment (SIGKILL) loses only what was still
+    running; a record cut short by the kill (no newline at its end, or not JSON) is dropped
+    and cut off when the journal is opened again. ``--resume DIR`` opens it and runs only the
+    items without a record. A journal of the pickle format of earlier versions
+    (``journal.pkl``) is refused, never unpickled.
     """
 
-    MAGIC = b'hydraulic_axis journal 1\n'
+    MAGIC = b'hydraulic_axis journal 2 (JSON lines)\n'
+    #: the first line of the pickle journals of earlier versions (refused)
+    PICKLE_MAGIC = b'hydraulic_axis journal 1\n'
 
     def __init__(self, path, fresh=False):
         self.path = Path(path)
@@ -336,23 +343,30 @@ class Journal:
         if not data.startswith(self.MAGIC):
             if not data:
                 return 0
+            if data.startswith(self.PICKLE_MAGIC):
+                raise UserError(f'{self.path}: a journal in the pickle format of earlier '
+                                f'versions; not read (unpickling a file can run any code); '
+                                f'start the run again without --resume')
             raise UserError(f'{self.path}: not a journal of hydraulic-axis fit / sweep')
         pos = len(self.MAGIC)
-        while pos + 8 <= len(data):
-            (n,) = struct.unpack_from('<Q', data, pos)
-            if pos + 8 + n > len(data):
+        while True:
+            end = data.find(b'\n', pos)
+            if end < 0:  # a record torn by a kill (or nothing more)
                 break
             try:
-                key, value = pickle.loads(data[pos + 8:pos + 8 + n])
-            except Exception:  # a torn record: what follows it cannot be trusted either
+                record = json.loads(data[pos:end].decode('utf-8'))
+                key = bytes.fromhex(record['key'])
+                value = from_json_value(record['value'])
+            except (ValueError, KeyError, TypeError):  # torn: what follows cannot be trusted
                 break
             self.done[key] = value
-            pos += 8 + n
+            pos = end + 1
         return pos
 
     def add(self, key, value) -> None:
-        blob = pickle.dumps((key, value), protocol=pickle.HIGHEST_PROTOCOL)
-        self.file.write(struct.pack('<Q', len(blob)) + blob)
+        line = json.dumps({'key': key.hex(), 'value': to_json_value(value)},
+                          separators=(',', ':'))
+        self.file.write(line.encode('utf-8') + b'\n')
         self.file.flush()
         self.done[key] = value
 
@@ -368,6 +382,70 @@ class Journal:
         if journal.path.exists():
             journal._load()
         return journal.done
+
+
+def to_json_value(value):
+    """``value`` as JSON data that :func:`from_json_value` turns back into an equal value of
+    the same types: None, bool, int, float (NaN and infinities included), str, bytes, list,
+    tuple, dict (any of these as keys) and numpy arrays and scalars of a numeric, bool or
+    string dtype (bit for bit). Anything else: TypeError (a journal holds data only)."""
+    import numpy as np
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.generic):
+        return {'$np': _array_json(np.asarray(value)), 'scalar': True}
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else {'$float': repr(value)}
+    if isinstance(value, list):
+        return [to_json_value(v) for v in value]
+    if isinstance(value, tuple):
+        return {'$tuple': [to_json_value(v) for v in value]}
+    if isinstance(value, dict):
+        return {'$dict': [[to_json_value(k), to_json_value(v)] for k, v in value.items()]}
+    if isinstance(value, bytes):
+        return {'$bytes': value.hex()}
+    if isinstance(value, np.ndarray):
+        return {'$np': _array_json(value), 'scalar': False}
+    raise TypeError(f'a journal record cannot hold a {type(value).__name__}')
+
+
+def _array_json(array):
+    import base64
+
+    import numpy as np
+    if array.dtype.kind not in 'biufcSU':
+        raise TypeError(f'a journal record cannot hold an array of dtype {array.dtype}')
+    return {'dtype': array.dtype.str, 'shape': list(array.shape),
+            'data': base64.b64encode(np.ascontiguousarray(array).tobytes()).decode('ascii')}
+
+
+def from_json_value(data):
+    """The value :func:`to_json_value` encoded (only data types are ever built)."""
+    import base64
+
+    import numpy as np
+    if isinstance(data, list):
+        return [from_json_value(v) for v in data]
+    if not isinstance(data, dict):
+        return data
+    if '$float' in data:
+        return float(data['$float'])
+    if '$tuple' in data:
+        return tuple(from_json_value(v) for v in data['$tuple'])
+    if '$dict' in data:
+        return {from_json_value(k): from_json_value(v) for k, v in data['$dict']}
+    if '$bytes' in data:
+        return bytes.fromhex(data['$bytes'])
+    if '$np' in data:
+        spec = data['$np']
+        dtype = np.dtype(spec['dtype'])
+        if dtype.kind not in 'biufcSU':
+            raise ValueError(f'journal: dtype {dtype} is not data')
+        array = np.frombuffer(base64.b64decode(spec['data']), dtype=dtype).reshape(spec['shape'])
+        return array[()] if data.get('scalar') else array.copy()
+    raise ValueError(f'journal: unknown record element {sorted(data)}')
 
 
 def item_key(func, item, shared_digest=b'') -> bytes:

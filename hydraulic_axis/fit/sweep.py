@@ -23,7 +23,7 @@ Every run is one simulation of the experiment (``--preset``/``--params``, ``--se
 ``--out``: ``table.csv`` and ``table.parquet`` (one row per run, in run order: run, block,
 parameters, features, ok, error), ``sensitivity.csv`` / ``sensitivity.json`` (per feature and
 parameter: the method's influence measure and the rank), ``sensitivity.png`` (ranking) and
-``scatter.png`` (features against parameters); ``journal.pkl`` (every finished run as it
+``scatter.png`` (features against parameters); ``journal.jsonl`` (every finished run as it
 completes) and ``run.json`` (the arguments) for ``--resume DIR``. Interrupted (SIGINT, at any
 phase): the finished rows are written, the others marked ``not run (interrupted)``, no
 figures, exit status 130; no Dask worker for 20 s: the same, one line on stderr, exit 3
