@@ -196,11 +196,13 @@ def _params_file(args, config_dir: Path) -> Path:
         if not args.params.is_file():
             raise UserError(f'--params: no such file: {args.params}')
         return args.params.resolve()
+    from hydraulic_axis.model.params import list_presets
     preset = args.preset or 'paper_simulation'
     path = config_dir / f'{preset}.yaml'
-    if not path.is_file():
-        known = sorted(p.stem for p in config_dir.glob('*.yaml'))
-        raise UserError(f'--preset: unknown preset {preset!r}; known: {", ".join(known)}')
+    known = list_presets(config_dir)
+    if preset not in known or not path.is_file():
+        raise UserError(f'--preset: unknown preset {preset!r} (in {config_dir}); known: '
+                        f'{", ".join(known)}')
     return path
 
 

@@ -776,11 +776,12 @@ def load_params(path, base: Optional[Params] = None, ignore_unknown: bool = Fals
 DEFAULT_PRESET = 'paper_simulation'
 
 
-def list_presets() -> list:
-    """Names of the presets in config/ (files holding a ``/**/plant`` parameter section)."""
+def list_presets(directory=None) -> list:
+    """Names of the presets in ``directory`` (default config/): the files holding a
+    ``/**/plant`` parameter section (not ros2_controllers.yaml, a controller_manager file)."""
     from hydraulic_axis.paths import config_dir
     names = []
-    for path in sorted(config_dir().glob('*.yaml')):
+    for path in sorted(Path(directory or config_dir()).glob('*.yaml')):
         try:
             head = path.read_text()
         except OSError:
