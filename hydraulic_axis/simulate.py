@@ -106,7 +106,7 @@ PAPER_ROWS = (
 )
 
 NOTES = {
-    'p_a_motion': 'force balance with printed friction (PAPER.md inconsistency 2)',
+    'p_a_motion': 'force balance with printed friction (doc/model.md, decision 2)',
     'p_a_peak': 'true peak (10 us samples); paper: 25 % below measured ~10 bar',
     'p_b_peak': 'true peak (10 us samples); paper: 20 % below measured ~10 bar',
     'q_b': 'continuity: alpha * Q_A',
