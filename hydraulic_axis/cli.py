@@ -93,6 +93,59 @@ def write_crash_log(args, argv, text) -> Path:
     return None
 
 
+class ClosedPipeSafe:
+    """``sys.stdout`` that outlives its reader: once the pipe is closed (``hydraulic-axis info
+    BAG | head -1``) what is still written goes to /dev/null, and the command ends with its own
+    exit status, nothing on stderr (a closed pipe is the reader's choice, not an error)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self.closed_pipe = False
+
+    def write(self, text):
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._drop()
+            return len(text)
+
+    def flush(self):
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._drop()
+
+    def _drop(self):
+        self.closed_pipe = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self._stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe whose reader has closed it (then silenced, see
+    :class:`ClosedPipeSafe`): a BrokenPipeError of another pipe or socket is a bug."""
+    import select
+    stream = sys.stdout
+    if getattr(stream, 'closed_pipe', False):
+        return True
+    try:
+        poller = select.poll()
+        poller.register(stream.fileno(), select.POLLOUT)
+        gone = any(events & select.POLLERR for _, events in poller.poll(0))
+    except (AttributeError, OSError, ValueError):
+        return False
+    if gone and isinstance(stream, ClosedPipeSafe):
+        stream._drop()
+    return gone
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     # Ctrl-C is KeyboardInterrupt even when the process inherited SIGINT ignored (a background
@@ -100,15 +153,21 @@ def main(argv=None) -> int:
     # installs no handler and a `kill -INT` from a test or a supervisor would be lost
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.default_int_handler)
+    if sys.stdout is not None and not isinstance(sys.stdout, ClosedPipeSafe):
+        sys.stdout = ClosedPipeSafe(sys.stdout)
     args = parse_args(argv)
     try:
-        return int(args._module.run(args) or 0)
+        status = int(args._module.run(args) or 0)
+        sys.stdout.flush()
+        return status
     except UserError as exc:
         print(f'hydraulic-axis {args.command}: error: {exc}', file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except Exception as exc:
+        if isinstance(exc, BrokenPipeError) and _stdout_reader_gone():
+            return 0  # written to sys.stdout's buffer directly, after its reader went away
         path = write_crash_log(args, argv, traceback.format_exc())
         where = f'traceback in {path}' if path else 'traceback follows'
         first = (str(exc).splitlines() or [''])[0]
