@@ -65,7 +65,9 @@ def compare(sim_trace, measurement=None, meas_trace=None, sim_name='', meas_name
                       conditions=cond, preset=preset)
     edge = 'valve' if sim_trace.has('valve') and meas_trace.has('valve') else 'pressure'
     end = 'position' if sim_trace.has('x') and meas_trace.has('x') else 'pressure'
-    sim_trace = sense(sim_trace, measurement, edge, on_time)
+    # the logger's instants on the simulation's applied valve edge, whatever the measured
+    # trace has (its pressure rise, interpolated on the output grid, moves with the step)
+    sim_trace = sense(sim_trace, measurement, 'auto', on_time)
     notes = list(sim_trace.notes)
     sim_features = extract(sim_trace, edge=edge, end=end, **kwargs)
     meas_features = extract(meas_trace, edge=edge, end=end, **kwargs)

@@ -75,8 +75,7 @@ def simulate_raw(exp, values):
 def sense_model(exp, raw):
     """``raw`` as the measurement's instruments record it (transducer + logger)."""
     from hydraulic_axis.compare import sense
-    edge = exp.edge if exp.has_trace else 'valve'
-    return sense(raw, exp.measurement, edge, exp.program.on_time)
+    return sense(raw, exp.measurement, 'valve', exp.program.on_time)
 
 
 def simulate_experiment(exp, values):
