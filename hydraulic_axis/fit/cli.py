@@ -344,4 +344,9 @@ def run(args) -> int:
     sys.stdout.flush()
     if interrupted or lost:
         return stopped_status('fit', '' if interrupted else lost, result.nfev, out)
+    if rep['exit_code'] == 1:   # the reason where a script's user looks (report: warnings[0])
+        more = len(rep['warnings']) - 1
+        print(f'hydraulic-axis fit: exit status 1: {rep["warnings"][0]}'
+              + (f' (and {more} more warnings in report.md)' if more > 0 else ''),
+              file=sys.stderr)
     return rep['exit_code']

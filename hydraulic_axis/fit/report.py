@@ -68,6 +68,7 @@ def build(problem, result, unc, elapsed, workers):
     fitted = {p.name: float(v) for p, v in zip(problem.parameters, result.x)}
     exps = []
     within_all = True
+    reasons = []   # why the exit status is 1: the report's first warnings
     evaluated = []
     sticks = {}
     for exp in problem.experiments:
@@ -79,6 +80,16 @@ def build(problem, result, unc, elapsed, workers):
             sticks[exp.name] = phases
         rows = _experiment_rows(exp, before, after)
         within_all &= all(r['within_after'] for r in rows) and after['ok']
+        if not after['ok']:
+            reasons.append(f'{exp.name}: the model fails at the fitted values '
+                           f'({after["error"]})')
+        for r in rows:
+            if not r['within_after']:
+                role = ('a fitted feature' if exp.uses_features else
+                        'reported, not fitted: the fit used the trace')
+                reasons.append(f'{exp.name}: {r["name"]} = {_g(r["after"])} at the fitted '
+                               f'values, measured {_g(r["measured"])} +- {_g(r["uncertainty"])}'
+                               f': outside its uncertainty ({role})')
         exps.append({'name': exp.name, 'source': exp.source, 'measurement':
                      str(exp.trace.source) if exp.has_trace else exp.measurement.path,
                      'use': exp.use, 'align': exp.align if exp.uses_trace else None,
@@ -101,25 +112,35 @@ def build(problem, result, unc, elapsed, workers):
         if row['at_bound']:
             warnings.append(f'{row["name"]} ended at a bound ({row["value"]:g}); its interval '
                             f'assumes an interior optimum and is not valid there')
-    if not result.probes_ok and result.probe_message:
-        warnings.insert(0, result.probe_message)
-    for name, phases in sticks.items():
-        warnings.insert(0, f'{name}: the model sticks and slips at the fitted values ({phases} '
-                           f'stops during the stroke): the residuals change abruptly with the '
-                           f'parameters, the cost is not smooth and the intervals are not to be '
-                           f'trusted')
-    intervals_valid = bool(result.probes_ok and not sticks)
+    first = []   # the reasons of an exit status 1, in this order, before every other warning
     s2 = unc['residual_variance'] if unc else None
     fits_data = None
     if unc and unc['dof'] > 0:
         fits_data = bool(s2 <= S2_LIMIT)
         if not fits_data:
-            warnings.insert(0, f'the model does not fit the data: residual variance s^2 = '
-                               f'{s2:.3g} > {S2_LIMIT:g} (the residuals are {math.sqrt(s2):.2g} '
-                               f'times the stated uncertainties); the intervals are not to be '
-                               f'trusted')
+            first.append(f'the model does not fit the data: residual variance s^2 = '
+                         f'{s2:.3g} > {S2_LIMIT:g} (the residuals are {math.sqrt(s2):.2g} '
+                         f'times the stated uncertainties); the intervals are not to be '
+                         f'trusted')
+    for name, phases in sticks.items():
+        first.append(f'{name}: the model sticks and slips at the fitted values ({phases} '
+                     f'stops during the stroke): the residuals change abruptly with the '
+                     f'parameters, the cost is not smooth and the intervals are not to be '
+                     f'trusted')
+    if not result.probes_ok:
+        first.append(result.probe_message
+                     or 'the interval probes failed: the intervals are not valid')
+    if result.interrupted:
+        first.append('interrupted: the best point evaluated so far, not an optimum')
+    elif not result.converged and result.probes_ok:   # failed probes: said above
+        first.append(f'not converged: {result.message or "the method stopped early"}')
+    intervals_valid = bool(result.probes_ok and not sticks)
     exit_code = 0 if (result.converged and within_all and not result.interrupted
                       and fits_data is not False and intervals_valid) else 1
+    warnings = first + reasons + warnings
+    if exit_code == 1 and not first + reasons:   # never an exit status 1 without its reason
+        warnings.insert(0, 'exit status 1: see report.json (converged, within_tolerance, '
+                           'model_fits_data, intervals_valid)')
     if result.stop_status is not None:   # stopped early: the command's status (cli)
         exit_code = result.stop_status
     return {'format': 'hydraulic_axis.fit_report', 'version': 1,
