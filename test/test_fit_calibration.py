@@ -14,6 +14,7 @@ import concurrent.futures
 import csv
 import json
 import multiprocessing
+from pathlib import Path
 import subprocess
 import time
 
@@ -28,6 +29,7 @@ NOISE_PA = 0.05e5
 SIGMA = ['--sigma', f'p_a={NOISE_PA!r}', '--sigma', f'p_b={NOISE_PA!r}']
 FC_EP = ['--param', 'friction.coulomb=200:0:1500', '--param', 'fluid.bulk_modulus=1.8e9:5e8:3e9']
 COVERAGE_RUNS = 20
+REPO_CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
 
 def run(*args, timeout=900):
@@ -225,5 +227,58 @@ def test_95_percent_intervals_cover_the_truth_in_at_least_17_of_20():
     s2 = [c[1] for c in cases]
     assert all(0.9 < v < 1.1 for v in s2), s2     # the noise stated is the noise added
     assert [c[2] for c in cases].count(0) >= 17, cases
+    # a good fit (both intervals cover the truth, s^2 as stated) exits 0 (issue 29, point 5:
+    # p_a_peak_bar, unfitted, made 76 of 95 such fits exit 1 with no warning)
+    good = [c for c in cases if all(c[0].values())]
+    assert good and all(c[2] == 0 for c in good), good
     print(f'coverage: {COVERAGE_RUNS} fits, {sum(c[3] for c in cases)} simulations in '
           f'{elapsed:.1f} s')
+
+
+@pytest.fixture(scope='module')
+def ringing_csv(tmp_path_factory):
+    """A truth whose breakaway peak rings at about 500 Hz: sampled at 1 kHz, the peak feature
+    depends on where the samples fall (issue 29, point 5: 76 of 95 such fits exited 1)."""
+    tmp = tmp_path_factory.mktemp('ringing')
+    truth = {'friction.coulomb': 154.0, 'fluid.bulk_modulus': 1.03e9}
+    return tmp, truth, cli_measurement(tmp, truth, seed=4)
+
+
+def test_model_features_do_not_depend_on_the_output_step(ringing_csv):
+    """The model's logger is anchored on its applied valve edge (not on its pressure rise,
+    interpolated on the output grid): the same features at --dt 1e-3 and 1e-4, exit 0."""
+    tmp, truth, path = ringing_csv
+    peaks = {}
+    for dt in ('0.001', '0.0001'):
+        result, report = fit_report(path, tmp / f'dt{dt}', *FC_EP, '--dt', dt)
+        assert result.returncode == 0, result.stdout + result.stderr
+        assert report['exit_code'] == 0 and result.stderr.strip() == '', result.stderr
+        rows = {p['name']: p for p in report['parameters']}
+        for name, true in truth.items():
+            assert rows[name]['ci95_low'] <= true <= rows[name]['ci95_high'], rows[name]
+        feats = {f['name']: f for f in report['experiments'][0]['features']}
+        assert all(f['within_after'] for f in feats.values()), feats
+        peaks[dt] = feats['p_a_peak_bar']['after']
+        measured = feats['p_a_peak_bar']['measured']
+    assert abs(peaks['0.001'] - peaks['0.0001']) < 0.01, peaks
+    assert abs(peaks['0.001'] - measured) < 0.2, (peaks, measured)
+
+
+def test_exit_status_1_names_its_reason_on_stderr_and_first_in_the_warnings(ringing_csv):
+    """A feature outside its uncertainty (here one stated 100 times tighter than the noise)."""
+    tmp, _, path = ringing_csv
+    tight = tmp / 'tight.yaml'
+    text = (REPO_CONFIG / 'measurements' / 'gregov2010.yaml').read_text(encoding='utf-8')
+    head, sep, rest = text.partition('  p_a_peak_bar:')
+    tail = rest.replace('uncertainty: 1.0', 'uncertainty: 0.0005', 1)
+    tight.write_text(head + sep + tail, encoding='utf-8')
+    result, report = fit_report(path, tmp / 'tight', *FC_EP, '--tolerances', str(tight))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert report['exit_code'] == 1 and report['warnings'], report['warnings']
+    first = report['warnings'][0]
+    assert 'p_a_peak_bar' in first and 'outside its uncertainty' in first, first
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('hydraulic-axis fit: exit status 1: '), \
+        result.stderr
+    assert first in lines[0]
+    assert first in (tmp / 'tight' / 'report.md').read_text()
