@@ -16,6 +16,7 @@ writer; the bag's time stands still meanwhile (and ``/clock`` with it).
 """
 
 import signal
+import sys
 import time
 
 from hydraulic_axis import msgtypes
@@ -320,6 +321,11 @@ def _run(args):
     remap = parse_remaps(args.remap)
     bag = open_bag(args.bag)
     check_options(bag, args.rate, args.start_offset, args.clock, args.topics, remap)
+    if not bag.complete:   # before anything is published: where the user looks
+        print(f'hydraulic-axis replay: warning: {args.bag} is UNFINISHED '
+              f'({"; ".join(bag.notes)}); replaying the {bag.message_count} messages '
+              f'({bag.duration * 1e-9:.3f} s) of its complete chunks', file=sys.stderr,
+              flush=True)
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 

@@ -93,6 +93,14 @@ def format_info(bag):
 
 
 def run(args):
+    """Exit status 0 for every readable bag: an unfinished one is summarised too (Status:
+    UNFINISHED), with one warning line on stderr; 2 when it cannot be read at all."""
+    import sys
     bag = open_bag(args.bag)
     print('\n'.join(format_info(bag)))
+    sys.stdout.flush()
+    if not bag.complete:
+        print(f'hydraulic-axis info: warning: {args.bag} is UNFINISHED ({"; ".join(bag.notes)}); '
+              f'summarised what its complete chunks hold; repair with: hydraulic-axis reindex '
+              f'{args.bag}', file=sys.stderr)
     return 0

@@ -158,8 +158,18 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE,
 
     specs = signal_specs(overrides if isinstance(overrides, dict) else None, namespace)
     bag = open_bag(path)
+    try:
+        return _read_open_bag(path, bag, specs, namespace, atmospheric_pressure)
+    except UserError as exc:
+        if getattr(bag, 'complete', True):
+            raise
+        raise UserError(f'{exc}; {damage_text(path, bag)}') from None
+
+
+def _read_open_bag(path, bag, specs, namespace, atmospheric_pressure):
     notes = [] if getattr(bag, 'complete', True) else [
-        f'{path}: the bag is truncated (no footer); read what its complete chunks hold']
+        f'{path}: the bag is truncated or unfinished ({"; ".join(bag.notes)}); read what its '
+        f'complete chunks hold']
     wanted = {}
     for channel, spec in list(specs.items()):
         fallback = FALLBACK_SIGNALS.get(channel)
@@ -237,7 +247,17 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE,
         if not np.all(np.isfinite(values)):
             raise UserError(f'{path}: topic {specs[channel].topic} ({channel}) holds values that '
                             f'are not finite')
-    return Trace(t=t, signals=signals, source=str(path), notes=notes).check()
+    damage = [] if getattr(bag, 'complete', True) else [damage_text(path, bag, t)]
+    return Trace(t=t, signals=signals, source=str(path), notes=notes, damage=damage).check()
+
+
+def damage_text(path, bag, t=None):
+    """One sentence on a truncated or unfinished bag: what is missing and what was read."""
+    held = f'{bag.message_count} messages over {bag.duration * 1e-9:.3f} s'
+    if t is not None and t.size:
+        held += f', p_a from {t[0]:.3f} to {t[-1]:.3f} s'
+    return (f'{path}: the bag is truncated or unfinished ({"; ".join(bag.notes)}); its '
+            f'complete chunks hold {held} (repair: hydraulic-axis reindex {path})')
 
 
 def _has_messages(bag, topic):

@@ -1,12 +1,15 @@
 """``hydraulic-axis compare SIM [--measurement FILE] [--json] [--plot FILE] [--out DIR]``.
 
-Exit status: 0 every measured feature within tolerance, 1 some outside, 2 bad input.
+Exit status: 0 every measured feature within tolerance, 1 some outside, 2 bad input; 2 also
+for a truncated or unfinished bag (SIM or measurement): what it holds is compared and written,
+the table printed, one line per damaged file on stderr, and no verdict.
 """
 
 import sys
 
 from hydraulic_axis.argtypes import float_in
 from hydraulic_axis.compare.bagtrace import parse_signal_options
+from hydraulic_axis.errors import EXIT_USAGE
 
 
 def add_arguments(parser):
@@ -50,6 +53,9 @@ def run(args) -> int:
                            measurement_signals=parse_signal_options(args.measurement_signal),
                            tolerances=args.tolerances, preset=args.preset,
                            atmospheric_pressure=args.atmospheric_pressure)
+    for text in report.damage:   # first: no verdict on a damaged recording (exit status 2)
+        print(f'hydraulic-axis compare: error: {text}; compared what it holds, no verdict '
+              f'(exit status {EXIT_USAGE})', file=sys.stderr)
     for note in report.notes:
         if note.startswith('WARNING'):
             print(f'hydraulic-axis compare: {note}', file=sys.stderr)

@@ -6,6 +6,7 @@ from hydraulic_axis.compare.features import extract, find_opening
 from hydraulic_axis.compare.measurements import is_features_file, load_measurement
 from hydraulic_axis.compare.report import compare_features, compare_traces, Comparison, Report
 from hydraulic_axis.compare.traces import load_trace
+from hydraulic_axis.errors import UserError
 
 #: The presets ``hydraulic-axis run`` puts side by side (the ROS run's own preset from the bag,
 #: the others simulated offline): the paper's own simulation and the rig as it was.
@@ -135,17 +136,27 @@ def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=No
     Returns
     -------
     Report
-        ``report.exit_code`` is 0 when every measured feature is within tolerance, else 1.
-        Bad input raises UserError (exit status 2 on the command line).
+        ``report.exit_code`` is 0 when every measured feature is within tolerance, else 1;
+        2 when an input is a truncated or unfinished bag (``report.damage`` says what; the
+        comparison is of what it holds). Bad input raises UserError (exit status 2 on the
+        command line).
     """
     sim_trace = load_trace(sim, bag_signals, atmospheric_pressure)
-    if measurement is None or is_features_file(measurement):
-        report = compare(sim_trace, load_measurement(measurement), sim_name=str(sim),
-                         preset=preset)
-    else:
-        meas_trace = load_trace(measurement, measurement_signals, atmospheric_pressure)
-        report = compare(sim_trace, load_measurement(tolerances), meas_trace, str(sim),
-                         str(measurement), preset=preset)
+    damage = list(sim_trace.damage)
+    try:
+        if measurement is None or is_features_file(measurement):
+            report = compare(sim_trace, load_measurement(measurement), sim_name=str(sim),
+                             preset=preset)
+        else:
+            meas_trace = load_trace(measurement, measurement_signals, atmospheric_pressure)
+            damage += meas_trace.damage
+            report = compare(sim_trace, load_measurement(tolerances), meas_trace, str(sim),
+                             str(measurement), preset=preset)
+    except UserError as exc:
+        if not damage:
+            raise
+        raise UserError(f'{exc}; {"; ".join(damage)}') from None
+    report.damage = damage
     report.written = write_outputs(report, out_dir, plot)
     return report
 

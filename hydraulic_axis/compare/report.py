@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from hydraulic_axis.compare.features import BAR, FEATURES
+from hydraulic_axis.errors import EXIT_USAGE
 
 TRACE_GRID_S = 1e-3
 DETAIL_WINDOW_S = (0.9, 1.2)
@@ -68,6 +69,8 @@ class Report:
     conditions: dict = dataclasses.field(default_factory=dict)
     written: list = dataclasses.field(default_factory=list)
     preset: str = ''
+    #: what is wrong with an input file (truncated / unfinished bag): no verdict, exit 2
+    damage: list = dataclasses.field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -76,6 +79,8 @@ class Report:
 
     @property
     def exit_code(self) -> int:
+        if self.damage:
+            return EXIT_USAGE   # damaged input: what it holds is compared, but no verdict
         return 0 if self.passed else 1
 
     @property
@@ -104,6 +109,7 @@ class Report:
             'checked': sum(f.checked for f in self.features.values()),
             'failed': [f.name for f in self.failing],
             'notes': self.notes,
+            'damaged_input': self.damage,
         })
 
     def to_json(self) -> str:
@@ -130,6 +136,9 @@ class Report:
                f'within tolerance'
         if failing:
             text += f' (outside: {", ".join(f.name for f in failing)})'
+        if self.damage:
+            text = (f'NO VERDICT, damaged input (truncated or unfinished bag; exit status '
+                    f'{EXIT_USAGE}): on what it holds, {text}')
         return text
 
     def markdown(self) -> str:

@@ -57,6 +57,9 @@ class Trace:
     sensor : dict, optional
         The ``sensor.*`` model parameters (keys model, rise_time, natural_frequency, damping,
         location) that produced the ``p_a_sensor`` / ``p_b_sensor`` channels, when known.
+    damage : list[str]
+        What is wrong with the file it was read from (a truncated or unfinished bag), one
+        sentence each: ``compare`` says so on stderr and exits 2, ``fit`` refuses it.
     """
 
     t: np.ndarray
@@ -64,6 +67,7 @@ class Trace:
     source: str = ''
     notes: list = dataclasses.field(default_factory=list)
     sensor: dict = None
+    damage: list = dataclasses.field(default_factory=list)
 
     def has(self, name: str) -> bool:
         return name in self.signals

@@ -295,6 +295,9 @@ def make_experiment(name, measurement_path=None, preset=None, params_file=None, 
     exp = Experiment(name, base_flat, source, prog, duration, float(dt), meas, (), use)
     if is_trace:
         trace = load_trace(measurement_path, bag_signals)
+        if trace.damage:   # a fit of part of a recording would look like one of all of it
+            raise ProblemError(f'{where}: measurement {trace.damage[0]}; not fitted (reindex '
+                               f'it if what it holds is what you mean to fit)')
         exp.trace = trace
         exp.edge = 'valve' if trace.has('valve') else 'pressure'
         if align is None:
