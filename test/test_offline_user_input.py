@@ -2,6 +2,7 @@
 executable on real files, one line naming what is wrong and where, the documented status.
 """
 
+import json
 import os
 from pathlib import Path
 import re
@@ -85,3 +86,81 @@ def test_a_closed_stdout_pipe_is_not_an_internal_error(tmp_path):
         assert 'internal error' not in proc.stderr and 'Traceback' not in proc.stderr, (
             args, proc.stderr)
         assert 'Broken pipe' not in proc.stderr, (args, proc.stderr)
+
+
+@pytest.fixture(scope='module')
+def bags(tmp_path_factory):
+    """A real bag of ``hydraulic-axis simulate``'s trace (the project's writer), a copy cut to
+    half its size (``truncate -s 50%``), and the same in another namespace."""
+    from hydraulic_axis.compare.bagtrace import write_bag
+    from hydraulic_axis.compare.traces import load_trace
+    tmp = tmp_path_factory.mktemp('bags')
+    r = cli('simulate', '--out', tmp / 'sim')
+    assert r.returncode == 0, r.stderr
+    trace = load_trace(tmp / 'sim' / 'trace.csv')
+    full = write_bag(trace, tmp / 'full')
+    cut = tmp / 'cut'
+    shutil.copytree(full, cut)
+    (mcap,) = cut.glob('*.mcap')
+    os.truncate(mcap, mcap.stat().st_size // 2)
+    other = write_bag(trace, tmp / 'left', namespace='/left')
+    return {'tmp': tmp, 'csv': tmp / 'sim' / 'trace.csv', 'full': full, 'cut': cut,
+            'mcap': mcap, 'left': other}
+
+
+def test_compare_on_a_truncated_bag_says_so_and_passes_no_verdict(bags):
+    """Point 4 / What to build 2: stderr names the damage, exit 2, the report is marked."""
+    whole = cli('compare', bags['full'])
+    assert whole.returncode in (0, 1) and 'truncated' not in whole.stderr, whole.stderr
+    out = bags['tmp'] / 'cmp_cut'
+    for args in (('compare', bags['cut'], '--out', out),
+                 ('compare', bags['mcap']),
+                 ('compare', bags['csv'], '--measurement', bags['cut'])):
+        proc = cli(*args)
+        assert proc.returncode == 2, (args, proc.stdout, proc.stderr)
+        first = proc.stderr.splitlines()[0]
+        assert first.startswith('hydraulic-axis compare: error: ') and 'truncated' in first
+        assert 'no verdict' in first and 'hydraulic-axis reindex' in first, first
+        assert 'Traceback' not in proc.stderr
+        assert 'NO VERDICT, damaged input' in proc.stdout, proc.stdout
+    report = json.loads((out / 'report.json').read_text())
+    assert report['damaged_input'] and 'truncated' in report['damaged_input'][0]
+    assert 'NO VERDICT' in (out / 'report.md').read_text()
+    # cut to its first kilobytes: nothing to compare, the error says why
+    tiny = bags['tmp'] / 'tiny.mcap'
+    tiny.write_bytes(bags['full'].joinpath(bags['mcap'].name).read_bytes()[:3000])
+    proc = cli('compare', tiny)
+    assert proc.returncode == 2 and 'truncated or unfinished' in one_error_line(proc, 'compare')
+
+
+def test_info_replay_and_fit_on_a_truncated_bag(bags):
+    """What to build 2: info and replay say so on stderr and do what they can (exit 0); fit
+    refuses the measurement before anything runs (exit 2)."""
+    info = cli('info', bags['cut'])
+    assert info.returncode == 0 and 'UNFINISHED' in info.stdout, info.stderr
+    (line,) = info.stderr.strip().splitlines()
+    assert line.startswith('hydraulic-axis info: warning: ') and 'UNFINISHED' in line
+    assert 'hydraulic-axis reindex' in line
+    whole = cli('info', bags['full'])
+    assert whole.returncode == 0 and whole.stderr == '', whole.stderr
+    piped = closed_stdout('info', bags['cut'])
+    assert piped.returncode == 0 and 'internal error' not in piped.stderr, piped.stderr
+
+    from hydraulic_axis.testing import isolated_domain
+    with isolated_domain() as env:
+        replay = subprocess.run([executable('hydraulic-axis'), 'replay', str(bags['cut']),
+                                 '--rate', '50', '--wait-subscribers', '0', '--topics',
+                                 '/hydraulic_axis/pressure_a'], capture_output=True, text=True,
+                                timeout=120, env=env)
+    assert replay.returncode == 0, replay.stdout + replay.stderr
+    assert replay.stderr.startswith('hydraulic-axis replay: warning: ')
+    assert 'UNFINISHED' in replay.stderr.splitlines()[0]
+    assert 'replayed' in replay.stdout
+
+    out = bags['tmp'] / 'fit_cut'
+    fit = cli('fit', '--measurement', bags['cut'], '--param', 'friction.coulomb',
+              '--no-progress', '--out', out)
+    assert fit.returncode == 2, fit.stdout + fit.stderr
+    line = one_error_line(fit, 'fit')
+    assert 'truncated or unfinished' in line and 'not fitted' in line
+    assert not out.exists()
