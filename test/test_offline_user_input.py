@@ -164,3 +164,50 @@ def test_info_replay_and_fit_on_a_truncated_bag(bags):
     line = one_error_line(fit, 'fit')
     assert 'truncated or unfinished' in line and 'not fitted' in line
     assert not out.exists()
+
+
+def merged_bag(sources, target):
+    """One bag holding every message of ``sources`` (the project's reader and writer)."""
+    from hydraulic_axis.bag import BagWriter, open_bag
+    with BagWriter(target) as writer:
+        for source in sources:
+            bag = open_bag(source)
+            for info in bag.topics.values():
+                writer.add_topic(info.name, info.type)
+            for m in bag.messages():
+                writer.write(m.topic, m.data, m.log_time, m.publish_time)
+    return target
+
+
+def test_compare_finds_the_one_namespace_of_a_bag_and_says_which(bags):
+    """Point 9: a bag recorded in another namespace (two_axes' bags) needs no --signal."""
+    default = cli('compare', bags['full'], '--json')
+    assert default.returncode in (0, 1) and default.stderr == '', default.stderr
+    other = cli('compare', bags['left'], '--json')
+    assert other.returncode == default.returncode, other.stderr
+    (line,) = other.stderr.strip().splitlines()
+    assert line == (f'hydraulic-axis compare: note: {bags["left"]} holds the plant topics in '
+                    f'/left (not /hydraulic_axis): read them there'), line
+    assert json.loads(other.stdout)['features'] == json.loads(default.stdout)['features']
+    # as the measurement, too
+    meas = cli('compare', bags['csv'], '--measurement', bags['left'])
+    assert meas.returncode in (0, 1) and '/left' in meas.stderr, meas.stderr
+    # a namespace given that the bag does not have: one line naming it
+    wrong = cli('compare', bags['left'], '--namespace', 'right')
+    assert wrong.returncode == 2
+    assert '/right/pressure_a' in one_error_line(wrong, 'compare')
+
+
+def test_a_bag_with_several_namespaces_is_an_error_listing_them(bags):
+    both = merged_bag([bags['full'], bags['left']], bags['tmp'] / 'both')
+    proc = cli('compare', both)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    line = one_error_line(proc, 'compare')
+    assert '2 namespaces: /hydraulic_axis, /left' in line and '--namespace' in line, line
+    meas = cli('compare', bags['csv'], '--measurement', both)
+    assert meas.returncode == 2 and '--measurement-namespace' in one_error_line(meas, 'compare')
+    chosen = cli('compare', both, '--namespace', '/left', '--json')
+    assert chosen.returncode in (0, 1) and chosen.stderr == '', chosen.stderr
+    explicit = cli('compare', both, '--signal', 'p_a=/left/pressure_a',
+                   '--signal', 'p_b=/left/pressure_b')
+    assert explicit.returncode in (0, 1), explicit.stderr

@@ -131,8 +131,49 @@ def parse_signal_options(options):
     return result
 
 
+#: the note that says which namespace a bag was read in (``compare`` prints it on stderr)
+NAMESPACE_NOTE = 'namespace: '
+
+
+def plant_namespaces(bag):
+    """The namespaces in which ``bag`` holds the plant's pressure_a and pressure_b (with
+    messages), sorted; ``/`` for the root."""
+    found = []
+    for topic in bag.topics:
+        if topic.endswith('/' + PRESSURE_A) and _has_messages(bag, topic):
+            ns = topic[:-len(PRESSURE_A) - 1] or '/'
+            if _has_messages(bag, f'{ns.rstrip("/")}/{PRESSURE_B}'):
+                found.append(ns)
+    return sorted(found)
+
+
+def resolve_namespace(path, bag, namespace=None, overrides=None, option='--namespace'):
+    """(namespace, note) to read ``bag`` in: ``namespace`` when given; else the one namespace
+    that holds the plant's topics (the note says which, when it is not the default); the default
+    when none does (the missing topic is reported as before) or when p_a and p_b are given as
+    absolute topics. Several: UserError listing them."""
+    if namespace is not None:
+        text = str(namespace).strip()
+        if not text or any(c.isspace() for c in text):
+            raise UserError(f'{option} {namespace!r}: expected a ROS namespace, e.g. /axis_1')
+        return '/' + text.strip('/'), ''
+    explicit = overrides or {}
+    if all(str(explicit.get(ch, '')).startswith('/') for ch in REQUIRED):
+        return DEFAULT_NAMESPACE, ''
+    found = plant_namespaces(bag)
+    if len(found) == 1:
+        note = '' if found[0] == DEFAULT_NAMESPACE else (
+            f'{NAMESPACE_NOTE}{path} holds the plant topics in {found[0]} (not '
+            f'{DEFAULT_NAMESPACE}): read them there')
+        return found[0], note
+    if len(found) > 1:
+        raise UserError(f'{path}: the bag holds the plant topics of {len(found)} namespaces: '
+                        f'{", ".join(found)}; choose one with {option} NS')
+    return DEFAULT_NAMESPACE, ''
+
+
 def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE,
-             atmospheric_pressure=ATMOSPHERIC_PRESSURE) -> Trace:
+             atmospheric_pressure=ATMOSPHERIC_PRESSURE, option='--namespace') -> Trace:
     """Load the channels of a bag into a Trace.
 
     Parameters
@@ -142,8 +183,10 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE,
     overrides : dict, optional
         {channel: ``'TOPIC[:FIELD[:UNIT]]'``} replacing the defaults of :data:`DEFAULT_SIGNALS`.
         An overridden channel is required; of the defaults only ``p_a`` and ``p_b`` are.
-    namespace : str
-        Namespace of relative topic names.
+    namespace : str or None
+        Namespace of relative topic names; None: the one namespace of the bag that holds the
+        plant's pressure topics (:func:`resolve_namespace`, ``option`` names the option that
+        sets it in its error).
     atmospheric_pressure : float
         [Pa] subtracted from ``sensor_msgs/FluidPressure.fluid_pressure`` (absolute by the
         message's definition) to give the gauge pressures the comparison works in; the
@@ -156,10 +199,15 @@ def read_bag(path, overrides=None, namespace=DEFAULT_NAMESPACE,
     """
     from hydraulic_axis.bag import open_bag
 
-    specs = signal_specs(overrides if isinstance(overrides, dict) else None, namespace)
     bag = open_bag(path)
+    overrides = overrides if isinstance(overrides, dict) else None
+    namespace, note = resolve_namespace(path, bag, namespace, overrides, option)
+    specs = signal_specs(overrides, namespace)
     try:
-        return _read_open_bag(path, bag, specs, namespace, atmospheric_pressure)
+        trace = _read_open_bag(path, bag, specs, namespace, atmospheric_pressure)
+        if note:
+            trace.notes.insert(0, note)
+        return trace
     except UserError as exc:
         if getattr(bag, 'complete', True):
             raise

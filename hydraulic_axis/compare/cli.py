@@ -8,7 +8,7 @@ the table printed, one line per damaged file on stderr, and no verdict.
 import sys
 
 from hydraulic_axis.argtypes import float_in
-from hydraulic_axis.compare.bagtrace import parse_signal_options
+from hydraulic_axis.compare.bagtrace import NAMESPACE_NOTE, parse_signal_options
 from hydraulic_axis.errors import EXIT_USAGE
 
 
@@ -28,6 +28,12 @@ def add_arguments(parser):
                         'q_a, q_b, valve, p_s), e.g. p_a=/rig/pa:data:bar; repeatable')
     parser.add_argument('--measurement-signal', metavar='CH=TOPIC[:FIELD[:UNIT]]',
                         action='append', default=[],
+                        help='the same for a measurement bag')
+    parser.add_argument('--namespace', metavar='NS', default=None,
+                        help="namespace of the plant topics in SIM's bag (default: the one "
+                             'namespace the bag holds pressure_a and pressure_b in, said on '
+                             'stderr when not /hydraulic_axis; several: an error listing them)')
+    parser.add_argument('--measurement-namespace', metavar='NS', default=None,
                         help='the same for a measurement bag')
     parser.add_argument('--atmospheric-pressure', metavar='PA', type=_pressure, default=None,
                         help='ambient pressure [Pa] the plant added to make its FluidPressure '
@@ -52,13 +58,18 @@ def run(args) -> int:
                            bag_signals=parse_signal_options(args.signal),
                            measurement_signals=parse_signal_options(args.measurement_signal),
                            tolerances=args.tolerances, preset=args.preset,
-                           atmospheric_pressure=args.atmospheric_pressure)
+                           atmospheric_pressure=args.atmospheric_pressure,
+                           namespace=args.namespace,
+                           measurement_namespace=args.measurement_namespace)
     for text in report.damage:   # first: no verdict on a damaged recording (exit status 2)
         print(f'hydraulic-axis compare: error: {text}; compared what it holds, no verdict '
               f'(exit status {EXIT_USAGE})', file=sys.stderr)
     for note in report.notes:
         if note.startswith('WARNING'):
             print(f'hydraulic-axis compare: {note}', file=sys.stderr)
+        elif note.startswith(NAMESPACE_NOTE):   # which namespace it took
+            print(f'hydraulic-axis compare: note: {note[len(NAMESPACE_NOTE):]}',
+                  file=sys.stderr)
     if args.json:
         print(report.to_json())
     else:

@@ -109,7 +109,8 @@ def write_outputs(report, out_dir=None, plot=None):
 
 def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=None,
                   measurement_signals=None, tolerances=None, preset='',
-                  atmospheric_pressure=None) -> Report:
+                  atmospheric_pressure=None, namespace=None,
+                  measurement_namespace=None) -> Report:
     """Load, compare and (optionally) write the three files; the whole ``compare`` command.
 
     Parameters
@@ -132,6 +133,9 @@ def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=No
     atmospheric_pressure : float, optional
         [Pa] subtracted from the absolute FluidPressure readings of a bag (default 101325,
         the plant node's default ``atmospheric_pressure``).
+    namespace, measurement_namespace : str, optional
+        Namespace of the plant topics in the simulated / measured bag (default: the one
+        namespace the bag holds them in; several: UserError listing them).
 
     Returns
     -------
@@ -141,14 +145,15 @@ def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=No
         comparison is of what it holds). Bad input raises UserError (exit status 2 on the
         command line).
     """
-    sim_trace = load_trace(sim, bag_signals, atmospheric_pressure)
+    sim_trace = load_trace(sim, bag_signals, atmospheric_pressure, namespace)
     damage = list(sim_trace.damage)
     try:
         if measurement is None or is_features_file(measurement):
             report = compare(sim_trace, load_measurement(measurement), sim_name=str(sim),
                              preset=preset)
         else:
-            meas_trace = load_trace(measurement, measurement_signals, atmospheric_pressure)
+            meas_trace = load_trace(measurement, measurement_signals, atmospheric_pressure,
+                                    measurement_namespace, '--measurement-namespace')
             damage += meas_trace.damage
             report = compare(sim_trace, load_measurement(tolerances), meas_trace, str(sim),
                              str(measurement), preset=preset)

@@ -180,7 +180,8 @@ def is_bag(path) -> bool:
     return path.is_dir() or path.suffix == '.mcap'
 
 
-def load_trace(path, bag_signals=None, atmospheric_pressure=None) -> Trace:
+def load_trace(path, bag_signals=None, atmospheric_pressure=None, namespace=None,
+               option='--namespace') -> Trace:
     """Load a trace from a CSV file, a bag directory or an ``.mcap`` file.
 
     Parameters
@@ -192,14 +193,17 @@ def load_trace(path, bag_signals=None, atmospheric_pressure=None) -> Trace:
         :func:`hydraulic_axis.compare.bagtrace.read_bag`.
     atmospheric_pressure : float, optional
         [Pa] subtracted from a bag's absolute FluidPressure readings (default 101325).
+    namespace : str, optional
+        Namespace of a bag's plant topics (default: the one namespace the bag holds them in,
+        see :func:`hydraulic_axis.compare.bagtrace.resolve_namespace`).
     """
     path = Path(path)
     if not path.exists():
         raise UserError(f'{path}: no such file or directory')
     if is_bag(path):
-        if atmospheric_pressure is None:
-            return read_bag(path, bag_signals)
-        return read_bag(path, bag_signals, atmospheric_pressure=atmospheric_pressure)
+        kwargs = {} if atmospheric_pressure is None else {
+            'atmospheric_pressure': atmospheric_pressure}
+        return read_bag(path, bag_signals, namespace, option=option, **kwargs)
     if path.suffix.lower() in ('.csv', '.txt', '.tsv'):
         return read_csv(path)
     raise UserError(f'{path}: not a trace (expected a .csv file, a bag directory or an .mcap)')
