@@ -37,13 +37,32 @@ def warm_up():
     plt.close(fig)
 
 
+#: gid of the marks of a curve leaving the panel (marker and value at the edge)
+CLIPPED_GID = 'clipped'
+#: longest path shown in the title (its end kept)
+TITLE_PATH_CHARS = 48
+
+
 def plot_report(report, path, dpi=110):
+    """Write :func:`report_figure` to ``path`` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    fig = report_figure(report)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def report_figure(report):
     """Draw the whole experiment (0-3 s) and the opening detail (0.9-1.2 s) for p_A and p_B.
 
     Traces are on the paper's time line (valve opening at 1 s). A measured trace is drawn as a
     line; measured features without a trace as markers with error bars (the tolerance): the
     peak at the simulated peak time (the paper gives no time), the motion and end pressures
-    across their windows.
+    across their windows. The y range is the report's own simulation and the measurement's; a
+    further simulation going beyond it is marked at the panel's edge (a triangle at its extreme
+    and the value in bar, gid :data:`CLIPPED_GID`). The title keeps within the figure (long
+    paths shortened to their end).
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -52,7 +71,7 @@ def plot_report(report, path, dpi=110):
     sim_ev = report.sim_features.events
     duration = float(report.conditions.get('duration_s', 3.0))
     fig, axes = plt.subplots(2, 2, figsize=(12, 8))
-    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.065, top=0.92, wspace=0.16, hspace=0.3)
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.065, top=0.9, wspace=0.16, hspace=0.3)
     for col, (name, label) in enumerate((('p_a', 'p_A'), ('p_b', 'p_B'))):
         for row, (xlim, title) in enumerate((((0.0, duration), f'{label}, whole experiment'),
                                              ((0.9, 1.2), f'{label}, valve opening detail '
@@ -79,17 +98,72 @@ def plot_report(report, path, dpi=110):
                            ls='--', lw=0.8, label='end stop (sim.)')
             ax.set_xlim(*xlim)
             _ylim(ax, ts, report.sim_trace[name] / BAR, xlim, report, name)
+            _mark_clipped(ax, xlim)
             ax.set_xlabel('t [s] (valve opening at 1 s)')
             ax.set_ylabel(f'{label} [bar]')
             ax.set_title(title)
             ax.grid(True, alpha=0.3)
             ax.legend(loc='best', fontsize=8)
-    verdict = 'PASS' if report.passed else 'FAIL'
-    fig.suptitle(f'{report.simulation} vs. {report.measurement} — {verdict} (simulations '
-                 f'through the transducer + logger model)', fontsize=10)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    damaged = getattr(report, 'damage', None) or getattr(
+        getattr(report, 'primary', None), 'damage', None)
+    verdict = ('NO VERDICT (damaged input)' if damaged else
+               'PASS' if report.passed else 'FAIL')
+    title = fig.suptitle(f'{_short(report.simulation)} vs. {_short(report.measurement)}\n'
+                         f'{verdict} (simulations through the transducer + logger model)',
+                         fontsize=10)
+    _fit_text(fig, title)
+    return fig
+
+
+def _short(text, limit=TITLE_PATH_CHARS):
+    """``text`` with every word longer than ``limit`` (a path) cut to its last characters."""
+    words = str(text).split(' ')
+    return ' '.join(w if len(w) <= limit else '…' + w[-(limit - 1):] for w in words)
+
+
+def _fit_text(fig, text, margin=4):
+    """Shrink ``text`` until it fits in the figure's width (``margin`` pixels each side)."""
+    renderer = fig.canvas.get_renderer()
+    width = fig.bbox.width
+    while text.get_fontsize() > 6:
+        box = text.get_window_extent(renderer)
+        if box.x0 >= margin and box.x1 <= width - margin:
+            return
+        text.set_fontsize(text.get_fontsize() - 0.5)
+
+
+def _mark_clipped(ax, xlim):
+    """A curve that leaves the panel above or below: a triangle at the edge where its extreme
+    is, and the value (bar), both in the curve's colour (gid :data:`CLIPPED_GID`)."""
+    low, high = ax.get_ylim()
+    marked = False
+    for line in list(ax.get_lines()):
+        x = np.asarray(line.get_xdata(), dtype=float)
+        y = np.asarray(line.get_ydata(), dtype=float)
+        if x.size < 3 or line.get_label().startswith('_'):
+            continue
+        inside = (x >= xlim[0]) & (x <= xlim[1]) & np.isfinite(y)
+        if not np.any(inside):
+            continue
+        xs, ys = x[inside], y[inside]
+        for k, edge, beyond, va, marker in (
+                (int(np.argmax(ys)), high, ys.max() > high, 'top', '^'),
+                (int(np.argmin(ys)), low, ys.min() < low, 'bottom', 'v')):
+            if not beyond:
+                continue
+            frac = 0.985 if va == 'top' else 0.015
+            ax.plot([xs[k]], [frac], marker=marker, color=line.get_color(), ms=8,
+                    transform=ax.get_xaxis_transform(), clip_on=False, ls='none',
+                    gid=CLIPPED_GID,
+                    label=None if marked else 'off scale: extreme value [bar]')
+            marked = True
+            right = (xs[k] - xlim[0]) > 0.75 * (xlim[1] - xlim[0])
+            ax.annotate(f'{ys[k]:.1f}', (xs[k], frac), xycoords=ax.get_xaxis_transform(),
+                        xytext=(-7 if right else 7, -3 if va == 'top' else 3),
+                        textcoords='offset points', ha='right' if right else 'left', va=va,
+                        fontsize=8, color=line.get_color(), gid=CLIPPED_GID,
+                        bbox=dict(boxstyle='round,pad=0.15', fc='white', ec='none',
+                                  alpha=0.8))
 
 
 def _markers(report, name):

@@ -374,12 +374,23 @@ def write_sensitivity_csv(sens, path):
 
 
 def plot_sensitivity(sens, names, path, method):
+    """Write :func:`sensitivity_figure` to ``path`` (PNG)."""
+    import matplotlib.pyplot as plt
+    fig = sensitivity_figure(sens, names, method)
+    if fig is None:
+        return
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def sensitivity_figure(sens, names, method):
+    """The ranking per feature (None when no feature has one)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     feats = [f for f in sens if sens[f]]
     if not feats:
-        return
+        return None
     ncol = 2
     nrow = int(math.ceil(len(feats) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(12, 2.2 + 1.0 * nrow * max(1, len(names))
@@ -422,31 +433,79 @@ def plot_sensitivity(sens, names, path, method):
                'oat': 'feature range over the one-at-a-time sweep [feature unit]'}.get(
         method, '|Spearman rank correlation|')
     fig.suptitle(f'Parameters ranked by influence per feature ({method}: {measure})')
-    fig.savefig(path, dpi=100)
+    return fig
+
+
+def plot_scatter(cols, names, features, path, dpi=150):
+    """Write :func:`scatter_figure` to ``path`` (PNG, ``dpi``)."""
+    import matplotlib.pyplot as plt
+    fig = scatter_figure(cols, names, features)
+    if fig is None:
+        return
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 
-def plot_scatter(cols, names, features, path):
+def _decade(values):
+    """Power of 1000 that brings the largest finite |value| into [0.01, 1000) (0: none)."""
+    v = np.asarray(values, dtype=float)
+    v = np.abs(v[np.isfinite(v)])
+    top = float(v.max()) if v.size else 0.0
+    if not top > 0:
+        return 0
+    return int(3 * math.floor(math.log10(top) / 3)) if not 0.01 <= top < 1000 else 0
+
+
+def _axis_label(name, unit, exponent):
+    scale = f'1e{exponent} ' if exponent else ''
+    inside = f'{scale}{unit}'.strip() or '-'
+    return f'{name} [{inside}]'
+
+
+def scatter_figure(cols, names, features):
+    """Every feature that varies over the box against every parameter, one panel each.
+
+    Features constant over the box (:func:`is_constant`: only the solver's rounding is left)
+    are left out and named in the title; values are scaled by a power of 1000 named in the
+    axis label with the unit (no offset text to collide with the panel above). None when no
+    feature has a finite value.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    feats = [f for f in features if np.isfinite(cols[f]).any()]
+
+    from hydraulic_axis.compare.features import FEATURES
+    from hydraulic_axis.model.params import SPECS_BY_NAME
+    finite = [f for f in features if np.isfinite(cols[f]).any()]
+    feats = [f for f in finite if not is_constant(cols[f])]
+    constant = [f for f in finite if f not in feats]
     if not feats:
-        return
+        return None
     fig, axes = plt.subplots(len(feats), len(names), squeeze=False,
-                             figsize=(2.6 * len(names) + 1, 1.9 * len(feats) + 0.5),
+                             figsize=(3.4 * len(names) + 0.6, 2.5 * len(feats) + 0.9),
                              constrained_layout=True)
-    for i, f in enumerate(feats):
-        for j, n in enumerate(names):
+    for j, n in enumerate(names):
+        spec = SPECS_BY_NAME.get(n)
+        ex = _decade(cols[n])
+        x = np.asarray(cols[n], dtype=float) / 10.0 ** ex
+        for i, f in enumerate(feats):
+            ey = _decade(cols[f])
             ax = axes[i, j]
-            ax.plot(cols[n], cols[f], '.', ms=2, alpha=0.5)
-            ax.tick_params(labelsize=6)
-            if i == len(feats) - 1:
-                ax.set_xlabel(n, fontsize=7)
+            ax.plot(x, np.asarray(cols[f], dtype=float) / 10.0 ** ey, '.', ms=3, alpha=0.6)
+            ax.ticklabel_format(useOffset=False, style='plain')
+            ax.tick_params(labelsize=8)
+            ax.grid(True, alpha=0.3)
+            ax.set_xlabel(_axis_label(n, spec.unit if spec else '', ex), fontsize=9)
             if j == 0:
-                ax.set_ylabel(f, fontsize=7)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+                ax.set_ylabel(_axis_label(f, FEATURES.get(f, ''), ey), fontsize=9)
+    title = f'Features against parameters ({len(np.asarray(cols[names[0]]))} runs)'
+    if constant:
+        import textwrap
+        width = max(40, int(fig.get_figwidth() * 13))
+        note = 'constant over the box, not shown: ' + ', '.join(constant)
+        title += '\n' + textwrap.fill(note, width)
+    fig.suptitle(title, fontsize=10)
+    return fig
 
 
 def run(args) -> int:
