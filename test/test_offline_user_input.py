@@ -211,3 +211,23 @@ def test_a_bag_with_several_namespaces_is_an_error_listing_them(bags):
     explicit = cli('compare', both, '--signal', 'p_a=/left/pressure_a',
                    '--signal', 'p_b=/left/pressure_b')
     assert explicit.returncode in (0, 1), explicit.stderr
+
+
+def test_compare_options_naming_nothing_are_refused_before_anything_runs(bags):
+    """What to build 1: --preset, --signal, --namespace that name nothing: one line, exit 2
+    (they were ignored: a verdict on the default labels / topics, exit 1)."""
+    out = bags['tmp'] / 'not_written'
+    for args, expected in (
+            (('--preset', 'nope'), "--preset 'nope': unknown preset (known: lab_rig, "
+                                   'lab_rig_proportional, paper_simulation)'),
+            (('--preset', 'ros2_controllers'), 'unknown preset'),
+            (('--signal', 'p_a=/rig/pa'), f'--signal: {bags["csv"]} is not a bag'),
+            (('--namespace', '/left'), f'--namespace: {bags["csv"]} is not a bag'),
+            (('--measurement-signal', 'p_a=/rig/pa'),
+             '--measurement-signal: the default features file is not a bag')):
+        proc = cli('compare', bags['csv'], *args, '--out', out)
+        assert proc.returncode == 2, (args, proc.stdout, proc.stderr)
+        assert expected in one_error_line(proc, 'compare'), (args, proc.stderr)
+        assert proc.stdout == '' and not out.exists()
+    proc = cli('compare', bags['full'], '--signal', 'zz=/rig/pa')
+    assert proc.returncode == 2 and "'zz': unknown channel" in one_error_line(proc, 'compare')

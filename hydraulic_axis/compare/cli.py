@@ -9,7 +9,7 @@ import sys
 
 from hydraulic_axis.argtypes import float_in
 from hydraulic_axis.compare.bagtrace import NAMESPACE_NOTE, parse_signal_options
-from hydraulic_axis.errors import EXIT_USAGE
+from hydraulic_axis.errors import EXIT_USAGE, UserError
 
 
 def add_arguments(parser):
@@ -51,12 +51,43 @@ def add_arguments(parser):
 _pressure = float_in('a pressure in Pa', lambda pa: 0.0 <= pa <= 2e5, '0 <= PA <= 200000')
 
 
+def check_arguments(args):
+    """Every option that names something checked before anything is read: --preset a preset,
+    --signal / --measurement-signal (and the namespaces) only for a bag, with known channels.
+    Returns the parsed signal options (SIM's, the measurement's)."""
+    from hydraulic_axis.compare.bagtrace import signal_specs
+    from hydraulic_axis.compare.measurements import is_features_file
+    from hydraulic_axis.compare.traces import is_bag
+    from hydraulic_axis.model.params import list_presets
+
+    if args.preset and args.preset not in list_presets():
+        raise UserError(f'--preset {args.preset!r}: unknown preset (known: '
+                        f'{", ".join(list_presets())})')
+    parsed = []
+    for option, given, path, namespace in (
+            ('--signal', args.signal, args.sim, args.namespace),
+            ('--measurement-signal', args.measurement_signal, args.measurement,
+             args.measurement_namespace)):
+        signals = parse_signal_options(given)
+        bag = path is not None and not (option != '--signal' and is_features_file(path)) \
+            and is_bag(path)
+        flag = option.replace('signal', 'namespace')
+        for name, value in ((option, signals), (flag, namespace)):
+            if value and not bag:
+                what = path if path is not None else 'the default features file'
+                raise UserError(f'{name}: {what} is not a bag; {name} applies to bag topics')
+        signal_specs(signals)   # unknown channel, bad TOPIC[:FIELD[:UNIT]]: one line
+        parsed.append(signals)
+    return parsed
+
+
 def run(args) -> int:
     from hydraulic_axis.compare import compare_paths
 
+    sim_signals, meas_signals = check_arguments(args)
     report = compare_paths(args.sim, args.measurement, out_dir=args.out, plot=args.plot,
-                           bag_signals=parse_signal_options(args.signal),
-                           measurement_signals=parse_signal_options(args.measurement_signal),
+                           bag_signals=sim_signals,
+                           measurement_signals=meas_signals,
                            tolerances=args.tolerances, preset=args.preset,
                            atmospheric_pressure=args.atmospheric_pressure,
                            namespace=args.namespace,
