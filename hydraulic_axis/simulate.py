@@ -125,7 +125,15 @@ def table(summary) -> str:
 
 
 def plot(trace, path, title='', fine=None) -> None:
-    """The paper's Figs. 4-9 as six panels, written to path (PNG).
+    """:func:`simulation_figure` written to path (PNG)."""
+    import matplotlib.pyplot as plt
+    fig = simulation_figure(trace, title, fine)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def simulation_figure(trace, title='', fine=None):
+    """The paper's Figs. 4-9 as six panels.
 
     ``fine``: optional finer-sampled trace for the 0.9-1.2 s pressure detail (Fig. 9).
     """
@@ -177,10 +185,10 @@ def plot(trace, path, title='', fine=None) -> None:
         ax.set_xlabel('t [s]')
         if ax is not axes[2, 1]:
             ax.set_xlim(t[0], t[-1])
-    if title:
-        fig.suptitle(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    if title:   # a long --params path: shortened to its end, the text to the figure's width
+        from hydraulic_axis.compare.plot import _fit_text, _short
+        _fit_text(fig, fig.suptitle(_short(title)))
+    return fig
 
 
 def run(args) -> int:

@@ -163,3 +163,45 @@ def test_sweep_scatter_leaves_constant_features_out_with_units_and_resolution(tm
     assert texts_outside(fig) == []
     plt.close(fig)
     shutil.rmtree(out)
+
+
+def test_simulate_and_fit_figures_keep_their_text_inside_and_mark_clipped_pressures(run_bag):
+    import matplotlib.pyplot as plt
+
+    from hydraulic_axis.compare.plot import CLIPPED_GID
+    from hydraulic_axis.fit.objective import evaluate
+    from hydraulic_axis.fit.problem import make_experiment
+    from hydraulic_axis.fit.report import residuals_figure
+    from hydraulic_axis.model import load_params, simulate
+    from hydraulic_axis.paths import config_dir
+    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.simulate import simulation_figure
+    tmp, bag = run_bag
+    params_file = bag.parent / 'lab_rig_as_measured_on_the_second_day_of_the_campaign.yaml'
+    shutil.copy(config_dir() / 'lab_rig.yaml', params_file)
+    out = tmp / 'simulate'
+    proc = cli('simulate', '--params', params_file, '--duration', '1.5', '--out', out)
+    assert proc.returncode == 0, proc.stderr
+    assert png_size(out / 'simulation.png') == (1320, 1100)
+    params = load_params(params_file)
+    trace = simulate(params, ValveProgram(), 1.5)
+    fig = simulation_figure(trace, f'Gregov & Siminiati (2010) experiment, simulated '
+                                   f'({params_file}, supply {params.supply.mode})')
+    assert texts_outside(fig) == []
+    plt.close(fig)
+
+    out = tmp / 'fit'
+    proc = cli('fit', '--preset', 'paper_simulation', '--param', 'friction.coulomb=200:0:1500',
+               '--workers', '1', '--no-progress', '--out', out)
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+    assert (out / 'residuals.png').exists()
+    report = json.loads((out / 'report.json').read_text())
+    exp = make_experiment('gregov2010', None, 'paper_simulation')
+    fitted = {p['name']: p['value'] for p in report['parameters']}
+    evaluated = [(exp, evaluate(exp, {'friction.coulomb': 200.0}, keep_trace=True),
+                  evaluate(exp, fitted, keep_trace=True))]
+    fig = residuals_figure(evaluated)
+    assert texts_outside(fig) == []
+    marks = [t.get_text() for ax in fig.axes for t in ax.texts if t.get_gid() == CLIPPED_GID]
+    assert any(float(m) > 200 for m in marks), marks   # p_A after the end stop, 210 bar
+    plt.close(fig)

@@ -281,7 +281,17 @@ def markdown(report) -> str:
 
 
 def plot(evaluated, path) -> None:
-    """Residual plots: normalised feature residuals before/after, traces where measured."""
+    """:func:`residuals_figure` written to path (PNG)."""
+    import matplotlib.pyplot as plt
+    fig = residuals_figure(evaluated)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def residuals_figure(evaluated):
+    """Residual plots: normalised feature residuals before/after, traces where measured; a
+    model pressure beyond the pressure panel is marked at its edge with its value."""
+    from hydraulic_axis.compare.plot import _mark_clipped
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -335,12 +345,12 @@ def plot(evaluated, path) -> None:
                 ax.plot(tr.t, tr[s] / BAR, color=colour, lw=1.0, label=f'{s} fitted')
             ax.set(xlabel='t [s]', ylabel='p [bar]', ylim=(-2, 25),
                    title=f'{exp.name}: model pressures (features file: no measured trace)')
+            _mark_clipped(ax, (float(tr.t[0]), float(tr.t[-1])))
             ax.legend(fontsize=8)
             ax.grid(True, alpha=0.3)
         else:
             ax.axis('off')
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig
 
 
 def write(problem, result, unc, elapsed, workers, out_dir, base_params, command=''):
