@@ -108,7 +108,7 @@ PAPER_ROWS = (
 )
 
 NOTES = {
-    'p_a_motion': 'force balance with printed friction (PAPER.md inconsistency 2)',
+    'p_a_motion': 'force balance with printed friction (doc/model.md, decision 2)',
     'p_a_peak': 'true peak (10 us samples); paper: 25 % below measured ~10 bar',
     'p_b_peak': 'true peak (10 us samples); paper: 20 % below measured ~10 bar',
     'q_b': 'continuity: alpha * Q_A',
@@ -127,7 +127,15 @@ def table(summary) -> str:
 
 
 def plot(trace, path, title='', fine=None) -> None:
-    """The paper's Figs. 4-9 as six panels, written to path (PNG).
+    """:func:`simulation_figure` written to path (PNG)."""
+    import matplotlib.pyplot as plt
+    fig = simulation_figure(trace, title, fine)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def simulation_figure(trace, title='', fine=None):
+    """The paper's Figs. 4-9 as six panels.
 
     ``fine``: optional finer-sampled trace for the 0.9-1.2 s pressure detail (Fig. 9).
     """
@@ -179,10 +187,10 @@ def plot(trace, path, title='', fine=None) -> None:
         ax.set_xlabel('t [s]')
         if ax is not axes[2, 1]:
             ax.set_xlim(t[0], t[-1])
-    if title:
-        fig.suptitle(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    if title:   # a long --params path: shortened to its end, the text to the figure's width
+        from hydraulic_axis.compare.plot import _fit_text, _short
+        _fit_text(fig, fig.suptitle(_short(title)))
+    return fig
 
 
 def run(args) -> int:

@@ -8,6 +8,7 @@ from hydraulic_axis.compare.features import extract, find_opening
 from hydraulic_axis.compare.measurements import is_features_file, load_measurement
 from hydraulic_axis.compare.report import compare_features, compare_traces, Comparison, Report
 from hydraulic_axis.compare.traces import load_trace
+from hydraulic_axis.errors import UserError
 
 #: The presets ``hydraulic-axis run`` puts side by side (the ROS run's own preset from the bag,
 #: the others simulated offline): the paper's own simulation and the rig as it was.
@@ -67,7 +68,9 @@ def compare(sim_trace, measurement=None, meas_trace=None, sim_name='', meas_name
                       conditions=cond, preset=preset)
     edge = 'valve' if sim_trace.has('valve') and meas_trace.has('valve') else 'pressure'
     end = 'position' if sim_trace.has('x') and meas_trace.has('x') else 'pressure'
-    sim_trace = sense(sim_trace, measurement, edge, on_time)
+    # the logger's instants on the simulation's applied valve edge, whatever the measured
+    # trace has (its pressure rise, interpolated on the output grid, moves with the step)
+    sim_trace = sense(sim_trace, measurement, 'auto', on_time)
     notes = list(sim_trace.notes)
     sim_features = extract(sim_trace, edge=edge, end=end, **kwargs)
     meas_features = extract(meas_trace, edge=edge, end=end, **kwargs)
@@ -108,7 +111,8 @@ def write_outputs(report, out_dir=None, plot=None):
 
 def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=None,
                   measurement_signals=None, tolerances=None, preset='',
-                  atmospheric_pressure=None) -> Report:
+                  atmospheric_pressure=None, namespace=None,
+                  measurement_namespace=None) -> Report:
     """Load, compare and (optionally) write the three files; the whole ``compare`` command.
 
     Parameters
@@ -131,21 +135,35 @@ def compare_paths(sim, measurement=None, out_dir=None, plot=None, bag_signals=No
     atmospheric_pressure : float, optional
         [Pa] subtracted from the absolute FluidPressure readings of a bag (default 101325,
         the plant node's default ``atmospheric_pressure``).
+    namespace, measurement_namespace : str, optional
+        Namespace of the plant topics in the simulated / measured bag (default: the one
+        namespace the bag holds them in; several: UserError listing them).
 
     Returns
     -------
     Report
-        ``report.exit_code`` is 0 when every measured feature is within tolerance, else 1.
-        Bad input raises UserError (exit status 2 on the command line).
+        ``report.exit_code`` is 0 when every measured feature is within tolerance, else 1;
+        2 when an input is a truncated or unfinished bag (``report.damage`` says what; the
+        comparison is of what it holds). Bad input raises UserError (exit status 2 on the
+        command line).
     """
-    sim_trace = load_trace(sim, bag_signals, atmospheric_pressure)
-    if measurement is None or is_features_file(measurement):
-        report = compare(sim_trace, load_measurement(measurement), sim_name=str(sim),
-                         preset=preset)
-    else:
-        meas_trace = load_trace(measurement, measurement_signals, atmospheric_pressure)
-        report = compare(sim_trace, load_measurement(tolerances), meas_trace, str(sim),
-                         str(measurement), preset=preset)
+    sim_trace = load_trace(sim, bag_signals, atmospheric_pressure, namespace)
+    damage = list(sim_trace.damage)
+    try:
+        if measurement is None or is_features_file(measurement):
+            report = compare(sim_trace, load_measurement(measurement), sim_name=str(sim),
+                             preset=preset)
+        else:
+            meas_trace = load_trace(measurement, measurement_signals, atmospheric_pressure,
+                                    measurement_namespace, '--measurement-namespace')
+            damage += meas_trace.damage
+            report = compare(sim_trace, load_measurement(tolerances), meas_trace, str(sim),
+                             str(measurement), preset=preset)
+    except UserError as exc:
+        if not damage:
+            raise
+        raise UserError(f'{exc}; {"; ".join(damage)}') from None
+    report.damage = damage
     report.written = write_outputs(report, out_dir, plot)
     return report
 
