@@ -58,7 +58,8 @@ class PlantWithRecorderMain(NodeMain):
         plant.on_exit = stop.set
         self.nodes.extend(plant.composed_nodes)   # a controller composed with the plant
         tap = plant.attach_tap()
-        self.recorder = RecorderNode(drain_timer=False, taps=tap.by_full_name())
+        self.recorder = RecorderNode(drain_timer=False, taps=tap.by_full_name(),
+                                     siblings=list(self.nodes))
         self.nodes.append(self.recorder)
         tap.keep(self.recorder.tapped_topics)
         tap.set_limit(self.recorder.queue_depth)

@@ -11,9 +11,13 @@
 - :meth:`NodeMain.finish` is the node's own shutdown (stop its threads, close its files, log
   its statistics) and returns the status and the publishers to flush before the exit.
 
-The skeleton does the rest in one order for all: ``rclpy.init`` without rclpy's signal
-handlers, one executor with every node, the exit statuses of :mod:`hydraulic_axis.errors`
-(``EXIT_OK``; ``EXIT_USAGE`` for a :class:`~hydraulic_axis.errors.UserError`, one error line;
+The skeleton does the rest in one order for all: the ROS arguments checked (every
+``--params-file`` exists and is YAML, :func:`hydraulic_axis.rosparams.check_params_files`; an
+argument rcl refuses is one line too), ``rclpy.init`` without rclpy's signal handlers, the
+nodes built and every parameter override checked against what the process's nodes declare
+(:func:`hydraulic_axis.rosparams.check_overrides`) before anything is served, one executor
+with every node, the exit statuses of :mod:`hydraulic_axis.errors` (``EXIT_OK``;
+``EXIT_USAGE`` for a :class:`~hydraulic_axis.errors.UserError`, one error line;
 ``EXIT_FAILURE`` for one of :attr:`NodeMain.failures` or a node that reports its work failed),
 flushing the publishers, the teardown watchdog
 (:func:`hydraulic_axis.rosutil.exit_if_teardown_hangs`, also the one that needs no GIL),
@@ -25,6 +29,7 @@ import sys
 import threading
 
 from hydraulic_axis.errors import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, UserError
+from hydraulic_axis.rosparams import check_overrides, check_params_files
 from hydraulic_axis.rosutil import (exit_if_teardown_hangs, flush_publishers,
                                     init_with_stop_event, spin_until_shutdown)
 
@@ -82,13 +87,23 @@ class NodeMain:
         import rclpy
         from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-        stop = init_with_stop_event(args)
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+
+        RCLError = rclpy_implementation.RCLError   # what rclpy.init raises for bad arguments
+
+        try:
+            check_params_files(sys.argv if args is None else args)
+            stop = init_with_stop_event(args)
+        except (UserError, RCLError) as exc:
+            rclpy.logging.get_logger(self.name).error(one_line(exc))
+            return EXIT_USAGE
         if self.switch_interval is not None:
             sys.setswitchinterval(self.switch_interval)
         status = EXIT_OK
         watchdog = None
         try:
             self.build(stop)
+            check_overrides(self.nodes)
             self.executor = SingleThreadedExecutor()
             for node in self.nodes:
                 self.executor.add_node(node)
@@ -118,6 +133,19 @@ class NodeMain:
             if watchdog is not None:
                 watchdog.cancel()
         return status
+
+
+def one_line(exc):
+    """A UserError's message, or rcl's refusal of the ROS arguments without its source lines
+    (``failed to initialize rcl: Couldn't parse ...: ..., at /project/src/...``)."""
+    import re
+
+    text = str(exc)
+    text = re.sub(r'(, at \S+:\d+)+', '', text)
+    text = ' '.join(text.split())
+    if not isinstance(exc, UserError):
+        text = f'the ROS arguments: {text}'
+    return text
 
 
 class SteppingThread:

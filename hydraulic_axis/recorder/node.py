@@ -24,6 +24,7 @@ from hydraulic_axis.msgtypes import import_message_class
 from hydraulic_axis.recorder import options
 from hydraulic_axis.recorder.clock import ReceptionClock
 from hydraulic_axis.recorder.discovery import header_first, subscription_qos, wanted, weaker
+from hydraulic_axis.rosparams import check_overrides
 from hydraulic_axis.rosutil import ManualCallbackGroup
 
 LOSS_LOG_PERIOD_NS = 1_000_000_000  # at most one loss warning per topic and second
@@ -44,6 +45,10 @@ class RecorderNode(Node):
         (:func:`hydraulic_axis.recorder.main.main`) passes False and calls :meth:`drain` from
         its own loop, which spins the executor only every
         :data:`hydraulic_axis.recorder.main.SPIN_PERIOD` for services, discovery and events.
+    siblings : sequence of Node
+        The other nodes of the process (the plant in ``plant_with_recorder``): a parameter
+        override one of them declares is not refused as unknown
+        (:func:`hydraulic_axis.rosparams.check_overrides`).
     taps : dict, optional
         Full topic name -> :class:`hydraulic_axis.plant_node.tap.TopicTap`: topics published by
         a node in this process (the plant in ``plant_with_recorder``), taken from the tap in
@@ -51,10 +56,12 @@ class RecorderNode(Node):
         publication (the step's stamp); nothing can be lost between publisher and recorder.
     """
 
-    def __init__(self, drain_timer=True, taps=None, **kwargs):
+    def __init__(self, drain_timer=True, taps=None, siblings=(), **kwargs):
         super().__init__('recorder', **kwargs)
         self._taps = {}
         self.options = o = options.declare(self)
+        # before the bag exists: a parameter that no node of the process declares is refused
+        check_overrides([self], others=siblings)
         self._exclude = o.exclude_pattern
         self._explicit = [self.resolve_topic_name(t) for t in o.topics if t]
         self._taps = {t: tap for t, tap in (taps or {}).items() if self._wanted(t)}
