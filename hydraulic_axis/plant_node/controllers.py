@@ -68,6 +68,30 @@ def controller_class(spec):
     return cls
 
 
+def own_name(cls):
+    """``cls`` made to keep the node name its constructor gives, whatever ``__node:=`` the
+    process's ROS arguments have.
+
+    ``ros2 launch`` (a Node action with ``name``) and ``ros2 run ... -r __node:=NAME`` rename
+    the plant by a global, unscoped ``__node:=`` remapping, which rcl applies to every node of
+    the process: the composed controller became a second node ``plant`` (rcl: "Publisher
+    already registered for node name: 'plant'"). rcl takes a node's own (local) remapping
+    rules before the global ones, so the class returned here, a subclass of ``cls`` with a
+    step between ``cls`` and ``Node`` in its method resolution order, adds the local rule
+    ``__node:=<the name cls gives>`` when ``cls`` calls ``Node.__init__``. The namespace and
+    the other global arguments (``__ns:=``, parameters, topic remappings) still apply.
+    """
+    from rclpy.node import Node
+
+    class OwnName(Node):
+        def __init__(self, node_name, *args, cli_args=None, **kwargs):
+            cli_args = [*(cli_args or ()), '--ros-args', '-r', f'__node:={node_name}']
+            super().__init__(node_name, *args, cli_args=cli_args, **kwargs)
+
+    return type(cls.__name__, (cls, OwnName), {
+        '__module__': cls.__module__, '__qualname__': cls.__qualname__, '__doc__': cls.__doc__})
+
+
 def _is_time_source(sub):
     owner = getattr(sub.callback, '__self__', None)
     return type(owner).__name__ == 'TimeSource'
@@ -87,7 +111,7 @@ class ComposedController:
     def __init__(self, plant, spec):
         from rclpy.parameter import Parameter
 
-        cls = controller_class(spec)
+        cls = own_name(controller_class(spec))
         kwargs = {'parameter_overrides': [Parameter('use_sim_time', value=plant.simulated)]}
         if getattr(cls, 'composed_model_params', False):
             kwargs['model_params'] = plant.plant.params   # the plant's own figures
