@@ -72,6 +72,18 @@ def _profile(depth, reliable, transient_local):
                     else DurabilityPolicy.VOLATILE))
 
 
+def clock_qos(depth=1):
+    """QoS of the clock owner's ``/clock`` publisher: CLOCK_QOS with history ``depth``.
+
+    Under the simulated clock the owner keeps every ``/clock`` of one flow-control window
+    (:mod:`hydraulic_axis.plant_node.lockstep`) and waits for its reliable readers'
+    acknowledgements with the outputs': with a history of 1 a ``/clock`` not yet acknowledged
+    was pushed out by the next one whenever no command round trip paced the plant (a composed
+    controller), and a recorder lost it (``/clock: N LOST``).
+    """
+    return _profile(depth, True, True)
+
+
 def output_qos(clock_mode='realtime'):
     """QoS of the plant's outputs: reliable, volatile, keep last OUTPUT_DEPTH[clock_mode]."""
     return _profile(OUTPUT_DEPTH[clock_mode], True, False)
@@ -86,4 +98,4 @@ def __getattr__(name):
 
 
 __all__ = [name for name in globals() if name.isupper() and not name.startswith('_')] + [
-    *_PROFILES, 'output_qos']
+    *_PROFILES, 'clock_qos', 'output_qos']

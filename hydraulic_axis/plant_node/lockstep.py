@@ -12,8 +12,11 @@ Flow control: every ``ack_window`` steps (a multiple of the sync period, at most
 history depth) the loop waits at a sync point until every reliable reader of every output has
 acknowledged everything sent so far (``wait_for_all_acked``); no unacknowledged sample is ever
 pushed out of the writer's history, so a reliable subscriber that falls behind slows simulated
-time instead of losing data. Best-effort readers do not acknowledge and are not waited for. A
-recorder in the plant's process (:mod:`hydraulic_axis.plant_node.tap`) is waited for alike.
+time instead of losing data. Best-effort readers do not acknowledge and are not waited for.
+The owner's ``/clock`` is waited for alike, its history holding the window's sync points
+(``interface.clock_qos``): a recorder gets every ``/clock`` even when no command round trip
+paces the plant (a composed controller). A recorder in the plant's process
+(:mod:`hydraulic_axis.plant_node.tap`) is waited for alike.
 Because the window equals the output history depth, the history is full whenever the loop
 waits, and Fast DDS then piggybacks a heartbeat on every sample: readers acknowledge within a
 few milliseconds instead of the writer's heartbeat period.
@@ -175,7 +178,8 @@ class LockstepLoop:
         """Flow control: wait until every reliable reader acknowledged every output sent."""
         t0 = time.monotonic_ns()
         timeout = Duration(nanoseconds=int(self._sync_timeout * 1e9))
-        late = [pub.topic_name for pub in self._acked_publishers
+        clock = [self.pub_clock] if self.pub_clock is not None else []
+        late = [pub.topic_name for pub in (*self._acked_publishers, *clock)
                 if not pub.handle.wait_for_all_acked(timeout._duration_handle)]
         if self.tap is not None and not self.tap.wait_taken(self._sync_timeout,
                                                             self._stop.is_set):

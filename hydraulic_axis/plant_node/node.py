@@ -17,7 +17,8 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.interface import (CLOCK, CLOCK_LOCKSTEP, CLOCK_QOS, COMMAND_QOS, FLOW_A,
+from hydraulic_axis.interface import (CLOCK, CLOCK_LOCKSTEP, CLOCK_QOS, clock_qos, COMMAND_QOS,
+                                      FLOW_A,
                                       FLOW_B, JOINT_STATES, OUTPUT_DEPTH, output_qos, PRESSURE_A,
                                       PRESSURE_B, SENSOR_TOPICS, SUPPLY_PRESSURE, VALVE_COMMAND,
                                       VALVE_STATE)
@@ -120,7 +121,10 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
             self.pub_ps = self.create_publisher(FluidPressure, SUPPLY_PRESSURE, qos)
         self.pub_clock = self.pub_lockstep = self.sub_lockstep = self.sub_clock = None
         if self.simulated and self.clock_owner:
-            self.pub_clock = self.create_publisher(Clock, CLOCK, CLOCK_QOS)
+            # every /clock of a flow-control window stays in the history until acknowledged
+            # (one more: the next sync point's goes out before the wait)
+            self.pub_clock = self.create_publisher(
+                Clock, CLOCK, clock_qos(self.ack_steps // self.sync_steps + 1))
             self.sub_lockstep = self.create_subscription(
                 Clock, CLOCK_LOCKSTEP, lambda msg: None, COMMAND_QOS,
                 callback_group=ManualCallbackGroup(), raw=True)
