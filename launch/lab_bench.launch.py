@@ -53,6 +53,8 @@ from launch.events.process import ShutdownProcess
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 
+from hydraulic_axis.launch_checks import check_action, check_lab_bench
+
 PACKAGE = 'hydraulic_axis'
 NAMESPACE = 'hydraulic_axis'
 PRESET = 'paper_simulation'
@@ -76,7 +78,8 @@ def generate_launch_description():
     clock_mode = LaunchConfiguration('clock_mode')
     controller = LaunchConfiguration('controller')
     use_sim_time = EqualsSubstitution(clock_mode, 'simulated')
-    # os.path.join semantics: an absolute preset replaces the config directory
+    # os.path.join semantics: an absolute preset replaces the config directory (check_lab_bench
+    # makes the preset absolute: a path relative to the working directory, or config/<name>)
     preset_file = [PathJoinSubstitution([config, preset]), '.yaml']
     recorder = Node(package=PACKAGE, executable='recorder_node', name='recorder',
                     namespace=namespace, output='screen',
@@ -129,6 +132,8 @@ def generate_launch_description():
                               description='the launch ends when the valve program has ended '
                                           '(false: the including launch file ends it, as '
                                           'two_axes.launch.py does once every axis has)'),
+        # preset, controller and bag checked before any node starts (one line, status 1)
+        check_action(check_lab_bench, config),
         recorder,
         plant,
         valve,

@@ -18,10 +18,16 @@ with its own valve program. When both valve programs have ended, the axes stop o
 another: the plant of one, then, once it has exited, its recorder (which then has every
 message the plant sent), then the next axis's plant; the launch ends once both recorders have
 closed their bags. A plant, recorder or valve node that fails ends it at once.
+
+Every axis's preset and bag are checked before any node of either axis starts, as in
+lab_bench.launch.py (one line, exit status 1; :mod:`hydraulic_axis.launch_checks`), and the
+axes' namespaces must differ.
 """
 
 import datetime
+import os
 
+from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import (DeclareLaunchArgument, EmitEvent, GroupAction,
                             IncludeLaunchDescription, RegisterEventHandler, Shutdown)
@@ -30,6 +36,8 @@ from launch.events import matches_action
 from launch.events.process import ShutdownProcess
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, ThisLaunchFileDir
+
+from hydraulic_axis.launch_checks import check_action, check_two_axes
 
 AXES = ('axis_1', 'axis_2')
 PRESET = 'paper_simulation'
@@ -47,6 +55,7 @@ def generate_launch_description():
                               description='realtime, or simulated: one /clock for both axes, '
                                           'owned by axis 1, axis 2 in lockstep'),
     ]
+    groups = []   # after every argument's declaration and the check
     for index, axis in enumerate(AXES, start=1):
         namespace = LaunchConfiguration(f'axis_{index}')
         entities += [
@@ -56,7 +65,7 @@ def generate_launch_description():
                                   description=f'model preset of axis {index}'),
         ]
         # scoped: the included file's launch configurations stay inside this axis
-        entities.append(GroupAction([
+        groups.append(GroupAction([
             IncludeLaunchDescription(
                 PythonLaunchDescriptionSource(lab_bench),
                 launch_arguments=[
@@ -72,6 +81,8 @@ def generate_launch_description():
                     ('end_with_program', 'false'),
                 ]),
         ]))
+    # every axis's arguments checked before any node of either axis starts (lab_bench.launch.py)
+    entities += [check_action(check_two_axes, config_dir(), len(AXES)), *groups]
     # The axes stop one after another: one plant, then (lab_bench.launch.py) its recorder,
     # then the next plant. A process that destroys its DDS participant while it handles the
     # removal of another's can deadlock in Fast DDS 2.14 (hydraulic_axis.rosutil); two plants
@@ -109,6 +120,11 @@ def generate_launch_description():
                                            on_exit=recorder_exited)),
     ]
     return LaunchDescription(entities)
+
+
+def config_dir():
+    """The installed package's config/ directory (where lab_bench.launch.py finds presets)."""
+    return os.path.join(get_package_share_directory('hydraulic_axis'), 'config')
 
 
 def executable(name):
