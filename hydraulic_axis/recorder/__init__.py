@@ -3,12 +3,18 @@
 Messages are taken as the serialized CDR bytes that arrived (raw subscriptions) and written
 unchanged; log time is the middleware's reception time, publish time the publisher's source time.
 
-Under ``use_sim_time`` the log time is the simulated time at reception: the recorder keeps the
-reception times of the ``/clock`` messages and maps each message's reception time onto sim time
-by interpolating between the two ``/clock`` messages around it (:mod:`.clock`), so
-that neither the drain latency nor a simulation running faster than real time bunches the log
-times. A message waits for the next ``/clock`` (at most ``clock_hold``); after that it gets
-the last ``/clock`` value, which is what the node clock read at its reception.
+Under ``use_sim_time`` the log time is the simulated time at which the message was sent, the
+same in every run: the value of the last ``/clock`` published before it (source timestamps
+of both, :class:`.clock.PublicationClock`). Under the plant's lockstep a valve command
+answering ``/clock`` t is logged at t, the simulated time from which the plant applies it; the
+plant's stamped per-step outputs (``grid_topics``) at their header stamp, the time of their
+step (as the in-process recorder of ``plant_with_recorder`` logs them); ``/clock`` at the
+simulated time it was published (the value before it); anything else (the plant's
+``flow_a`` / ``flow_b``, which have no stamp, are published after the ``/clock`` one sync
+period ahead and so logged at the end of their sync interval) at the ``/clock`` in force when
+it was sent. A message waits until a ``/clock`` published after it has arrived (at most
+``clock_hold`` of wall time). Until issue 29 the log time was the reception time mapped onto
+sim time, which differed from run to run by the machine's scheduling.
 
 Why the subscriptions are drained in batches and not by per-message callbacks: with rclpy's
 executor every wake costs a full wait-set rebuild in Python (Jazzy, with the node's ~30
@@ -34,7 +40,7 @@ Modules
 -------
 ``options`` (the parameters and :class:`RecorderOptions`, one frozen record of them),
 ``discovery`` (the topic filter and the subscription QoS that follows the publishers),
-``clock`` (:class:`ReceptionClock`: reception time onto sim time; no rclpy), ``node``
+``clock`` (:class:`PublicationClock`: publication time onto sim time; no rclpy), ``node``
 (:class:`RecorderNode`), ``main`` (the drain loop and the executable's ``main``). Import
 from the modules (``from hydraulic_axis.recorder.node import RecorderNode``): this package
 imports none of them, so that ``clock`` and ``options`` load without rclpy.

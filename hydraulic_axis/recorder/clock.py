@@ -1,9 +1,17 @@
-"""The recorder's reception clock: sim time as a function of a message's reception time.
+"""The recorder's clocks: sim time as a function of a message's reception or publication time.
 
-Under ``use_sim_time`` the recorder keeps the reception times of the ``/clock`` messages and
-maps each message's reception time onto sim time by interpolating between the two ``/clock``
-messages around it, so that neither the drain latency nor a simulation running faster than
-real time bunches the log times. Pure Python and numpy: no rclpy (tested alone,
+:class:`PublicationClock` is what the recorder logs under ``use_sim_time``: the value of the
+last ``/clock`` *published* (its source timestamp) no later than the message was published (its
+source timestamp), i.e. the simulated time the publisher's world was at when it sent the
+message. Under the plant's lockstep that is deterministic: a command answering ``/clock`` t is
+published after that ``/clock`` and before the next (the plant publishes the next only once it
+has the answer), so it is logged at t, the simulated time from which the plant applies it,
+whatever the scheduling. Reception times are not: they depend on the drain and the machine's
+load (the log times of issue 29, 4-65 ms after the sync points and different in every run).
+
+:class:`ReceptionClock` maps a reception time onto sim time by interpolating between the two
+``/clock`` receptions around it (the recorder's rule before issue 29; kept for its tests and
+for tools that want reception times). Pure Python and numpy: no rclpy (tested alone,
 test/test_recorder_clock.py).
 """
 
@@ -85,3 +93,50 @@ class ReceptionClock:
                 step[grow] = (dc * dr // span[grow]).astype(np.int64)
             out[inside] = c0i + step
         return out
+
+
+class PublicationClock:
+    """Sim time as a function of a publisher's source timestamp, from the ``/clock`` messages'
+    own source timestamps (see the module docstring).
+
+    ``sim_at(source_ns)``: the value of the last ``/clock`` published at or before
+    ``source_ns`` (0 before the first); ``strict``: strictly before (``/clock`` itself is
+    logged at the simulated time when it was published, the value of the one before it, as
+    the in-process tap of ``plant_with_recorder`` logs it). Both need the source timestamps of
+    publisher and clock owner from one clock (one machine, or hosts whose clocks agree to
+    better than a command round trip).
+    """
+
+    KEEP = 1 << 16
+
+    def __init__(self):
+        self._src = []
+        self._sim = []
+        self._arrays = None
+
+    @property
+    def last_source(self):
+        """Source timestamp [ns] of the newest ``/clock`` received (-1 before the first)."""
+        return self._src[-1] if self._src else -1
+
+    def add(self, source_ns, sim_ns):
+        """One ``/clock`` message: its source timestamp and value [ns] (in publication order)."""
+        if self._src and source_ns < self._src[-1]:
+            source_ns = self._src[-1]
+        self._src.append(source_ns)
+        self._sim.append(sim_ns)
+        self._arrays = None
+        if len(self._src) > 2 * self.KEEP:
+            del self._src[:-self.KEEP], self._sim[:-self.KEEP]
+
+    def sim_at(self, source_ns, strict=False):
+        """Sim time [ns] (int64 array) at each of the source timestamps ``source_ns``."""
+        s = np.asarray(source_ns, dtype=np.int64)
+        if not self._src:
+            return np.zeros(s.shape, dtype=np.int64)
+        if self._arrays is None:
+            self._arrays = (np.asarray(self._src, dtype=np.int64),
+                            np.asarray(self._sim, dtype=np.int64))
+        src, sim = self._arrays
+        k = np.searchsorted(src, s, side='left' if strict else 'right') - 1
+        return np.where(k < 0, 0, sim[np.clip(k, 0, src.size - 1)])

@@ -1,6 +1,5 @@
 """The node ``recorder`` (:class:`RecorderNode`); see :mod:`hydraulic_axis.recorder`."""
 
-import bisect
 import os
 import shutil
 import time
@@ -22,7 +21,7 @@ from hydraulic_axis.errors import UserError
 from hydraulic_axis.interface import CLOCK
 from hydraulic_axis.msgtypes import import_message_class
 from hydraulic_axis.recorder import options
-from hydraulic_axis.recorder.clock import ReceptionClock
+from hydraulic_axis.recorder.clock import PublicationClock
 from hydraulic_axis.recorder.discovery import header_first, subscription_qos, wanted, weaker
 from hydraulic_axis.rosparams import check_overrides
 from hydraulic_axis.rosutil import ManualCallbackGroup
@@ -107,13 +106,16 @@ class RecorderNode(Node):
         self._use_sim_time = self.get_parameter('use_sim_time').value
         self._pending = {}
         self._clock_hold_ns = o.clock_hold_ns
-        self._reception_clock = ReceptionClock()
+        self._publication_clock = PublicationClock()
         self._clock_sub = None
         if self._use_sim_time:
             from rosgraph_msgs.msg import Clock as ClockMsg
+            # every /clock, in order (reliable; the plant's flow control waits for it): a
+            # message is logged at the value of the last one published before it
             self._clock_sub = self.create_subscription(
                 ClockMsg, CLOCK, _unused, QoSProfile(
-                    depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT),
+                    depth=max(self._depth, 1000), reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL),
                 callback_group=self._group)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.drain_period = o.drain_period
@@ -349,14 +351,14 @@ class RecorderNode(Node):
 
     def _take_clock(self):
         handle = self._clock_sub.handle
-        add = self._reception_clock.add
+        add = self._publication_clock.add
         with handle:
             while True:
                 taken = handle.take_message(self._clock_sub.msg_type, False)
                 if taken is None:
                     break
                 msg, info = taken
-                add(info['received_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+                add(info['source_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     def _drain_one(self, topic, sub):
         if topic in self._taps:
@@ -438,16 +440,32 @@ class RecorderNode(Node):
             self._report_losses(topic)
 
     def _write_pending(self, final=False):
-        clock = self._reception_clock
-        horizon = max(clock.last_reception, time.time_ns() - self._clock_hold_ns)
+        """Write the messages whose sim-time log time is known (the module docstring of
+        :mod:`hydraulic_axis.recorder`): every ``/clock`` published before a message has been
+        received once one published after it has (or ``clock_hold`` has passed, or ``final``)."""
+        clock = self._publication_clock
+        horizon = max(clock.last_source, time.time_ns() - self._clock_hold_ns)
         for topic, (recvs, datas, pubs) in self._pending.items():
             if not recvs:
                 continue
-            n = len(recvs) if final else bisect.bisect_right(recvs, horizon)
+            if final:
+                n = len(pubs)
+            else:
+                late = np.flatnonzero(np.asarray(pubs, dtype=np.int64) > horizon)
+                n = int(late[0]) if late.size else len(pubs)
             if not n:
                 continue
             last = self._last_log.get(topic, 0)
-            logs = np.maximum.accumulate(np.maximum(clock.sim_times(recvs[:n]), last))
+            account = self.losses.topics.get(topic)
+            if account is not None and account.grid:
+                # the plant's stamped per-step outputs: the step's time, as the in-process
+                # tap logs them (published after the /clock one sync period ahead)
+                logs = header_stamps(datas[:n])
+                if logs.size != n:
+                    logs = clock.sim_at(pubs[:n])
+            else:
+                logs = clock.sim_at(pubs[:n], strict=topic == CLOCK)
+            logs = np.maximum.accumulate(np.maximum(logs, last))
             try:
                 self._writer.write_many(topic, datas[:n], logs.tolist(), pubs[:n])
             except (BagError, OSError) as exc:
