@@ -15,7 +15,10 @@ Arguments (``ros2 launch hydraulic_axis lab_bench.launch.py -s`` lists them):
 - ``clock_mode``: realtime (1 kHz against the wall clock) or simulated (the plant owns /clock).
 - ``controller``: a controller composed into the plant's process (plant parameter
   ``controller``: ``position_controller`` or ``module:Class``, doc/servo.md); it commands the
-  valve, so the valve node is not started and the launch runs until stopped. Default none.
+  valve, so the valve node is not started and the launch runs until Ctrl-C, or until
+  ``stop_after`` seconds of plant time. Default none.
+- ``stop_after``: the plant stops after this much plant time [s] (plant parameter
+  ``stop_after``), and the launch ends as when a node exits by itself. Default 0: no limit.
 - ``bag``: bag directory the recorder creates; default ``rosbag2_YYYY_MM_DD-HH_MM_SS`` (UTC,
   the time of the launch), so that launches one after another in one directory record one
   bag each. An existing bag is refused (the recorder exits, and so does the launch).
@@ -52,6 +55,7 @@ from launch.events import matches_action
 from launch.events.process import ShutdownProcess
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 from hydraulic_axis.launch_checks import check_action, check_lab_bench
 
@@ -94,7 +98,9 @@ def generate_launch_description():
                      'sync_min_subscribers': 1,
                      'clock_owner': LaunchConfiguration('clock_owner'),
                      'clock_followers': LaunchConfiguration('clock_followers'),
-                     'controller': controller}])
+                     'controller': controller,
+                     'stop_after': ParameterValue(LaunchConfiguration('stop_after'),
+                                                  value_type=float)}])
     valve = Node(package=PACKAGE, executable='valve_command_node', name='valve_command',
                  namespace=namespace, output='screen',
                  parameters=[{'use_sim_time': use_sim_time,
@@ -123,6 +129,10 @@ def generate_launch_description():
                               description='controller composed into the plant process '
                                           '(position_controller or module:Class) instead of '
                                           'the valve program; none: the valve program'),
+        DeclareLaunchArgument('stop_after', default_value='0.0',
+                              description='the plant stops after this much plant time [s] and '
+                                          'the launch ends (0: when the valve program has '
+                                          'ended; with a controller, at Ctrl-C)'),
         DeclareLaunchArgument('bag', default_value=default_bag_name(),
                               description='bag directory the recorder creates (must not '
                                           'exist); default: rosbag2_<UTC date-time of the '

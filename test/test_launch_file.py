@@ -79,6 +79,8 @@ EXPORTS = {
         'LoadComposableNodes', 'Node', 'PushROSNamespace', 'PushRosNamespace', 'ROSTimer',
         'RosTimer', 'SetParameter', 'SetParametersFromFile', 'SetRemap', 'SetROSLogDir',
         'SetUseSimTime'},
+    # launch_ros/launch_ros/parameter_descriptions.py (its classes; the module has no __all__)
+    'launch_ros.parameter_descriptions': {'Parameter', 'ParameterFile', 'ParameterValue'},
     # ament_index (ament_index_python 1.8, installed here)
     'ament_index_python.packages': {'get_package_share_directory'},
 }
@@ -105,6 +107,8 @@ def signature(positional=(), required=(), keywords=None):
 
 
 SIGNATURES = {
+    # launch_ros/launch_ros/parameter_descriptions.py: ParameterValue(value, *, value_type)
+    'ParameterValue': signature([('value', None)], ['value'], {'value_type': None}),
     # launch/launch/launch_description.py
     'LaunchDescription': signature([('initial_entities', None)],
                                    keywords={'deprecated_reason': None}),
@@ -309,8 +313,9 @@ def defaults_of(args):
 def test_lab_bench_arguments_and_defaults():
     args = declared_arguments(LAB_BENCH)
     assert set(args) == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                         'controller', 'bag', 'end_with_program'}
+                         'controller', 'stop_after', 'bag', 'end_with_program'}
     assert ast.literal_eval(defaults_of(args)['controller']) == 'none'
+    assert float(ast.literal_eval(defaults_of(args)['stop_after'])) == 0.0
     defaults = {name: kw(c, 'default_value') for name, c in args.items()}
     module = {n.targets[0].id: n.value.value for n in ast.parse(LAB_BENCH.read_text()).body
               if isinstance(n, ast.Assign) and isinstance(n.value, ast.Constant)}
