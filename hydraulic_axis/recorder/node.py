@@ -200,8 +200,16 @@ class RecorderNode(Node):
             return
         self._types[topic] = type_name
         infos = self._publisher_infos(topic)
-        qos = subscription_qos([i.qos_profile for i in infos], self._depth) if infos else (
-            QoSProfile(depth=self._depth))
+        if infos:
+            qos = subscription_qos([i.qos_profile for i in infos], self._depth)
+        elif topic == CLOCK:
+            # seen before its publisher (our own /clock reader under use_sim_time): ask for the
+            # plant's transient-local history, or the /clock sent before the publisher matched
+            # (t = 0) is missing from the bag; a volatile publisher re-subscribes us weaker
+            qos = QoSProfile(depth=self._depth, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        else:
+            qos = QoSProfile(depth=self._depth)
         self._make_subscription(topic, msg_class, qos)
         self.counts.setdefault(topic, 0)
         self.losses.topic(topic, grid=bool(self._grid_period) and topic in self._grid_topics
