@@ -152,11 +152,12 @@ def test_readme_lab_rig_command_refuses_its_existing_bag(workspace, domain, tmp_
     before = snapshot(bag)
     again = workspace.run(line, tmp_path, domain, LAUNCH_TIMEOUT)
     assert not again.leftover, again.output
+    # refused by the launch file before any node starts (hydraulic_axis.launch_checks)
+    assert again.returncode == 1, again.output
     refusals = [line for line in again.output.splitlines() if str(bag) in line
-                and 'exists' in line and 'recorder' in line]
+                and 'exists' in line and '[ERROR] [launch]' in line]
     assert len(refusals) == 1, again.output
-    assert re.search(r'\[ERROR\] \[recorder_node-\d+\]: process has died \[pid \d+, '
-                     r'exit code 2,', again.output), again.output
+    assert 'process started' not in again.output, again.output
     assert 'Traceback' not in again.output, again.output
     assert snapshot(bag) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ['run']
@@ -206,7 +207,7 @@ def test_launch_arguments_listed(workspace, domain, tmp_path):
     assert result.returncode == 0, result.output
     listed = re.findall(r"^\s+'(\w+)':", result.output, re.M)
     assert listed == ['namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                      'controller', 'bag', 'end_with_program'], result.output
+                      'controller', 'stop_after', 'bag', 'end_with_program'], result.output
     assert "(default: 'realtime')" in result.output
     result = workspace.run('ros2 launch hydraulic_axis two_axes.launch.py -s', tmp_path,
                            domain, 60)
@@ -227,7 +228,7 @@ def test_installed_launch_files_with_the_real_launch_api(workspace, monkeypatch)
     assert isinstance(lab_bench, launch.LaunchDescription)
     assert {a.name for a in lab_bench.get_launch_arguments()} == {
         'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'controller',
-        'bag', 'end_with_program'}
+        'stop_after', 'bag', 'end_with_program'}
     two_axes = get_launch_description_from_python_launch_file(
         str(workspace.share / 'launch' / 'two_axes.launch.py'))
     assert {a.name for a in two_axes.get_launch_arguments()} >= {
@@ -242,6 +243,12 @@ def test_ros2_pkg_finds_the_installed_package(workspace, domain, tmp_path):
     assert result.returncode == 0, result.output
     assert set(result.output.split()) >= {'hydraulic_axis', 'plant_node', 'valve_command_node',
                                           'recorder_node', 'position_controller_node'}
+    # doc/ros.md names every executable `ros2 pkg executables` lists (issue 29, point 10)
+    listed = set(result.output.split()) - {'hydraulic_axis'}
+    page = (Path(__file__).resolve().parents[1] / 'doc' / 'ros.md').read_text()
+    named = page[page.index('Executables ('):].split('\n\n')[0]
+    assert all(f'`{name}`' in named for name in listed), (listed, named)
+    assert 'these six' in named and len(listed) == 6, (listed, named)
 
 
 def test_ros2_run_the_nodes_and_talk_to_them_with_the_cli(workspace, domain):
