@@ -107,16 +107,9 @@ class RecorderNode(Node):
         self._pending = {}
         self._clock_hold_ns = o.clock_hold_ns
         self._publication_clock = PublicationClock()
-        self._clock_sub = None
-        if self._use_sim_time:
-            from rosgraph_msgs.msg import Clock as ClockMsg
-            # every /clock, in order (reliable; the plant's flow control waits for it): a
-            # message is logged at the value of the last one published before it
-            self._clock_sub = self.create_subscription(
-                ClockMsg, CLOCK, _unused, QoSProfile(
-                    depth=max(self._depth, 1000), reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL),
-                callback_group=self._group)
+        # use_sim_time: the /clock reader of the log times (_follow_clock), created once /clock
+        # has a publisher, with that publisher's QoS
+        self._clock_sub = self._clock_qos = None
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.drain_period = o.drain_period
         if drain_timer:
@@ -155,6 +148,8 @@ class RecorderNode(Node):
         """
         if self._closed:
             return
+        if self._use_sim_time:
+            self._follow_clock()
         for topic, types in self.get_topic_names_and_types():
             if not self._wanted(topic):
                 continue
@@ -182,6 +177,31 @@ class RecorderNode(Node):
                                     "the plant's own messages are recorded (taken in memory)")
             else:
                 self._adapt_qos(topic, [i.qos_profile for i in infos])
+
+    def _follow_clock(self):
+        """The reader of /clock for the sim-time log times, with its publishers' QoS.
+
+        Every ``/clock`` in order: a message is logged at the value of the last one published
+        before it. The plant's ``/clock`` is reliable and transient local, so the reader gets
+        the ``/clock`` sent before it matched (t = 0) and the plant's flow control waits for
+        it; another publisher's (a replay's: volatile) is followed as it is offered, and a
+        later one that offers less gets a reader anew.
+        """
+        from rosgraph_msgs.msg import Clock as ClockMsg
+
+        infos = [i for i in self.get_publishers_info_by_topic(CLOCK)
+                 if i.topic_type == 'rosgraph_msgs/msg/Clock']
+        if not infos:
+            return
+        qos = subscription_qos([i.qos_profile for i in infos], max(self._depth, 1000))
+        if self._clock_sub is not None and not weaker(self._clock_qos, qos):
+            return
+        if self._clock_sub is not None:
+            self._take_clock()
+            self.destroy_subscription(self._clock_sub)
+        self._clock_sub = self.create_subscription(ClockMsg, CLOCK, _unused, qos,
+                                                   callback_group=self._group)
+        self._clock_qos = qos
 
     def _publisher_infos(self, topic):
         type_name = self._types[topic]
@@ -350,7 +370,7 @@ class RecorderNode(Node):
             self._take_clock()
         for topic, sub in list(self._subs.items()):
             self._drain_one(topic, sub)
-        if self._clock_sub is not None:
+        if self._use_sim_time:
             self._write_pending(final)
         try:
             self._writer.flush_if_due()
@@ -465,14 +485,16 @@ class RecorderNode(Node):
                 continue
             last = self._last_log.get(topic, 0)
             account = self.losses.topics.get(topic)
+            logs = clock.sim_at(pubs[:n], strict=topic == CLOCK)
             if account is not None and account.grid:
                 # the plant's stamped per-step outputs: the step's time, as the in-process
-                # tap logs them (published after the /clock one sync period ahead)
-                logs = header_stamps(datas[:n])
-                if logs.size != n:
-                    logs = clock.sim_at(pubs[:n])
-            else:
-                logs = clock.sim_at(pubs[:n], strict=topic == CLOCK)
+                # tap logs them (published after the /clock one sync period ahead), where the
+                # stamp is a simulated time of the last second before that /clock (a replayed
+                # bag's stamps may be anything)
+                stamps = header_stamps(datas[:n])
+                if stamps.size == n:
+                    near = (stamps <= logs) & (stamps >= logs - STAMP_WINDOW_NS)
+                    logs = np.where(near, stamps, logs)
             logs = np.maximum.accumulate(np.maximum(logs, last))
             try:
                 self._writer.write_many(topic, datas[:n], logs.tolist(), pubs[:n])
@@ -606,6 +628,11 @@ class RecorderNode(Node):
         self.losses.interrupt()
         response.success, response.message = True, 'recording'
         return response
+
+
+#: a stamped per-step output is logged at its stamp when that lies this far before the /clock in
+#: force at its publication [ns] (the plant's: at most one sync period, 1 s at the longest)
+STAMP_WINDOW_NS = 1_000_000_000
 
 
 def _take_all(sub):
