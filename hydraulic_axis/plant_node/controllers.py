@@ -88,8 +88,12 @@ def own_name(cls):
             cli_args = [*(cli_args or ()), '--ros-args', '-r', f'__node:={node_name}']
             super().__init__(node_name, *args, cli_args=cli_args, **kwargs)
 
-    return type(cls.__name__, (cls, OwnName), {
-        '__module__': cls.__module__, '__qualname__': cls.__qualname__, '__doc__': cls.__doc__})
+    try:
+        return type(cls.__name__, (cls, OwnName), {
+            '__module__': cls.__module__, '__qualname__': cls.__qualname__,
+            '__doc__': cls.__doc__})
+    except TypeError:   # no such order (cls is Node itself): as it is
+        return cls
 
 
 def _is_time_source(sub):
