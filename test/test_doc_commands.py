@@ -163,7 +163,9 @@ RULES = [
     Rule('doc/ros.md', r"make run RUN_ARGS='--clock simulated'",
          End((0, 1), cwd='repo', expect=r'make run: done')),
     Rule('doc/fit.md', r'hydraulic-axis fit --measurement rig_log\.csv .*', RIG_LOG),
-    Rule('doc/fit.md', r'hydraulic-axis (fit|sweep) (?!--measurement rig_log).*', End()),
+    # fit: 1 is a documented outcome (not converged, a feature outside, s^2 > 2), not a failure
+    Rule('doc/fit.md', r'hydraulic-axis fit (?!--measurement rig_log).*', End((0, 1))),
+    Rule('doc/fit.md', r'hydraulic-axis sweep .*', End()),
     # doc/ros.md, "Build and run with colcon"
     Rule('doc/ros.md', r'source /opt/ros/jazzy/setup\.bash',
          Aside('no ROS installation here: the tools come from the venv (make ros-tools), and '
