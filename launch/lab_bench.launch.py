@@ -17,7 +17,10 @@ Arguments (``ros2 launch hydraulic_axis lab_bench.launch.py -s`` lists them):
 - ``clock_mode``: realtime (1 kHz against the wall clock) or simulated (the plant owns /clock).
 - ``controller``: a controller composed into the plant's process (plant parameter
   ``controller``: ``position_controller`` or ``module:Class``, doc/servo.md); it commands the
-  valve, so the valve node is not started and the launch runs until stopped. Default none.
+  valve, so the valve node is not started and the launch runs until Ctrl-C, or until
+  ``stop_after`` seconds of plant time. Default none.
+- ``stop_after``: the plant stops after this much plant time [s] (plant parameter
+  ``stop_after``), and the launch ends as when a node exits by itself. Default 0: no limit.
 - ``repetitions``, ``direction``: the valve program's pulses (valve_command_node parameters;
   default 1, extend: the paper's experiment). ``repetitions:=30 direction:=alternate`` runs 61 s
   of the piston going out and back.
@@ -62,6 +65,9 @@ from launch.events import matches_action
 from launch.events.process import ShutdownProcess
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+from hydraulic_axis.launch_checks import check_action, check_lab_bench
 
 PACKAGE = 'hydraulic_axis'
 NAMESPACE = 'hydraulic_axis'
@@ -86,7 +92,8 @@ def generate_launch_description():
     clock_mode = LaunchConfiguration('clock_mode')
     controller = LaunchConfiguration('controller')
     use_sim_time = EqualsSubstitution(clock_mode, 'simulated')
-    # os.path.join semantics: an absolute preset replaces the config directory
+    # os.path.join semantics: an absolute preset replaces the config directory (check_lab_bench
+    # makes the preset absolute: a path relative to the working directory, or config/<name>)
     preset_file = [PathJoinSubstitution([config, preset]), '.yaml']
     recorder = Node(package=PACKAGE, executable='recorder_node', name='recorder',
                     namespace=namespace, output='screen',
@@ -102,7 +109,9 @@ def generate_launch_description():
                      'clock_owner': LaunchConfiguration('clock_owner'),
                      'clock_followers': LaunchConfiguration('clock_followers'),
                      'controller': controller,
-                     'thread_priority': LaunchConfiguration('thread_priority')}])
+                     'thread_priority': LaunchConfiguration('thread_priority'),
+                     'stop_after': ParameterValue(LaunchConfiguration('stop_after'),
+                                                  value_type=float)}])
     valve = Node(package=PACKAGE, executable='valve_command_node', name='valve_command',
                  namespace=namespace, output='screen',
                  parameters=[{'use_sim_time': use_sim_time,
@@ -142,6 +151,10 @@ def generate_launch_description():
         DeclareLaunchArgument('thread_priority', default_value='50',
                               description='real time: SCHED_FIFO priority of the plant and '
                                           'valve threads (0: normal scheduling)'),
+        DeclareLaunchArgument('stop_after', default_value='0.0',
+                              description='the plant stops after this much plant time [s] and '
+                                          'the launch ends (0: when the valve program has '
+                                          'ended; with a controller, at Ctrl-C)'),
         DeclareLaunchArgument('bag', default_value=default_bag_name(),
                               description='bag directory the recorder creates (must not '
                                           'exist); default: rosbag2_<UTC date-time of the '
@@ -151,6 +164,8 @@ def generate_launch_description():
                               description='the launch ends when the valve program has ended '
                                           '(false: the including launch file ends it, as '
                                           'two_axes.launch.py does once every axis has)'),
+        # preset, controller and bag checked before any node starts (one line, status 1)
+        check_action(check_lab_bench, config),
         recorder,
         plant,
         valve,

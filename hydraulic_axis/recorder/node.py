@@ -2,7 +2,6 @@
 # Copyright 2026 hydraulic_axis maintainers
 """The node ``recorder`` (:class:`RecorderNode`); see :mod:`hydraulic_axis.recorder`."""
 
-import bisect
 import json
 import os
 import shutil
@@ -27,8 +26,9 @@ from hydraulic_axis.errors import UserError
 from hydraulic_axis.interface import CLOCK, STEP_STATISTICS, STEP_STATISTICS_KEY
 from hydraulic_axis.msgtypes import import_message_class
 from hydraulic_axis.recorder import options
-from hydraulic_axis.recorder.clock import ReceptionClock
+from hydraulic_axis.recorder.clock import PublicationClock
 from hydraulic_axis.recorder.discovery import header_first, subscription_qos, wanted, weaker
+from hydraulic_axis.rosparams import check_overrides
 from hydraulic_axis.rosutil import ManualCallbackGroup
 
 LOSS_LOG_PERIOD_NS = 1_000_000_000  # at most one loss warning per topic and second
@@ -50,6 +50,10 @@ class RecorderNode(Node):
         (:func:`hydraulic_axis.recorder.main.main`) passes False and calls :meth:`drain` from
         its own loop, which spins the executor only every
         :data:`hydraulic_axis.recorder.main.SPIN_PERIOD` for services, discovery and events.
+    siblings : sequence of Node
+        The other nodes of the process (the plant in ``plant_with_recorder``): a parameter
+        override one of them declares is not refused as unknown
+        (:func:`hydraulic_axis.rosparams.check_overrides`).
     taps : dict, optional
         Full topic name -> :class:`hydraulic_axis.plant_node.tap.TopicTap`: topics published by
         a node in this process (the plant in ``plant_with_recorder``), taken from the tap in
@@ -57,10 +61,12 @@ class RecorderNode(Node):
         publication (the step's stamp); nothing can be lost between publisher and recorder.
     """
 
-    def __init__(self, drain_timer=True, taps=None, **kwargs):
+    def __init__(self, drain_timer=True, taps=None, siblings=(), **kwargs):
         super().__init__('recorder', **kwargs)
         self._taps = {}
         self.options = o = options.declare(self)
+        # before the bag exists: a parameter that no node of the process declares is refused
+        check_overrides([self], others=siblings)
         self._exclude = o.exclude_pattern
         self._explicit = [self.resolve_topic_name(t) for t in o.topics if t]
         self._taps = {t: tap for t, tap in (taps or {}).items() if self._wanted(t)}
@@ -107,14 +113,10 @@ class RecorderNode(Node):
         self._use_sim_time = self.get_parameter('use_sim_time').value
         self._pending = {}
         self._clock_hold_ns = o.clock_hold_ns
-        self._reception_clock = ReceptionClock()
-        self._clock_sub = None
-        if self._use_sim_time:
-            from rosgraph_msgs.msg import Clock as ClockMsg
-            self._clock_sub = self.create_subscription(
-                ClockMsg, CLOCK, _unused, QoSProfile(
-                    depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT),
-                callback_group=self._group)
+        self._publication_clock = PublicationClock()
+        # use_sim_time: the /clock reader of the log times (_follow_clock), created once /clock
+        # has a publisher, with that publisher's QoS
+        self._clock_sub = self._clock_qos = None
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.drain_period = o.drain_period
         if drain_timer:
@@ -153,6 +155,8 @@ class RecorderNode(Node):
         """
         if self._closed:
             return
+        if self._use_sim_time:
+            self._follow_clock()
         for topic, types in self.get_topic_names_and_types():
             if not self._wanted(topic):
                 continue
@@ -181,6 +185,31 @@ class RecorderNode(Node):
             else:
                 self._adapt_qos(topic, [i.qos_profile for i in infos])
 
+    def _follow_clock(self):
+        """The reader of /clock for the sim-time log times, with its publishers' QoS.
+
+        Every ``/clock`` in order: a message is logged at the value of the last one published
+        before it. The plant's ``/clock`` is reliable and transient local, so the reader gets
+        the ``/clock`` sent before it matched (t = 0) and the plant's flow control waits for
+        it; another publisher's (a replay's: volatile) is followed as it is offered, and a
+        later one that offers less gets a reader anew.
+        """
+        from rosgraph_msgs.msg import Clock as ClockMsg
+
+        infos = [i for i in self.get_publishers_info_by_topic(CLOCK)
+                 if i.topic_type == 'rosgraph_msgs/msg/Clock']
+        if not infos:
+            return
+        qos = subscription_qos([i.qos_profile for i in infos], max(self._depth, 1000))
+        if self._clock_sub is not None and not weaker(self._clock_qos, qos):
+            return
+        if self._clock_sub is not None:
+            self._take_clock()
+            self.destroy_subscription(self._clock_sub)
+        self._clock_sub = self.create_subscription(ClockMsg, CLOCK, _unused, qos,
+                                                   callback_group=self._group)
+        self._clock_qos = qos
+
     def _publisher_infos(self, topic):
         type_name = self._types[topic]
         return [i for i in self.get_publishers_info_by_topic(topic) if i.topic_type == type_name]
@@ -198,8 +227,16 @@ class RecorderNode(Node):
             return
         self._types[topic] = type_name
         infos = self._publisher_infos(topic)
-        qos = subscription_qos([i.qos_profile for i in infos], self._depth) if infos else (
-            QoSProfile(depth=self._depth))
+        if infos:
+            qos = subscription_qos([i.qos_profile for i in infos], self._depth)
+        elif topic == CLOCK:
+            # seen before its publisher (our own /clock reader under use_sim_time): ask for the
+            # plant's transient-local history, or the /clock sent before the publisher matched
+            # (t = 0) is missing from the bag; a volatile publisher re-subscribes us weaker
+            qos = QoSProfile(depth=self._depth, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        else:
+            qos = QoSProfile(depth=self._depth)
         self._make_subscription(topic, msg_class, qos)
         self.counts.setdefault(topic, 0)
         self.losses.topic(topic, grid=bool(self._grid_period) and topic in self._grid_topics
@@ -340,7 +377,7 @@ class RecorderNode(Node):
             self._take_clock()
         for topic, sub in list(self._subs.items()):
             self._drain_one(topic, sub)
-        if self._clock_sub is not None:
+        if self._use_sim_time:
             self._write_pending(final)
         try:
             self._writer.flush_if_due()
@@ -349,14 +386,14 @@ class RecorderNode(Node):
 
     def _take_clock(self):
         handle = self._clock_sub.handle
-        add = self._reception_clock.add
+        add = self._publication_clock.add
         with handle:
             while True:
                 taken = handle.take_message(self._clock_sub.msg_type, False)
                 if taken is None:
                     break
                 msg, info = taken
-                add(info['received_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+                add(info['source_timestamp'], msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     def _drain_one(self, topic, sub):
         if topic in self._taps:
@@ -440,16 +477,34 @@ class RecorderNode(Node):
             self._report_losses(topic)
 
     def _write_pending(self, final=False):
-        clock = self._reception_clock
-        horizon = max(clock.last_reception, time.time_ns() - self._clock_hold_ns)
+        """Write the messages whose sim-time log time is known (the module docstring of
+        :mod:`hydraulic_axis.recorder`): every ``/clock`` published before a message has been
+        received once one published after it has (or ``clock_hold`` has passed, or ``final``)."""
+        clock = self._publication_clock
+        horizon = max(clock.last_source, time.time_ns() - self._clock_hold_ns)
         for topic, (recvs, datas, pubs) in self._pending.items():
             if not recvs:
                 continue
-            n = len(recvs) if final else bisect.bisect_right(recvs, horizon)
+            if final:
+                n = len(pubs)
+            else:
+                late = np.flatnonzero(np.asarray(pubs, dtype=np.int64) > horizon)
+                n = int(late[0]) if late.size else len(pubs)
             if not n:
                 continue
             last = self._last_log.get(topic, 0)
-            logs = np.maximum.accumulate(np.maximum(clock.sim_times(recvs[:n]), last))
+            account = self.losses.topics.get(topic)
+            logs = clock.sim_at(pubs[:n], strict=topic == CLOCK)
+            if account is not None and account.grid:
+                # the plant's stamped per-step outputs: the step's time, as the in-process
+                # tap logs them (published after the /clock one sync period ahead), where the
+                # stamp is a simulated time of the last second before that /clock (a replayed
+                # bag's stamps may be anything)
+                stamps = header_stamps(datas[:n])
+                if stamps.size == n:
+                    near = (stamps <= logs) & (stamps >= logs - STAMP_WINDOW_NS)
+                    logs = np.where(near, stamps, logs)
+            logs = np.maximum.accumulate(np.maximum(logs, last))
             try:
                 self._writer.write_many(topic, datas[:n], logs.tolist(), pubs[:n])
             except (BagError, OSError) as exc:
@@ -603,6 +658,11 @@ class RecorderNode(Node):
         self.losses.interrupt()
         response.success, response.message = True, 'recording'
         return response
+
+
+#: a stamped per-step output is logged at its stamp when that lies this far before the /clock in
+#: force at its publication [ns] (the plant's: at most one sync period, 1 s at the longest)
+STAMP_WINDOW_NS = 1_000_000_000
 
 
 def _take_all(sub):
