@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Real time in the shipped launches, as users run them: ``lab_bench`` and ``two_axes``.
 
 Each run builds the package in a fresh colcon workspace and runs, in bash after

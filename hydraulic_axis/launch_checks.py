@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The launch files' arguments checked before any node starts (launch/*.launch.py).
 
 ``ros2 launch`` substitutes a launch argument only while it runs the launch description, so the

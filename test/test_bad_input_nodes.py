@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Bad input to the node executables and the launch files: one line, the documented status,
 nothing run (issue 29, points 1 and 3, "What to build" 1).
 

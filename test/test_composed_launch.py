@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """doc/servo.md's composed controller with ``ros2 launch`` under the simulated clock (issue 29,
 points 2 and 8).
 

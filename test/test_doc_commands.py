@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Every shell command of README.md and doc/*.md, run as written (issue 29, "What to build" 3).
 
 The commands are taken from the pages themselves: fenced blocks marked ``sh`` / ``bash`` (and

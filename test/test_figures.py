@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Figures a person can read (issue 29, point 11 / what to build 5).
 
 The real commands write the PNGs (size and resolution checked on the files); the same figures,

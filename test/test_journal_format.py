@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """The journal of ``fit`` / ``sweep`` is data that cannot carry code (issue 29, point 12).
 
 The real ``hydraulic-axis sweep`` writes ``journal.jsonl`` (JSON lines); ``--resume`` reads it

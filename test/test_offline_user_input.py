@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Bad and damaged input to the offline ``hydraulic-axis`` commands (issue 29): the real
 executable on real files, one line naming what is wrong and where, the documented status.
 """

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """An overloaded real-time plant, made for real: its process frozen (SIGSTOP) while it runs.
 
 What doc/ros.md ("Real time and overload") promises of a plant that falls behind the wall clock:

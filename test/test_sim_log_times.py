@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
 """Under the simulated clock a bag is the same in every run, messages and log times (issue 29,
 point 13).
 
