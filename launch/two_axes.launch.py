@@ -83,8 +83,9 @@ def generate_launch_description():
                     ('namespace', namespace),
                     ('preset', LaunchConfiguration(f'preset_{index}')),
                     ('clock_mode', LaunchConfiguration('clock_mode')),
-                    *((name, LaunchConfiguration(name))
-                      for name in ('repetitions', 'direction', 'thread_priority')),
+                    ('repetitions', LaunchConfiguration('repetitions')),
+                    ('direction', LaunchConfiguration('direction')),
+                    ('thread_priority', LaunchConfiguration('thread_priority')),
                     ('clock_owner', 'true' if index == 1 else 'false'),
                     ('clock_followers', str(len(AXES) - 1) if index == 1 else '0'),
                     ('bag', [bag, '_', namespace]),

@@ -315,7 +315,9 @@ def defaults_of(args):
 def test_lab_bench_arguments_and_defaults():
     args = declared_arguments(LAB_BENCH)
     assert set(args) == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                         'controller', 'stop_after', 'bag', 'end_with_program'}
+                         'controller', 'stop_after', 'bag', 'end_with_program', 'repetitions',
+                         'direction', 'thread_priority'}
+    assert ast.literal_eval(defaults_of(args)['thread_priority']) == '50'
     assert ast.literal_eval(defaults_of(args)['controller']) == 'none'
     assert float(ast.literal_eval(defaults_of(args)['stop_after'])) == 0.0
     defaults = {name: kw(c, 'default_value') for name, c in args.items()}
@@ -385,7 +387,7 @@ def test_two_axes_includes_lab_bench_once_per_namespace_with_its_own_bag():
     passed = {ast.literal_eval(k.elts[0]) for k in kw(include[0], 'launch_arguments').elts}
     assert passed <= set(declared_arguments(LAB_BENCH))
     assert passed == {'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'bag',
-                      'end_with_program'}
+                      'end_with_program', 'repetitions', 'direction', 'thread_priority'}
     assert "('bag', [bag, '_', namespace])" in ast.unparse(include[0])
     # the launch ends when every axis's valve node has exited, not at the first
     assert "('end_with_program', 'false')" in ast.unparse(include[0])

@@ -144,6 +144,10 @@ class RealtimeLoop:
                         now = clock()
                 late = now - deadline
                 if late > max_catch_up:   # skip the whole periods of the lag (see above)
+                    if late > max_late:   # the lag as it was, in the account
+                        max_late = late
+                    if late > live[PERIOD_MAX_LATE]:
+                        live[PERIOD_MAX_LATE] = late
                     skip = late // STEP_NS * STEP_NS
                     deadline += skip
                     late -= skip
