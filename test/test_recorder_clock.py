@@ -32,3 +32,17 @@ def test_clock_module_imports_no_rclpy():
     code = ('import sys; import hydraulic_axis.recorder.clock; '
             'assert not any(m.split(".")[0] == "rclpy" for m in sys.modules), "rclpy imported"')
     subprocess.run([sys.executable, '-c', code], check=True)
+
+
+def test_publication_clock_gives_the_last_clock_published_before():
+    from hydraulic_axis.recorder.clock import PublicationClock
+
+    clock = PublicationClock()
+    assert clock.sim_at([5]).tolist() == [0] and clock.last_source == -1
+    for source, sim in ((100, 0), (200, 20), (300, 40)):
+        clock.add(source, sim)
+    assert clock.last_source == 300
+    # a command published between the /clock of 20 and the next one answers 20
+    assert clock.sim_at([50, 100, 150, 200, 250, 300, 999]).tolist() == [0, 0, 0, 20, 20, 40, 40]
+    # /clock itself: the value before it (its own source timestamp excluded)
+    assert clock.sim_at([100, 200, 300], strict=True).tolist() == [0, 0, 20]
