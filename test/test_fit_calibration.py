@@ -51,13 +51,16 @@ def write_logger_csv(path, t, p_a, p_b, seed, valve=None):
                        + [f'{p_a[k] / 1e5:.6f}', f'{p_b[k] / 1e5:.6f}'])
 
 
-def simulated_measurement(path, truth, seed, valve=False):
-    """The Python API's way to the same file: simulate with the transducer in the model."""
+def simulated_measurement(path, truth, seed, valve=False, phase_s=0.0):
+    """The Python API's way to the same file: simulate with the transducer in the model;
+    ``phase_s`` > 0: the logger's 1 ms samples that long after the valve edge's grid."""
     flat = dict(truth, **{'sensor.model': 'first_order', 'sensor.rise_time': 1.5e-3})
+    step = 10 if phase_s else 1
     trace = simulate(Params.from_flat(flat, base=load_preset('paper_simulation')),
-                     ValveProgram(), 3.0, 1e-3)
-    write_logger_csv(path, trace.t, trace.p_a_sensor, trace.p_b_sensor, seed,
-                     trace.u if valve else None)
+                     ValveProgram(), 3.0, 1e-3 / step)
+    k = slice(int(round(phase_s / 1e-4)), None, step)
+    write_logger_csv(path, trace.t[k], trace.p_a_sensor[k], trace.p_b_sensor[k], seed,
+                     trace.u[k] if valve else None)
 
 
 def cli_measurement(tmp_path, sets, seed, valve=False):
@@ -112,10 +115,16 @@ def test_logger_format_fit_is_unbiased_with_the_fitted_time_offset(logger_csv):
     assert abs(offset['command_time_s'] - 1.0) < 5 * offset['std_error_s'] < 5e-5
     assert 'command time' in result.stdout and 'residual variance s^2' in result.stdout
     assert 'Time offsets' in (tmp / 'offset' / 'report.md').read_text()
-    # the old alignment on each trace's 2-bar pressure rise: the same data, a biased F_c0
-    result, report = fit_report(path, tmp / 'pressure', *FC_EP, '--align', 'pressure')
+    # the old alignment on each trace's 2-bar pressure rise, biased where the logger's samples
+    # do not fall on the valve edge (a logger runs free: here 0.4 ms after it). On this file,
+    # logged on the edge, the model's logger (anchored on its applied valve edge since issue
+    # 29, before on its pressure rise) samples where the data's did, and the bias is gone.
+    phased = tmp / 'phased.csv'
+    simulated_measurement(phased, truth, seed=1, phase_s=4e-4)
+    result, report = fit_report(phased, tmp / 'pressure', *FC_EP, '--align', 'pressure')
     fc = {p['name']: p for p in report['parameters']}['friction.coulomb']
     assert not fc['ci95_low'] <= truth['friction.coulomb'] <= fc['ci95_high'], fc
+    assert result.returncode == 1 and report['model_fits_data'] is False
 
 
 def test_a_valve_column_is_used_for_the_alignment(logger_csv):
