@@ -5,6 +5,7 @@ for a truncated or unfinished bag (SIM or measurement): what it holds is compare
 the table printed, one line per damaged file on stderr, and no verdict.
 """
 
+from pathlib import Path
 import sys
 
 from hydraulic_axis.argtypes import float_in
@@ -69,6 +70,8 @@ def check_arguments(args):
             ('--measurement-signal', args.measurement_signal, args.measurement,
              args.measurement_namespace)):
         signals = parse_signal_options(given)
+        if path is not None and not Path(path).exists():
+            raise UserError(f'{path}: no such file or directory')
         bag = path is not None and not (option != '--signal' and is_features_file(path)) \
             and is_bag(path)
         flag = option.replace('signal', 'namespace')
