@@ -43,7 +43,13 @@ def resolve_params(preset=None, params_file=None, overrides=()):
     """Params from a preset or file plus ``NAME=VALUE`` overrides; UserError on bad input."""
     from hydraulic_axis.model import DEFAULT_PRESET, Params, load_params, load_preset
     from hydraulic_axis.model.params import SPECS_BY_NAME, ParamError
-    params = load_params(params_file) if params_file else load_preset(preset or DEFAULT_PRESET)
+    if params_file:
+        params = load_params(params_file)
+    else:
+        try:
+            params = load_preset(preset or DEFAULT_PRESET)
+        except ParamError as exc:
+            raise UserError(f'--preset: {exc}') from None
     flat = {}
     for item in overrides:
         name, sep, text = item.partition('=')

@@ -231,3 +231,14 @@ def test_compare_options_naming_nothing_are_refused_before_anything_runs(bags):
         assert proc.stdout == '' and not out.exists()
     proc = cli('compare', bags['full'], '--signal', 'zz=/rig/pa')
     assert proc.returncode == 2 and "'zz': unknown channel" in one_error_line(proc, 'compare')
+
+
+@pytest.mark.parametrize('command, args', [
+    ('fit', ['--param', 'friction.coulomb']),
+    ('sweep', ['--param', 'friction.coulomb=200:0:800'])])
+def test_fit_and_sweep_name_the_unknown_preset_and_where(command, args, tmp_path):
+    proc = cli(command, '--preset', 'nope', *args, '--no-progress', '--out', tmp_path / 'out')
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    line = one_error_line(proc, command)
+    assert "command line: preset: unknown preset 'nope' (available: lab_rig, " in line, line
+    assert 'ros2_controllers' not in line and not (tmp_path / 'out').exists()

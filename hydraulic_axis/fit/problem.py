@@ -235,7 +235,13 @@ def _base_params(preset, params_file, overrides, where):
     from hydraulic_axis.model.params import SPECS_BY_NAME
     if preset and params_file:
         raise ProblemError(f'{where}: give preset or params, not both')
-    params = load_params(params_file) if params_file else load_preset(preset or DEFAULT_PRESET)
+    if params_file:
+        params = load_params(params_file)
+    else:
+        try:
+            params = load_preset(preset or DEFAULT_PRESET)
+        except UserError as exc:   # name where: the command line's --preset, a problem file's
+            raise ProblemError(f'{where}: preset: {exc}') from None
     flat = {}
     for name, value in (overrides or {}).items():
         spec = SPECS_BY_NAME.get(name)
