@@ -95,7 +95,9 @@ test-quick: $(STAMP)
 # Ubuntu 24.04's libraries (what `rosdep install` gives a Jazzy user: numpy 1.26.4, scipy 1.11.4,
 # matplotlib 3.6.3, PyYAML 6.0.1, numba 0.59.1; requirements-compat.txt) in a venv of their own,
 # .venv-compat: the tests that need no DDS, then the offline commands as the README and doc/fit.md
-# show them (simulate, compare, fit, sweep) into a scratch directory. numba's cache of this venv
+# show them (simulate, compare, fit, sweep) into a scratch directory; compare's and fit's status 1
+# is their verdict (outside the tolerance; intervals not valid: doc/fit.md's two-parameter example
+# ends at its bounds, with numpy 2 as with 1.26), not a failure. numba's cache of this venv
 # is its own (NUMBA_CACHE_DIR): the two numba versions must not share the source tree's cache.
 COMPAT_VENV := .venv-compat
 COMPAT_PY := $(COMPAT_VENV)/bin/python
@@ -125,7 +127,8 @@ test-compat: $(COMPAT_STAMP)
 	    --out $(COMPAT_OUT)/compare; status=$$?; test $$status -le 1
 	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis fit --preset lab_rig \
 	    --param friction.coulomb=200:0:1500 --param friction.stribeck=600:0:3000 \
-	    --out $(COMPAT_OUT)/fit
+	    --out $(COMPAT_OUT)/fit; status=$$?; test $$status -le 1 && \
+	    test -s $(COMPAT_OUT)/fit/report.json
 	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis sweep --method sobol --samples 64 \
 	    --preset lab_rig --param friction.coulomb=200:0:1000 \
 	    --param friction.stribeck=600:0:2000 --out $(COMPAT_OUT)/sweep
