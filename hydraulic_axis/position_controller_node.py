@@ -68,7 +68,8 @@ from hydraulic_axis.interface import (CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS
                                       VALVE_COMMAND)
 from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
 from hydraulic_axis.rosparams import declare, NodeParam
-from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter, Throttled
+from hydraulic_axis.rosutil import (DEFAULT_FIFO_PRIORITY, ManualCallbackGroup, set_fifo_priority,
+                                    SubscriptionWaiter, Throttled)
 
 STATE_QOS_CHOICES = ('auto', 'sensor_data', 'reliable')
 LATENCY_BIN_US = 100     # latency histogram: 0.1 ms bins up to 100 ms
@@ -116,6 +117,10 @@ NODE_PARAMETERS = (
         'model parameters from this ROS params file instead of the preset ("" = use preset)')),
     NodeParam('state_timeout', float, 0.1, min=0.001, max=60.0, description=(
         'watchdog: joint_states silent this long -> valve 0 [s]')),
+    NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
+              description=(
+                  'real time: SCHED_FIFO priority the loop thread asks for, as the plant does '
+                  '(said once in the log whether it got it); 0 = normal scheduling [-]')),
     NodeParam('state_qos', str, 'auto', choices=STATE_QOS_CHOICES, read_only=True, description=(
         'joint_states reader: sensor_data (best effort, depth 5), reliable (depth 100), auto '
         '= reliable under use_sim_time else sensor_data')),
@@ -171,6 +176,7 @@ class PositionControllerNode(SteppingThread, Node):
         self.feedforward_hold = p['feedforward_hold']
         self.late_threshold_ns = int(p['late_threshold'] * 1e9)
         self.sim_time = self.get_parameter('use_sim_time').value
+        self._priority = p['thread_priority']
         check = self._validate([])
         if not check.successful:
             raise UserError(f'parameters of node position_controller: {check.reason}')
@@ -388,6 +394,8 @@ class PositionControllerNode(SteppingThread, Node):
 
     def _run_loop(self):
         """The position loop's thread (:class:`~hydraulic_axis.nodemain.SteppingThread`)."""
+        if not self.sim_time:   # beside a real-time plant at SCHED_FIFO: the same, or it lags
+            set_fifo_priority(self._priority, self.get_logger(), 'control thread')
         if self.sim_time:
             self._run_simulated()
         else:

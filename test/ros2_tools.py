@@ -10,6 +10,7 @@ are missing, :func:`missing_tools` names them and the tests skip.
 
 import hashlib
 import importlib.util
+import json
 import os
 from pathlib import Path
 import re
@@ -323,8 +324,13 @@ def check_bag(path, namespace, steps=None, commands=None, program=None, joined_l
     counts = {name: info.count for name, info in topics.items()}
     if commands is not None:
         assert counts['valve_command'] == commands, (path, counts)
+    # each plant's step-loop account, published once as it stops (doc/ros.md, "Real time and
+    # overload"), and copied into the bag's custom_data
+    assert counts.get('step_statistics') == 1, (path, counts)
+    assert f'/{namespace}/step_statistics' in json.loads(
+        bag.custom_data['hydraulic_axis.step_statistics']), (path, bag.custom_data)
     for name, info in topics.items():
-        if name == 'valve_command':
+        if name in ('valve_command', 'step_statistics'):
             continue
         expected = None if steps is None else steps - (name == 'valve_state')
         if info.type in STAMPED_TYPES:

@@ -155,6 +155,9 @@ RIG_LOG = Aside("needs the user's measurement rig_log.csv (a logger file of one'
 NODE_UP = r'plant ready'
 
 RULES = [
+    Rule('doc/release.md', r'colcon (build|test --packages-select hydraulic_axis .*|test-result '
+                           r'--verbose)', Aside('run as written, in a fresh colcon workspace, by '
+                                                'test/test_colcon_test.py')),
     Rule('README.md', r'make run', End((0, 1), cwd='repo', expect=r'make run: done')),
     Rule('README.md', r'make test', Aside('the whole suite, this test included (it would run '
                                           'itself); the lead and CI run it')),

@@ -159,9 +159,11 @@ def test_trajectory_under_the_simulated_clock_in_lockstep():
 
 @pytest.mark.parametrize('args,text', [
     (('preset:=no_such_rig',), "unknown preset 'no_such_rig'"),
-    (('valve_type:=servo',), 'valve_type: expected one of auto, proportional, switching'),
+    (('valve_type:=servo',), "valve_type of node /hydraulic_axis/position_controller: 'servo' "
+                             'is not one of auto, proportional, switching'),
     (('switch_on:=0.001', 'switch_off:=0.002'), 'switch_off must not exceed switch_on'),
-    (('state_qos:=fast',), 'state_qos: expected one of'),
+    (('state_qos:=fast',), "state_qos of node /hydraulic_axis/position_controller: 'fast' is "
+                           'not one of'),
     (('kp:=-1.0',), 'kp')])
 def test_bad_parameters_are_a_one_line_error(args, text):
     with isolated_domain() as env:

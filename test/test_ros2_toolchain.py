@@ -209,13 +209,15 @@ def test_launch_arguments_listed(workspace, domain, tmp_path):
     assert result.returncode == 0, result.output
     listed = re.findall(r"^\s+'(\w+)':", result.output, re.M)
     assert listed == ['namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers',
-                      'controller', 'stop_after', 'bag', 'end_with_program'], result.output
+                      'controller', 'repetitions', 'direction', 'thread_priority', 'stop_after',
+                      'bag', 'end_with_program'], result.output
     assert "(default: 'realtime')" in result.output
     result = workspace.run('ros2 launch hydraulic_axis two_axes.launch.py -s', tmp_path,
                            domain, 60)
     assert result.returncode == 0, result.output
     assert set(re.findall(r"^\s+'(\w+)':", result.output, re.M)) == {
-        'bag', 'clock_mode', 'axis_1', 'preset_1', 'axis_2', 'preset_2'}, result.output
+        'bag', 'clock_mode', 'axis_1', 'preset_1', 'axis_2', 'preset_2', 'repetitions',
+        'direction', 'thread_priority'}, result.output
 
 
 def test_installed_launch_files_with_the_real_launch_api(workspace, monkeypatch):
@@ -230,7 +232,7 @@ def test_installed_launch_files_with_the_real_launch_api(workspace, monkeypatch)
     assert isinstance(lab_bench, launch.LaunchDescription)
     assert {a.name for a in lab_bench.get_launch_arguments()} == {
         'namespace', 'preset', 'clock_mode', 'clock_owner', 'clock_followers', 'controller',
-        'stop_after', 'bag', 'end_with_program'}
+        'stop_after', 'bag', 'end_with_program', 'repetitions', 'direction', 'thread_priority'}
     two_axes = get_launch_description_from_python_launch_file(
         str(workspace.share / 'launch' / 'two_axes.launch.py'))
     assert {a.name for a in two_axes.get_launch_arguments()} >= {

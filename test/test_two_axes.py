@@ -16,6 +16,7 @@ the distance against the offline model given that pulse.
 from pathlib import Path
 import signal
 
+import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -29,6 +30,8 @@ START = 60.0
 AXES = {'/axis_1': 'paper_simulation', '/axis_2': 'lab_rig'}
 
 
+# every valve_state of a real-time run is judged (the pulse as applied): alone on the cores
+@pytest.mark.exclusive
 def test_two_axes_in_one_domain_do_not_cross_talk(tmp_path):
     procs = {}
     with isolated_domain() as env, Observer() as obs:
