@@ -111,8 +111,8 @@ def one_launch(ws, launch, repetitions, run_dir, env):
         lost += opened.losses().total
         states = opened.read_topic(f'/{axis}/joint_states')
         commands = opened.read_topic(f'/{axis}/valve_command')
-        covered &= bool(len(states.publish_time)) and bool(len(commands.publish_time)) and \
-            states.publish_time[-1] >= commands.publish_time[-1]
+        covered = covered and len(states.publish_time) > 0 and len(commands.publish_time) > 0 \
+            and bool(states.publish_time[-1] >= commands.publish_time[-1])
     by_kind = {}
     for key, value in cpu.items():
         if key != 'error':
