@@ -79,7 +79,7 @@ def one_launch(ws, launch, repetitions, run_dir, env):
     line = (f'ros2 launch hydraulic_axis {launch}.launch.py repetitions:={repetitions} '
             f'direction:=alternate bag:={bag}')
     pids, started, cpu, programs = {}, threading.Event(), {}, []
-    fifo = []
+    fifo, events = [], []
     axes = AXES[launch]
 
     def on_line(read_at, text):
@@ -92,6 +92,9 @@ def one_launch(ws, launch, repetitions, run_dir, env):
                 started.set()
         if 'stepping thread: real-time scheduling' in text:
             fifo.append(True)
+        if 'behind schedule' in text or 'back on schedule' in text or 'exited with' in text \
+                or "sending signal 'SIGINT'" in text:
+            events.append(text.strip())   # when the lags came, against the stop sequence
 
     program_s = 1.0 + 2.0 * repetitions
     sampler = threading.Thread(target=cpu_window, args=(pids, started, program_s - 5.0, cpu),
@@ -127,7 +130,7 @@ def one_launch(ws, launch, repetitions, run_dir, env):
         'plants_fifo': len(fifo), 'plants': len(plants),
         'cpu_percent': {kind: max(values) for kind, values in by_kind.items()},
         'cpu_error': cpu.get('error'),
-        'lost': lost, 'bag_covers_program': covered,
+        'lost': lost, 'bag_covers_program': covered, 'lag_and_stop_lines': events[:40],
         'launch_s': result.wall_s, 'load_average_before': load_before,
         'load_average_after': load(),
     }
