@@ -36,6 +36,9 @@ from hydraulic_axis.rosutil import (exit_if_teardown_hangs, flush_publishers,
                                     init_with_stop_event, spin_until_shutdown)
 
 
+SIGNAL_POLL = 0.25   # [s] the main thread of a stepping node looks for signals this often
+
+
 class NodeMain:
     """The skeleton (see the module docstring); :meth:`run` is the executable's ``main``."""
 
@@ -217,7 +220,11 @@ class SteppingNodeMain(NodeMain):
         node = self.nodes[0]
         self.spin_in_background(stop)
         node.start()
-        stop.wait()
+        # bounded waits: Python runs a signal's handler in the main thread only when that thread
+        # runs, and a SIGINT the kernel hands to another thread (after a SIGSTOP, the first to
+        # run again: the SCHED_FIFO stepping thread) would not wake an unbounded wait
+        while not stop.wait(SIGNAL_POLL):
+            pass
         return EXIT_FAILURE if node.failed else EXIT_OK
 
     def finish(self, status):

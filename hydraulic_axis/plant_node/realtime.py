@@ -120,7 +120,7 @@ class RealtimeLoop:
         epoch = self.get_clock().now().nanoseconds
         sec, nanosec = divmod(epoch, 1_000_000_000)
         t0 = clock() + STEP_NS
-        # a deadline of the steady clock in system time (commands' reception stamps)
+        # steady clock -> system time (the time base of the commands' send stamps)
         to_system = time.time_ns() - clock()
         self._start_ns = t0
         last = 0
@@ -176,17 +176,14 @@ class RealtimeLoop:
                     stats.ready_late_steps = sum(hist[READY_LATE_NS // 1000:])
                 if late > STEP_NS:
                     overruns += 1
-                    if late > LAG_WARN_NS:
-                        late_steps += 1
-                        live[LATE_STEPS] = late_steps
-                        if not lagging:
-                            lagging = True
-                            lag.begin(steps, late)
-                            await_commands(queued, now + to_system)
-                        lag.late(late)
-                    elif lagging:
-                        lagging = False
-                        lag.end(steps, late_steps)
+                if late > LAG_WARN_NS:
+                    late_steps += 1
+                    live[LATE_STEPS] = late_steps
+                    if not lagging:
+                        lagging = True
+                        lag.begin(steps, late)
+                        await_commands(queued, now + to_system)
+                    lag.late(late)
                 elif lagging:
                     lagging = False
                     lag.end(steps, late_steps)
