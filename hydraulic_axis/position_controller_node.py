@@ -68,7 +68,7 @@ from hydraulic_axis.interface import (CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS
                                       VALVE_COMMAND)
 from hydraulic_axis.nodemain import SteppingNodeMain, SteppingThread
 from hydraulic_axis.rosparams import declare, NodeParam
-from hydraulic_axis.rosutil import (DEFAULT_FIFO_PRIORITY, ManualCallbackGroup, set_fifo_priority,
+from hydraulic_axis.rosutil import (ManualCallbackGroup, priority_param, set_fifo_priority,
                                     SubscriptionWaiter, Throttled)
 
 STATE_QOS_CHOICES = ('auto', 'sensor_data', 'reliable')
@@ -117,10 +117,7 @@ NODE_PARAMETERS = (
         'model parameters from this ROS params file instead of the preset ("" = use preset)')),
     NodeParam('state_timeout', float, 0.1, min=0.001, max=60.0, description=(
         'watchdog: joint_states silent this long -> valve 0 [s]')),
-    NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
-              description=(
-                  'real time: SCHED_FIFO priority the loop thread asks for, as the plant does '
-                  '(said once in the log whether it got it); 0 = normal scheduling [-]')),
+    priority_param('the loop thread, as the plant does'),
     NodeParam('state_qos', str, 'auto', choices=STATE_QOS_CHOICES, read_only=True, description=(
         'joint_states reader: sensor_data (best effort, depth 5), reliable (depth 100), auto '
         '= reliable under use_sim_time else sensor_data')),

@@ -279,6 +279,17 @@ def exit_if_teardown_hangs(status, timeout=TEARDOWN_TIMEOUT, hard=False):
 DEFAULT_FIFO_PRIORITY = 50
 
 
+def priority_param(thread, mode='real time'):
+    """The ``thread_priority`` parameter of a node whose ``thread`` :func:`set_fifo_priority`
+    gives SCHED_FIFO (one definition for the plant, the valve node and the controller)."""
+    from hydraulic_axis.rosparams import NodeParam
+
+    return NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
+                     description=(f'{mode}: SCHED_FIFO priority {thread} asks for (said once in '
+                                  'the log whether it got it; it needs CAP_SYS_NICE or an rtprio '
+                                  'limit), 0 = normal scheduling [-]'))
+
+
 def set_fifo_priority(priority, logger, what='thread'):
     """SCHED_FIFO ``priority`` for the calling thread when > 0; True when it got it.
 

@@ -43,7 +43,7 @@ from hydraulic_axis.errors import EXIT_OK
 from hydraulic_axis.interface import CLOCK, CLOCK_SUBSCRIPTION_QOS, COMMAND_QOS, VALVE_COMMAND
 from hydraulic_axis.nodemain import NodeMain
 from hydraulic_axis.rosparams import declare, NodeParam
-from hydraulic_axis.rosutil import (DEFAULT_FIFO_PRIORITY, ManualCallbackGroup, set_fifo_priority,
+from hydraulic_axis.rosutil import (ManualCallbackGroup, priority_param, set_fifo_priority,
                                     set_timer_slack, SubscriptionWaiter)
 from hydraulic_axis.signals import DIRECTIONS, ValveProgram
 
@@ -81,11 +81,7 @@ PARAMETERS = (
               description='exit (status 0) hold_time after the program has ended'),
     NodeParam('hold_time', float, 1.0, min=0.0, max=3600.0, read_only=True,
               description='valve kept closed after the end before the exit [s]'),
-    NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
-              description='real time: SCHED_FIFO priority the program thread (it publishes '
-                          'the commands and edges) asks for, said once in the log whether it '
-                          'got it (it needs CAP_SYS_NICE or an rtprio limit); 0 = normal '
-                          'scheduling [-]'),
+    priority_param('the program thread (it publishes the commands and edges)'),
 )
 PROGRAM_FIELDS = ('start_delay', 'on_time', 'pause', 'repetitions', 'amplitude', 'direction',
                   'ramp_time')

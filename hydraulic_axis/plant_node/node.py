@@ -41,6 +41,7 @@ from hydraulic_axis.plant_node.parameters import (ALL_PARAMETERS, NODE_PARAMETER
                                                   ParameterCallbacks, PRESSURE_FRAME_PARAMETERS)
 from hydraulic_axis.plant_node.realtime import RealtimeLoop
 from hydraulic_axis.plant_node.stats import StepStats
+from hydraulic_axis.plant_node.tap import tapped
 from hydraulic_axis.rosparams import declare
 from hydraulic_axis.rosutil import (ManualCallbackGroup, set_fifo_priority, set_timer_slack,
                                     SubscriptionWaiter, Throttled)
@@ -434,13 +435,11 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
             level=bytes([status.level]), name=f'{self.get_name()}: step loop',
             message=status.message(), hardware_id=self.health.diagnostics.hardware_id,
             values=[KeyValue(key=key, value=json.dumps(value)) for key, value in s.items()])
-        data = serialize_message(msg)
-        self.pub_statistics.publish(data)
+        publish = self.pub_statistics.publish
         tap = self.tap.topics.get(STEP_STATISTICS) if self.tap is not None else None
-        if tap is not None:
-            tap.datas.append(data)
-            tap.log_times.append(self.stats.last_stamp_ns or 0)
-            tap.publish_times.append(time.time_ns())
+        if tap is not None:   # the step loop's tapped publish, its log time the last step's
+            publish = tapped(publish, tap, [self.stats.last_stamp_ns or 0, time.time_ns()])
+        publish(serialize_message(msg))
 
 
 def main(args=None):

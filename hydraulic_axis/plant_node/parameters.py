@@ -16,7 +16,7 @@ from hydraulic_axis.interface import (JOINT_NAME, JOINT_STATES_FRAME, PRESSURE_A
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params
 from hydraulic_axis.plant_node.constants import CLOCK_MODES, STEP
 from hydraulic_axis.rosparams import descriptor, NodeParam, TYPE_NAMES
-from hydraulic_axis.rosutil import DEFAULT_FIFO_PRIORITY
+from hydraulic_axis.rosutil import priority_param
 
 SPECS = {spec.name: spec for spec in PARAM_SPECS}
 # node parameter -> the pressure topic whose header.frame_id it is
@@ -69,11 +69,7 @@ NODE_PARAMETERS = (
     NodeParam('spin_margin', float, 0.0, unit='s', min=0.0, max=1e-3, description=(
         'realtime mode: busy-wait this long before each deadline instead of sleeping (a '
         'core held that long every step; 0: sleep to the deadline) [s]')),
-    NodeParam('thread_priority', int, DEFAULT_FIFO_PRIORITY, min=0, max=99, read_only=True,
-              description=(
-                  'realtime mode: SCHED_FIFO priority the stepping thread asks for (said once '
-                  'in the log whether it got it; it needs CAP_SYS_NICE or an rtprio limit), '
-                  '0 = normal scheduling [-]')),
+    priority_param('the stepping thread', 'realtime mode'),
     NodeParam('max_catch_up', float, 1.0, unit='s', min=0.0, max=60.0, read_only=True,
               description=(
                   'realtime mode: a lag up to this long is caught up in a burst of steps; a '
