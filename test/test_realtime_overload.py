@@ -70,6 +70,8 @@ def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen
         valve = None
         try:
             wait_for(lambda: 'plant ready' in plant.output(), START, what='plant ready')
+            # the plant's /diagnostics matched before anything is judged from them
+            obs.wait_for_publishers(DIAGNOSTICS, timeout=START)
             valve = NodeProcess('valve_command_node', env=env, ros_args=[
                 '-r', f'__ns:={NS}', '-p', 'wait_for_subscribers:=2', '-p', 'start_delay:=0.5',
                 '-p', f'on_time:={on_time}', '-p', 'shutdown_when_done:=true',
