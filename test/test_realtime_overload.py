@@ -28,6 +28,7 @@ from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_
 
 NS = '/hydraulic_axis'
 START = 60.0
+STEP_LOOP = 'plant: step loop'
 STEP_NS = 1_000_000
 
 
@@ -52,11 +53,13 @@ def freeze(process, at_ns, length_s, during=None):
 
 
 def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen=False,
-             diagnostics=None):
+             diagnostics=None, said=None):
     """Recorder, plant and valve node in real time; ``stall(start_ns)`` -> (at_ns, length_s).
 
     Returns (plant log, plant statistics, bag, valve log, frozen at [ns], stop sent [ns]);
-    ``diagnostics``: a list that gets the plant's ``/diagnostics`` statuses.
+    ``diagnostics``: a list that gets the plant's ``/diagnostics`` statuses; ``said(status)``:
+    the plant is stopped only once a status of its step loop satisfies it (its report comes
+    once a second, at a phase of its own, so the one after a stall may follow the program's end).
     """
     bag_dir = tmp_path / 'bag'
     stats_file = tmp_path / 'stats.json'
@@ -91,6 +94,10 @@ def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen
                 else:
                     frozen = freeze(plant, at_ns, length)
             assert valve.wait(timeout=START) == 0, valve.output()
+            if said is not None:
+                obs.wait_for(DIAGNOSTICS, lambda array: any(
+                    s.name == STEP_LOOP and said(s) for s in array.status), timeout=START,
+                    what='the status awaited on /diagnostics')
             if stop_sent is None:
                 stop_sent = time.time_ns()
             assert plant.stop(timeout=30) == 0, plant.output()
@@ -98,7 +105,7 @@ def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen
             obs.drain()
             if diagnostics is not None:
                 diagnostics.extend(status for array in obs.values(DIAGNOSTICS)
-                                   for status in array.status if status.name == 'plant: step loop')
+                                   for status in array.status if status.name == STEP_LOOP)
         finally:
             for process in (valve, plant, recorder):
                 if process is not None:
@@ -193,11 +200,15 @@ def test_a_stall_across_an_edge_is_caught_up_in_plant_time(tmp_path):
 
 def test_a_lag_beyond_max_catch_up_is_skipped_and_said(tmp_path):
     statuses = []
+
+    def skip_said(status):
+        return level(status) == ERROR and 'time skipped' in status.message
+
     log, stats, bag, _, _, _ = run_axis(
         tmp_path, plant_args=['-p', 'max_catch_up:=0.1'],
-        stall=lambda start: (start + 300_000_000, 0.5), diagnostics=statuses)
-    # /diagnostics said it in the second that followed: ERROR, the lag and the time skipped
-    said = [s for s in statuses if level(s) == ERROR and 'time skipped' in s.message]
+        stall=lambda start: (start + 300_000_000, 0.5), diagnostics=statuses, said=skip_said)
+    # /diagnostics said it in a report that followed: ERROR, the lag and the time skipped
+    said = [s for s in statuses if skip_said(s)]
     assert said, [(level(s), s.message) for s in statuses]
     assert float(values(said[0])['largest lag [ms]']) >= 50.0, values(said[0])
 
