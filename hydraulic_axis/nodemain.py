@@ -79,9 +79,11 @@ class NodeMain:
 
     # --- shared helpers -----------------------------------------------------------------
 
-    def spin_in_background(self, stop):
-        """Spin the executor in a thread of its own until shutdown (then ``stop`` is set)."""
-        self._spinner = threading.Thread(target=spin_until_shutdown, args=(self.executor, stop),
+    def spin_in_background(self, stop, priority=0, logger=None):
+        """Spin the executor in a thread of its own until shutdown (then ``stop`` is set);
+        ``priority`` > 0: that thread asks for SCHED_FIFO ``priority`` (said once in ``logger``)."""
+        self._spinner = threading.Thread(target=spin_until_shutdown,
+                                         args=(self.executor, stop, priority, logger),
                                          name='executor', daemon=True)
         self._spinner.start()
 
@@ -153,6 +155,12 @@ def one_line(exc):
     return text
 
 
+def executor_priority(node):
+    """SCHED_FIFO priority for the executor thread of a stepping ``node``: one below the
+    priority its stepping thread asks for (``node.thread_priority``; 0: none)."""
+    return max(getattr(node, 'thread_priority', 0) - 1, 0)
+
+
 class SteppingThread:
     """Mixin of a node with a stepping thread of its own (the plant, the position controller).
 
@@ -218,7 +226,10 @@ class SteppingNodeMain(NodeMain):
 
     def serve(self, stop):
         node = self.nodes[0]
-        self.spin_in_background(stop)
+        # the executor thread shares the GIL with the stepping thread: at normal scheduling a
+        # busy neighbour could preempt it while it holds the GIL and so stall a SCHED_FIFO step
+        # (a priority inversion); it runs one priority below the stepping thread instead
+        self.spin_in_background(stop, executor_priority(node), node.get_logger())
         node.start()
         # bounded waits: Python runs a signal's handler in the main thread only when that thread
         # runs, and a SIGINT the kernel hands to another thread (after a SIGSTOP, the first to

@@ -389,6 +389,11 @@ class PositionControllerNode(SteppingThread, Node):
 
     # --- the loop -------------------------------------------------------------------------
 
+    @property
+    def thread_priority(self):
+        """The SCHED_FIFO priority of the loop's thread (0: none; 0 under sim time)."""
+        return 0 if self.sim_time else self._priority
+
     def _run_loop(self):
         """The position loop's thread (:class:`~hydraulic_axis.nodemain.SteppingThread`)."""
         if not self.sim_time:   # beside a real-time plant at SCHED_FIFO: the same, or it lags

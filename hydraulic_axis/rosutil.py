@@ -326,8 +326,11 @@ def set_timer_slack(ns=1):
         pass
 
 
-def spin_until_shutdown(executor, stop):
-    """Spin ``executor`` (in its own thread) until shutdown, then set the ``stop`` event."""
+def spin_until_shutdown(executor, stop, priority=0, logger=None):
+    """Spin ``executor`` (in its own thread) until shutdown, then set the ``stop`` event;
+    ``priority`` > 0: the thread asks for SCHED_FIFO first (:func:`set_fifo_priority`)."""
+    if priority > 0 and logger is not None:
+        set_fifo_priority(priority, logger, 'executor thread')
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

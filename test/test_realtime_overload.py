@@ -281,8 +281,13 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                     assert threads[name] == [], threads
                 elif permitted:
                     assert 'SCHED_FIFO priority 50' in said[0] and 'WARN' not in said[0], said
-                    # the one thread that asked, nothing else of the process
-                    assert [prio for _, prio in threads[name]] == [expected], threads
+                    # the threads that asked, nothing else of the process: the plant's executor
+                    # thread one below its stepping thread (it shares the GIL with it)
+                    asked = [expected, expected - 1] if name == 'plant' else [expected]
+                    assert sorted(prio for _, prio in threads[name]) == sorted(asked), threads
+                    if name == 'plant':
+                        assert log.count('executor thread: real-time scheduling, SCHED_FIFO '
+                                         'priority 49') == 1, log
                 else:
                     assert 'not permitted' in said[0] and 'WARN' in said[0], said
                     assert threads[name] == [], threads

@@ -208,6 +208,12 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
             f'other publishers is not taken')
 
     @property
+    def thread_priority(self):
+        """The SCHED_FIFO priority the stepping thread asks for (0: none; always 0 under the
+        simulated clock, which runs as fast as it can rather than on time)."""
+        return 0 if self.simulated else self._priority
+
+    @property
     def composed_nodes(self):
         """Nodes built in this process beside the plant (for the process's executor)."""
         return [self.composed.node] if self.composed is not None else []

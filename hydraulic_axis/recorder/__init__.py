@@ -23,7 +23,7 @@ executor every wake costs a full wait-set rebuild in Python (Jazzy, with the nod
 entities), more than the messages themselves at 6 topics x 1 kHz and more (doc/ros.md, "Where
 the time goes"). The subscriptions therefore sit in a callback group the executor never waits
 on; ``main`` takes
-every queued message of every subscription each ``drain_period`` (10 ms by default, steady
+every queued message of every subscription each ``drain_period`` (50 ms by default, steady
 clock) through ``Subscription.handle.take_message`` (the call the executor itself uses) and turns
 the executor only every ``SPIN_PERIOD`` for services, discovery and message-lost events. A
 recorder hosted in another executor drains from a timer instead. The DDS reader queue

@@ -45,7 +45,7 @@ PARAMETERS = (
         'split into the next file after this span of log time [s]; 0: no limit')),
     NodeParam('queue_depth', int, 10000, min=1, max=1000000, read_only=True, description=(
         'subscription history depth [messages]: what may queue up between two drains')),
-    NodeParam('drain_period', float, 0.01, min=0.0005, max=1.0, read_only=True, description=(
+    NodeParam('drain_period', float, 0.05, min=0.0005, max=1.0, read_only=True, description=(
         'period of taking queued messages [s] (steady clock)')),
     NodeParam('discovery_period', float, 0.25, min=0.01, max=60.0, read_only=True,
               description='period of looking for new topics and publishers [s] (steady clock)'),
@@ -76,7 +76,7 @@ class RecorderOptions:
     max_bag_size: int = 0
     max_bag_duration: float = 0.0
     queue_depth: int = 10000
-    drain_period: float = 0.01
+    drain_period: float = 0.05
     discovery_period: float = 0.25
     clock_hold: float = 0.2
     start_paused: bool = False
