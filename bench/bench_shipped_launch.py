@@ -42,7 +42,7 @@ sys.path.insert(0, str(HERE.parent / 'test'))
 
 from bench_plant import cpu_seconds, floor, load  # noqa: E402
 
-from benchutil import write_results  # noqa: E402
+from benchutil import RESULTS, write_results  # noqa: E402
 from hydraulic_axis.testing import isolated_domain  # noqa: E402
 from ros2_tools import skip_reason, Workspace  # noqa: E402
 
@@ -149,6 +149,19 @@ def span(values, fmt='.0f'):
     return f'{lo:{fmt}}' if f'{lo:{fmt}}' == f'{hi:{fmt}}' else f'{lo:{fmt}}–{hi:{fmt}}'
 
 
+def merged_cases(cases):
+    """``cases`` with the cases of the results file that this run did not measure (another
+    launch or load, e.g. ``--launch two_axes --load busy`` alone), in a fixed order."""
+    path = RESULTS / 'shipped_launch.json'
+    try:
+        earlier = json.loads(path.read_text())['cases']
+    except (OSError, ValueError, KeyError):
+        earlier = []
+    keys = {(c['launch'], c['load']) for c in cases}
+    kept = [c for c in earlier if (c['launch'], c['load']) not in keys]
+    return sorted(kept + cases, key=lambda c: (c['launch'], c['load'] != 'quiet'))
+
+
 def table(cases) -> str:
     rows = ['| launch | load | runs | lateness p50 / p99 / max [µs] | overruns | late steps '
             '(> 5 ms) | CPU plant / valve / recorder [% core] | lost | bag covers program | '
@@ -216,6 +229,7 @@ def main():
                           f"{base['lateness_max_us']:.0f} us (load "
                           f"{run['load_average_before'][0]:.1f})", flush=True)
                 cases.append(case)
+    cases = merged_cases(cases)
     text = table(cases)
     print(text)
     medians = {f"{c['launch']} {c['load']}": {

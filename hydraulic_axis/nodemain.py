@@ -33,7 +33,7 @@ import threading
 from hydraulic_axis.errors import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, UserError
 from hydraulic_axis.rosparams import check_overrides, check_params_files
 from hydraulic_axis.rosutil import (exit_if_teardown_hangs, flush_publishers,
-                                    init_with_stop_event, spin_until_shutdown)
+                                    init_with_stop_event, set_fifo_priority, spin_until_shutdown)
 
 
 SIGNAL_POLL = 0.25   # [s] the main thread of a stepping node looks for signals this often
@@ -81,7 +81,7 @@ class NodeMain:
 
     def spin_in_background(self, stop, priority=0, logger=None):
         """Spin the executor in a thread of its own until shutdown (then ``stop`` is set);
-        ``priority`` > 0: that thread asks for SCHED_FIFO ``priority`` (said once in ``logger``)."""
+        ``priority`` > 0: that thread asks for SCHED_FIFO ``priority`` (said in ``logger``)."""
         self._spinner = threading.Thread(target=spin_until_shutdown,
                                          args=(self.executor, stop, priority, logger),
                                          name='executor', daemon=True)
@@ -228,9 +228,12 @@ class SteppingNodeMain(NodeMain):
         node = self.nodes[0]
         # the executor thread shares the GIL with the stepping thread: at normal scheduling a
         # busy neighbour could preempt it while it holds the GIL and so stall a SCHED_FIFO step
-        # (a priority inversion); it runs one priority below the stepping thread instead
-        self.spin_in_background(stop, executor_priority(node), node.get_logger())
+        # (a priority inversion); it runs one priority below the stepping thread instead, and
+        priority = executor_priority(node)
+        self.spin_in_background(stop, priority, node.get_logger())
         node.start()
+        # so does this thread, which wakes for signals (below) and then holds the GIL too
+        set_fifo_priority(priority)
         # bounded waits: Python runs a signal's handler in the main thread only when that thread
         # runs, and a SIGINT the kernel hands to another thread (after a SIGSTOP, the first to
         # run again: the SCHED_FIFO stepping thread) would not wake an unbounded wait

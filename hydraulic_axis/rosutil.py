@@ -290,29 +290,33 @@ def priority_param(thread, mode='real time'):
                                   'limit), 0 = normal scheduling [-]'))
 
 
-def set_fifo_priority(priority, logger, what='thread'):
+def set_fifo_priority(priority, logger=None, what='thread'):
     """SCHED_FIFO ``priority`` for the calling thread when > 0; True when it got it.
 
-    Says once in the log what the thread ``what`` runs with: SCHED_FIFO, normal scheduling
-    because ``thread_priority`` is 0, or normal scheduling because the system refused (it needs
-    CAP_SYS_NICE or an rtprio limit: ``ulimit -r``, /etc/security/limits.conf), as a warning
-    rather than a failure. Threads the calling thread creates later start with normal
-    scheduling (SCHED_RESET_ON_FORK).
+    Says once in ``logger`` (None: nothing) what the thread ``what`` runs with: SCHED_FIFO,
+    normal scheduling because ``thread_priority`` is 0, or normal scheduling because the system
+    refused (it needs CAP_SYS_NICE or an rtprio limit: ``ulimit -r``,
+    /etc/security/limits.conf), as a warning rather than a failure. Threads the calling thread
+    creates later start with normal scheduling (SCHED_RESET_ON_FORK).
     """
     import os
 
     if priority <= 0:
-        logger.info(f'{what}: normal scheduling (thread_priority 0)')
+        if logger is not None:
+            logger.info(f'{what}: normal scheduling (thread_priority 0)')
         return False
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO | getattr(os, 'SCHED_RESET_ON_FORK', 0),
                               os.sched_param(priority))
     except (OSError, AttributeError) as exc:
-        logger.warning(f'{what}: SCHED_FIFO priority {priority} not permitted ({exc}); normal '
-                       'scheduling, so other processes can delay it (grant CAP_SYS_NICE or an '
-                       'rtprio limit, or set thread_priority:=0 to ask for none)')
+        if logger is not None:
+            logger.warning(f'{what}: SCHED_FIFO priority {priority} not permitted ({exc}); '
+                           'normal scheduling, so other processes can delay it (grant '
+                           'CAP_SYS_NICE or an rtprio limit, or set thread_priority:=0 to ask '
+                           'for none)')
         return False
-    logger.info(f'{what}: real-time scheduling, SCHED_FIFO priority {priority}')
+    if logger is not None:
+        logger.info(f'{what}: real-time scheduling, SCHED_FIFO priority {priority}')
     return True
 
 
@@ -329,7 +333,7 @@ def set_timer_slack(ns=1):
 def spin_until_shutdown(executor, stop, priority=0, logger=None):
     """Spin ``executor`` (in its own thread) until shutdown, then set the ``stop`` event;
     ``priority`` > 0: the thread asks for SCHED_FIFO first (:func:`set_fifo_priority`)."""
-    if priority > 0 and logger is not None:
+    if priority > 0:
         set_fifo_priority(priority, logger, 'executor thread')
     try:
         executor.spin()

@@ -282,8 +282,8 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                 elif permitted:
                     assert 'SCHED_FIFO priority 50' in said[0] and 'WARN' not in said[0], said
                     # the threads that asked, nothing else of the process: the plant's executor
-                    # thread one below its stepping thread (it shares the GIL with it)
-                    asked = [expected, expected - 1] if name == 'plant' else [expected]
+                    # and main threads one below its stepping thread (they share the GIL)
+                    asked = [expected, expected - 1, expected - 1] if name == 'plant' else [expected]
                     assert sorted(prio for _, prio in threads[name]) == sorted(asked), threads
                     if name == 'plant':
                         assert log.count('executor thread: real-time scheduling, SCHED_FIFO '
