@@ -82,15 +82,10 @@ test: $(STAMP) ros-tools
 	$(PY) -m pytest -m exclusive $(if $(JUNIT),--junitxml=$(JUNIT)-exclusive.xml) || status=1; \
 	exit $$status
 
-# the edit-test loop: model, bags, comparison and fit units without DDS, without the tests marked
-# slow (a CLI in a subprocess, a fit, a reference solve); `make test` runs everything
-QUICK_TESTS := $(wildcard test/test_model_*.py test/test_bag_*.py) test/test_signals.py \
-	test/test_presets.py test/test_sensor_in_model.py test/test_compare_features.py \
-	test/test_compare_loaders.py test/test_compare_sensor.py test/test_compare_alignment.py \
-	test/test_pressure_convention.py test/test_offline_cache.py test/test_fit.py \
-	test/test_sweep.py test/test_servo_control.py test/test_readme.py
+# the edit-test loop: the modules marked `quick` (model, bags, comparison, fit units; pytest.ini)
+# without their tests marked slow (a CLI in a subprocess, a fit, a reference solve)
 test-quick: $(STAMP)
-	$(PY) -m pytest -m 'not slow' $(QUICK_TESTS)
+	$(PY) -m pytest -m 'quick and not slow'
 
 # Ubuntu 24.04's libraries (what `rosdep install` gives a Jazzy user: numpy 1.26.4, scipy 1.11.4,
 # matplotlib 3.6.3, PyYAML 6.0.1, numba 0.59.1; requirements-compat.txt) in a venv of their own,
@@ -103,10 +98,6 @@ COMPAT_VENV := .venv-compat
 COMPAT_PY := $(COMPAT_VENV)/bin/python
 COMPAT_STAMP := $(COMPAT_VENV)/.installed
 COMPAT_ENV := NUMBA_CACHE_DIR=$(CURDIR)/$(COMPAT_VENV)/numba-cache
-COMPAT_TESTS := $(QUICK_TESTS) test/test_cli_exit.py test/test_cluster.py \
-	test/test_compare_determinism.py test/test_description.py test/test_fit_calibration.py \
-	test/test_foxglove_layout.py test/test_outputs.py test/test_sobol_confidence.py \
-	test/test_compat_static.py test/test_package_hygiene.py
 COMPAT_OUT := $(COMPAT_VENV)/commands
 $(COMPAT_STAMP): requirements-compat.txt setup.py setup.cfg package.xml
 	test -x $(COMPAT_PY) || $(PYTHON) -m venv $(COMPAT_VENV)
@@ -120,7 +111,7 @@ test-compat: $(COMPAT_STAMP)
 	$(COMPAT_PY) -c 'import numpy, scipy, matplotlib, yaml, numba, pyarrow; \
 	    print("test-compat:", *(f"{m.__name__} {m.__version__}" for m in \
 	    (numpy, scipy, matplotlib, yaml, numba, pyarrow)))'
-	$(COMPAT_ENV) $(COMPAT_PY) -m pytest -m 'not exclusive' $(COMPAT_TESTS)
+	$(COMPAT_ENV) $(COMPAT_PY) -m pytest -m '(quick or compat) and not exclusive'
 	rm -rf $(COMPAT_OUT) && mkdir -p $(COMPAT_OUT)
 	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis simulate --out $(COMPAT_OUT)/sim
 	$(COMPAT_ENV) $(COMPAT_VENV)/bin/hydraulic-axis compare $(COMPAT_OUT)/sim/trace.csv \

@@ -28,7 +28,7 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <!-- hydraulic-axis run reserves its ROS domain with it (hydraulic_axis/processes.py) -->
+  <!-- hydraulic-axis run reserves its ROS domain with it (hydraulic_axis/ros/processes.py) -->
   <exec_depend>domain_coordinator</exec_depend>
   <!-- the launch files of launch/ and `ros2 launch hydraulic_axis ...` -->
   <exec_depend>launch</exec_depend>

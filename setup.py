@@ -109,13 +109,13 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            # hydraulic_axis.startup: SIGINT / SIGTERM honoured and a word said from the start
-            'plant_node = hydraulic_axis.startup:plant_node',
-            'valve_command_node = hydraulic_axis.startup:valve_command_node',
-            'recorder_node = hydraulic_axis.startup:recorder_node',
-            'plant_with_recorder = hydraulic_axis.startup:plant_with_recorder',
-            'position_controller_node = hydraulic_axis.startup:position_controller_node',
-            'hydraulic-axis = hydraulic_axis.cli:console',
+            # hydraulic_axis.ros.startup: SIGINT / SIGTERM honoured and a word said from the start
+            'plant_node = hydraulic_axis.ros.startup:plant_node',
+            'valve_command_node = hydraulic_axis.ros.startup:valve_command_node',
+            'recorder_node = hydraulic_axis.ros.startup:recorder_node',
+            'plant_with_recorder = hydraulic_axis.ros.startup:plant_with_recorder',
+            'position_controller_node = hydraulic_axis.ros.startup:position_controller_node',
+            'hydraulic-axis = hydraulic_axis.commands.dispatch:console',
         ],
     },
 )

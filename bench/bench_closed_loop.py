@@ -76,7 +76,7 @@ def simulated(case, sim_duration):
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
 
-    from hydraulic_axis.plant_node.constants import TIME_RUNS
+    from hydraulic_axis.ros.interface import TIME_RUNS
     from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
                                         wait_for)
 
@@ -144,8 +144,8 @@ def pong():
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64
 
-    from hydraulic_axis.rosutil import (init_with_stop_event, ManualCallbackGroup,
-                                        SubscriptionWaiter)
+    from hydraulic_axis.ros.util import (init_with_stop_event, ManualCallbackGroup,
+                                         SubscriptionWaiter)
 
     stop = init_with_stop_event()
     import rclpy
@@ -174,7 +174,7 @@ def ping_pong(pings):
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Float64
 
-    from hydraulic_axis.rosutil import ManualCallbackGroup, SubscriptionWaiter
+    from hydraulic_axis.ros.util import ManualCallbackGroup, SubscriptionWaiter
     from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer
 
     load_before = load()
@@ -219,8 +219,8 @@ RT_KP = 1.0   # [1/s]: the position controller's command is never saturated on t
 
 def _law():
     """u(x, v) of the position controller with ``kp`` RT_KP holding 0.1 m (the same law)."""
-    from hydraulic_axis.control import (full_opening_velocities, Gains, gains_for_valve,
-                                        PositionLaw)
+    from hydraulic_axis.controller.position import (full_opening_velocities, Gains,
+                                                    gains_for_valve, PositionLaw)
     from hydraulic_axis.model import load_preset
 
     params = load_preset('paper_simulation')

@@ -32,9 +32,9 @@ def build_bag(directory):
     from rosgraph_msgs.msg import Clock
 
     from hydraulic_axis.bag import BagWriter
-    from hydraulic_axis.compare.traces import from_model
+    from hydraulic_axis.compare.loaders import from_model
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
 
     params = load_preset('paper_simulation')
     program = ValveProgram(start_delay=1.0, on_time=1.0, pause=1.0, repetitions=29,
@@ -59,10 +59,10 @@ def _write_plant_topics(writer, trace, stamps, clock_data):
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import FluidPressure, JointState
 
-    from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE
+    from hydraulic_axis.ros.conventions import ATMOSPHERIC_PRESSURE
     from std_msgs.msg import Float64
 
-    from hydraulic_axis.compare.bagtrace import PLANT_TOPIC_TYPES
+    from hydraulic_axis.compare.bag_loader import PLANT_TOPIC_TYPES
 
     ns = '/hydraulic_axis'
     for name, type_name in PLANT_TOPIC_TYPES.items():
@@ -98,7 +98,7 @@ def best_of(n, fn):
 def main():
     from hydraulic_axis.bag import open_bag
     from hydraulic_axis.compare import compare
-    from hydraulic_axis.compare.bagtrace import read_bag
+    from hydraulic_axis.compare.bag_loader import read_bag
     from hydraulic_axis.compare.features import extract
 
     with tempfile.TemporaryDirectory() as tmp:

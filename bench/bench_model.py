@@ -27,7 +27,7 @@ from hydraulic_axis.model import kernel as k, list_presets, load_preset, Plant, 
 from hydraulic_axis.model.plant import initial_lines, initial_state, Sample
 from hydraulic_axis.model.reference import solve_reference
 from hydraulic_axis.model.valve import spool_trajectory, SpoolModel
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 
 HERE = Path(__file__).resolve().parent
 BAR = 1e5

@@ -19,7 +19,7 @@ import numpy as np
 from bench_model import step_cost
 from benchutil import write_results
 from hydraulic_axis.model import load_preset, simulate
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 
 
 def busy(t):

@@ -82,8 +82,8 @@ def path_costs(n=20000):
 
     from hydraulic_axis.bag import BagWriter
     from hydraulic_axis.bag.losses import header_stamps
-    from hydraulic_axis.recorder.node import _take_all
-    from hydraulic_axis.rosutil import ManualCallbackGroup
+    from hydraulic_axis.nodes.recorder.node import _take_all
+    from hydraulic_axis.ros.util import ManualCallbackGroup
 
     data = serialize_message(JointState(name=['piston'], position=[0.1], velocity=[0.2],
                                         effort=[3.0e4]))
@@ -153,9 +153,9 @@ def hosted(workdir, steps):
     from rclpy.qos import QoSProfile
     from rclpy.serialization import serialize_message
 
-    from hydraulic_axis import traffic as load_publisher
-    from hydraulic_axis.msgtypes import import_message_class
-    from hydraulic_axis.recorder.node import RecorderNode
+    from hydraulic_axis.nodes.recorder.node import RecorderNode
+    from hydraulic_axis.ros.msgtypes import import_message_class
+    from hydraulic_axis.testing import traffic as load_publisher
 
     topics = load_publisher.topic_list('plant')
     payloads = [[serialize_message(load_publisher.make_message(t, k, i)) for i in range(steps)]
@@ -217,7 +217,7 @@ def run_level(env, workdir, name, publisher_args, publishers=1, sim_time=False):
         wait_for(lambda: b'recording into' in Path(log.name).read_bytes(), 30,
                  what='the recorder to start')
         pubs = [subprocess.Popen(
-            [sys.executable, '-m', 'hydraulic_axis.traffic', '--namespace',
+            [sys.executable, '-m', 'hydraulic_axis.testing.traffic', '--namespace',
              f'/hydraulic_axis/p{k}' if publishers > 1 else '/hydraulic_axis',
              *map(str, publisher_args)], env=env, stdout=subprocess.PIPE, text=True)
             for k in range(publishers)]

@@ -22,10 +22,10 @@ QUICK = os.environ.get('BENCH_QUICK') == '1'
 def main():
     from hydraulic_axis.compare import report_presets, sense
     from hydraulic_axis.compare.features import extract
+    from hydraulic_axis.compare.loaders import from_model
     from hydraulic_axis.compare.measurements import load_measurement
-    from hydraulic_axis.compare.traces import from_model
     from hydraulic_axis.model import load_preset, ParamError, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
 
     meas = load_measurement()
     program = ValveProgram()

@@ -15,10 +15,10 @@ import numpy as np
 from benchutil import write_results
 from hydraulic_axis.compare import sense
 from hydraulic_axis.compare.features import extract
+from hydraulic_axis.compare.loaders import from_model
 from hydraulic_axis.compare.measurements import load_measurement
-from hydraulic_axis.compare.traces import from_model
 from hydraulic_axis.model import load_preset, Params, Plant, simulate
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 
 QUICK = os.environ.get('BENCH_QUICK', '') not in ('', '0')
 PRESSURE_FEATURES = ('p_a_peak_bar', 'p_b_peak_bar', 'p_a_motion_bar', 'p_b_motion_bar',

@@ -19,9 +19,9 @@ import time
 import numpy as np
 
 from benchutil import write_results
-from hydraulic_axis.control import (closed_loop, full_opening_velocities, Gains,
-                                    gains_for_valve, PositionLaw, step_metrics,
-                                    tracking_rms, Trajectory, TrajectoryPoint)
+from hydraulic_axis.controller.position import (closed_loop, full_opening_velocities, Gains,
+                                                gains_for_valve, PositionLaw, step_metrics,
+                                                tracking_rms, Trajectory, TrajectoryPoint)
 from hydraulic_axis.model import load_preset
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -120,7 +120,7 @@ def over_ros_realtime():
     from rclpy.qos import qos_profile_sensor_data, QoSProfile
     from sensor_msgs.msg import JointState
 
-    from hydraulic_axis.diagnostics import values
+    from hydraulic_axis.ros.diagnostics import values
     from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, stamp_ns,
                                         start_plant)
 

@@ -73,7 +73,7 @@ def cpu_window(pids, started, duration, out):
 
 def one_launch(ws, launch, repetitions, run_dir, env):
     from hydraulic_axis.bag import open_bag
-    from hydraulic_axis.interface import STEP_STATISTICS_KEY
+    from hydraulic_axis.ros.interface import STEP_STATISTICS_KEY
 
     bag = run_dir / 'bag'
     line = (f'ros2 launch hydraulic_axis {launch}.launch.py repetitions:={repetitions} '

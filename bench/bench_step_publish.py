@@ -5,7 +5,7 @@
 In process: a PlantNode-like set of publishers (joint_states, pressure_a/b, flow_a/b and
 valve_state, the plant's QoS) in an isolated ROS domain without subscribers (the writer side
 only: serialization is already done, this is rmw's publish path), and
-``hydraulic_axis.plant_node.frames.step_publisher`` called on a fixed sample; best of 5
+``hydraulic_axis.nodes.plant.frames.step_publisher`` called on a fixed sample; best of 5
 batches of N calls (N = 20000, BENCH_QUICK=1: 2000). A matched reader adds its transport cost
 per message; bench_plant measures the whole node. Writes bench/results/step_publish.json.
 """
@@ -24,9 +24,9 @@ def main():
     from std_msgs.msg import Float64
 
     from hydraulic_axis.model import load_preset, Plant
-    from hydraulic_axis.interface import output_qos
-    from hydraulic_axis.plant_node.frames import OutputFrames, step_publisher
-    from hydraulic_axis.rosutil import rclpy_init
+    from hydraulic_axis.nodes.plant.frames import OutputFrames, OutputPublishers, step_publisher
+    from hydraulic_axis.ros.interface import output_qos
+    from hydraulic_axis.ros.util import rclpy_init
     from hydraulic_axis.testing import isolated_domain
 
     with isolated_domain():
@@ -48,9 +48,10 @@ def main():
                 handle.handle.__enter__()
             for case, pub_valve in (('without valve_state', None),
                                     ('with valve_state', pubs['valve_state'])):
-                publish = step_publisher(frames, pubs['joint_states'], pubs['pressure_a'],
-                                         pubs['pressure_b'], None, pubs['flow_a'],
-                                         pubs['flow_b'], counts, pub_valve)
+                publish = step_publisher(frames, OutputPublishers(
+                    joint_states=pubs['joint_states'], pressure_a=pubs['pressure_a'],
+                    pressure_b=pubs['pressure_b'], flow_a=pubs['flow_a'], flow_b=pubs['flow_b'],
+                    valve_state=pub_valve), counts)
                 best = float('inf')
                 for _ in range(5):
                     start = time.perf_counter()

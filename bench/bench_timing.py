@@ -70,7 +70,7 @@ def replay_pacing(tmp):
     from std_msgs.msg import Float64
 
     from hydraulic_axis.bag import BagWriter
-    from hydraulic_axis.rosutil import rclpy_init
+    from hydraulic_axis.ros.util import rclpy_init
     from hydraulic_axis.testing import isolated_domain
 
     bag = Path(tempfile.mkdtemp(dir=tmp)) / 'pacing'
@@ -89,8 +89,8 @@ def replay_pacing(tmp):
         executor.add_node(node)
         node.create_subscription(Float64, 'x', lambda m: arrivals.setdefault(
             int(m.data), time.monotonic_ns()), QoSProfile(depth=5000))
-        proc = subprocess.Popen([sys.executable, '-m', 'hydraulic_axis.cli', 'replay', str(bag),
-                                 '--wait-subscribers', '15'], env=env,
+        proc = subprocess.Popen([sys.executable, '-m', 'hydraulic_axis.commands', 'replay',
+                                 str(bag), '--wait-subscribers', '15'], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         while proc.poll() is None:
             executor.spin_once(timeout_sec=0.01)

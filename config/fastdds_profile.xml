@@ -2,7 +2,7 @@
 <!--
   Fast DDS defaults for the hydraulic_axis processes, loaded only when neither
   FASTRTPS_DEFAULT_PROFILES_FILE nor FASTDDS_DEFAULT_PROFILES_FILE is set
-  (hydraulic_axis.rosutil.use_dds_profile). A profile of your own replaces it.
+  (hydraulic_axis.ros.util.use_dds_profile). A profile of your own replaces it.
 
   Two periods of Fast DDS, both 3 s by default, are shortened:
 

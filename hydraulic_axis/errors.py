@@ -30,7 +30,7 @@ Exit statuses of ``hydraulic-axis`` (every subcommand; a stdout pipe closed by i
 
 Exit statuses of the node executables (``plant_node``, ``valve_command_node``,
 ``recorder_node``, ``position_controller_node``, ``plant_with_recorder``;
-:mod:`hydraulic_axis.nodemain`): EXIT_OK after a normal stop (SIGINT, SIGTERM, ``~/stop``, the
+:mod:`hydraulic_axis.ros.node_main`): EXIT_OK after a normal stop (SIGINT, SIGTERM, ``~/stop``, the
 program done), EXIT_FAILURE when the node's work failed (the step loop, a bag that could not be
 written), EXIT_USAGE for a bad parameter or an existing bag (one error line).
 """

@@ -1,6 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 hydraulic_axis maintainers
-"""Output files of the command-line tools, replaced without loss and never someone else's.
+"""Output directories and files of the command-line tools: created once, replaced without loss,
+never someone else's.
+
+:func:`prepare_out_dir` is the one way a command creates its ``--out`` directory (refusing
+one that holds an earlier run's outputs); :func:`new_run_dir` claims a fresh time-stamped
+directory.
 
 A tool writes its files into a directory through :class:`OwnedOutputs`. Each new file is first
 written completely under a temporary name beside its final one and then moved over it with
@@ -11,6 +16,7 @@ present content. Any other file of the same name (the user's own, or one edited 
 refused with a :class:`~hydraulic_axis.errors.UserError` before anything is written.
 """
 
+import datetime
 import hashlib
 import json
 import os
@@ -19,6 +25,45 @@ from pathlib import Path
 from hydraulic_axis.errors import UserError
 
 MANIFEST = '.hydraulic-axis-outputs.json'
+
+
+def prepare_out_dir(out, earlier=(), advice='choose another directory or remove it',
+                    option='--out') -> Path:
+    """Create the output directory ``out`` (with its parents) and return it as a Path.
+
+    Refused with a :class:`~hydraulic_axis.errors.UserError` naming ``option`` when ``out``
+    already holds one of the names ``earlier`` (an earlier run's outputs; ``advice`` says what
+    to do instead) or cannot be created.
+    """
+    out = Path(out)
+    existing = [name for name in earlier if (out / name).exists()]
+    if existing:
+        raise UserError(f'{option} {out}: already holds {", ".join(existing)} from an earlier '
+                        f'run; {advice}')
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f'{option} {out}: cannot create directory ({exc.strerror})') from None
+    return out
+
+
+def new_run_dir(runs, now=None) -> Path:
+    """Create and return ``runs/<UTC date-time>``, or ``...-2``, ``-3``, ... when taken.
+
+    ``mkdir`` without ``exist_ok`` is the claim: of two runs started in the same second
+    (processes or threads), each gets its own directory.
+    """
+    now = now or datetime.datetime.now(datetime.timezone.utc)
+    stamp = now.strftime('%Y%m%dT%H%M%SZ')
+    runs.mkdir(parents=True, exist_ok=True)
+    for n in range(1, 10000):
+        out = runs / (stamp if n == 1 else f'{stamp}-{n}')
+        try:
+            out.mkdir()
+        except FileExistsError:
+            continue
+        return out
+    raise UserError(f'{runs}: 9999 runs in the second {stamp} already; use --out')
 
 
 def _sha256(path) -> str:

@@ -67,7 +67,7 @@ from launch.substitutions import EqualsSubstitution, LaunchConfiguration, PathJo
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-from hydraulic_axis.launch_checks import check_action, check_lab_bench
+from hydraulic_axis.ros.launch_checks import check_action, check_lab_bench
 
 PACKAGE = 'hydraulic_axis'
 NAMESPACE = 'hydraulic_axis'

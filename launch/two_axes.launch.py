@@ -23,7 +23,7 @@ message the plant sent), then the next axis's plant; the launch ends once both r
 closed their bags. A plant, recorder or valve node that fails ends it at once.
 
 Every axis's preset and bag are checked before any node of either axis starts, as in
-lab_bench.launch.py (one line, exit status 1; :mod:`hydraulic_axis.launch_checks`), and the
+lab_bench.launch.py (one line, exit status 1; :mod:`hydraulic_axis.ros.launch_checks`), and the
 axes' namespaces must differ.
 """
 
@@ -40,7 +40,7 @@ from launch.events.process import ShutdownProcess
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, ThisLaunchFileDir
 
-from hydraulic_axis.launch_checks import check_action, check_two_axes
+from hydraulic_axis.ros.launch_checks import check_action, check_two_axes
 
 AXES = ('axis_1', 'axis_2')
 PRESET = 'paper_simulation'
@@ -99,7 +99,7 @@ def generate_launch_description():
     entities += [check_action(check_two_axes, config_dir(), len(AXES)), *groups]
     # The axes stop one after another: one plant, then (lab_bench.launch.py) its recorder,
     # then the next plant. A process that destroys its DDS participant while it handles the
-    # removal of another's can deadlock in Fast DDS 2.14 (hydraulic_axis.rosutil); two plants
+    # removal of another's can deadlock in Fast DDS 2.14 (hydraulic_axis.ros.util); two plants
     # stopped together once did (the owner hung in its teardown until ros2 launch killed it).
     plants, stopped, programs_ended, bags_closed = [], [], [], []
 

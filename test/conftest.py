@@ -8,7 +8,7 @@ directory first on ``sys.path``: the source tree would be tested, not what ``col
 installed. Where this package is installed in an ament prefix on AMENT_PREFIX_PATH (colcon test
 sets it, as ``source install/setup.bash`` does), that prefix's site-packages goes first instead
 (test_installed_copy.py checks it); the executables come from the same prefix
-(hydraulic_axis.processes.executable).
+(hydraulic_axis.ros.processes.executable).
 """
 
 import os

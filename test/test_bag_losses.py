@@ -12,10 +12,12 @@ import yaml
 
 from helpers import sample_messages, T0, TOPICS, write_bag
 from hydraulic_axis.bag import BagError, BagWriter, open_bag
-from hydraulic_axis.bag.cli_info import format_info
 from hydraulic_axis.bag.losses import (header_stamp, header_stamps, Losses, LOSSES_KEY,
                                        LOST_KEY, TopicLosses)
+from hydraulic_axis.commands.info import format_info
 from hydraulic_axis.errors import UserError
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 MS = 1_000_000
 
@@ -131,34 +133,34 @@ def test_a_bag_without_an_account_is_checked_from_its_stamps(tmp_path):
     assert lost.topics['/hydraulic_axis/pressure_a'].gaps == [
         (T0 + 99 * MS, T0 + 105 * MS, 5), (T0 + 199 * MS, T0 + 201 * MS, 1)]
     assert open_bag(tmp_path / 'whole').losses().total == 0
-    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'info',
+    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'info',
                            str(tmp_path / 'gappy')], capture_output=True, text=True, timeout=60)
     assert info.returncode == 0, info.stderr
     assert '11 messages LOST on 2 topic(s)' in info.stdout
     assert 'checked the stamps now' in info.stdout
     assert 'gaps 0.099-0.105 s' in info.stdout
-    whole = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'info',
+    whole = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'info',
                             str(tmp_path / 'whole')], capture_output=True, text=True, timeout=60)
     assert 'Losses:            none detected' in whole.stdout
 
 
 def test_compare_refuses_a_bag_with_gaps(tmp_path):
-    from hydraulic_axis.compare.bagtrace import read_bag, write_bag as trace_to_bag
-    from hydraulic_axis.compare.traces import Trace
+    from hydraulic_axis.compare.bag_loader import read_bag, write_bag as trace_to_bag
+    from hydraulic_axis.compare.loaders import Recording
     import numpy as np
 
     t = np.arange(0.0, 0.5, 0.001)
     signals = {'p_a': 10.0 + t, 'p_b': 5.0 - t, 'x': 0.1 * t}
-    trace_to_bag(Trace(t=t, signals=signals, source='made'), tmp_path / 'whole')
+    trace_to_bag(Recording(t=t, signals=signals, source='made'), tmp_path / 'whole')
     assert read_bag(tmp_path / 'whole').t.size == t.size
     keep = np.ones(t.size, dtype=bool)
     keep[250:253] = False
-    gappy = Trace(t=t[keep], signals={k: v[keep] for k, v in signals.items()}, source='made')
+    gappy = Recording(t=t[keep], signals={k: v[keep] for k, v in signals.items()}, source='made')
     trace_to_bag(gappy, tmp_path / 'gappy')
     with pytest.raises(UserError, match='refusing to judge a recording with gaps: 9 messages '
                        'LOST'):
         read_bag(tmp_path / 'gappy')
-    out = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'compare',
+    out = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'compare',
                           str(tmp_path / 'gappy')], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2, out.stderr
     assert 'refusing to judge' in out.stderr and 'Traceback' not in out.stderr

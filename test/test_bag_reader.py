@@ -17,6 +17,8 @@ from std_msgs.msg import Float64
 from helpers import HASH, sample_messages, TOPICS, write_bag
 from hydraulic_axis.bag import BagError, BagWriter, open_bag
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 CLASSES = {'sensor_msgs/msg/JointState': JointState,
            'sensor_msgs/msg/FluidPressure': FluidPressure,
            'std_msgs/msg/Float64': Float64, 'rosgraph_msgs/msg/Clock': Clock}

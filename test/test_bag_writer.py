@@ -384,6 +384,8 @@ FULL_DISK_SCRIPT = r"""
 import resource, signal, sys
 import hydraulic_axis
 from hydraulic_axis.bag import BagError, BagWriter
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)     # exceeding the limit: EFBIG, no signal
 w = BagWriter(sys.argv[1], chunk_size=4096, compression='none')
 w.add_topic('/x', 'std_msgs/msg/Float64', '')

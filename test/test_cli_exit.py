@@ -19,14 +19,16 @@ import pytest
 
 from hydraulic_axis.errors import (EXIT_INTERNAL_ERROR, EXIT_NODE_FAILURE, EXIT_USAGE,
                                    EXIT_VERDICT)
-from hydraulic_axis.experiment import new_run_dir
+from hydraulic_axis.outputs import new_run_dir
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def dispatch_with_bug(module, function, argv, cwd, env):
     """Run cli.main(argv) where module.function raises ZeroDivisionError (a bug)."""
-    code = ('import sys, importlib, hydraulic_axis.cli as cli\n'
+    code = ('import sys, importlib, hydraulic_axis.commands.dispatch as cli\n'
             f'm = importlib.import_module({module!r})\n'
             'def broken(*args, **kwargs):\n'
             '    return 1 / 0\n'
@@ -43,7 +45,7 @@ def test_statuses_are_distinct():
 
 def test_an_internal_error_exits_70_with_the_traceback_in_the_ros_log_dir(tmp_path):
     env = dict(os.environ, ROS_LOG_DIR=str(tmp_path / 'log'))
-    result = dispatch_with_bug('hydraulic_axis.simulate', 'run',
+    result = dispatch_with_bug('hydraulic_axis.commands.simulate', 'run',
                                ['simulate', '--out', str(tmp_path / 'out')], tmp_path, env)
     assert result.returncode == EXIT_INTERNAL_ERROR, result.stderr
     lines = result.stderr.strip().splitlines()
@@ -61,7 +63,7 @@ def test_a_crash_in_run_is_logged_in_the_run_directory_not_called_a_verdict(tmp_
     """The nodes' part of run fails with a bug: status 70 and the traceback in out/logs."""
     out = tmp_path / 'out'
     env = dict(os.environ, ROS_LOG_DIR=str(tmp_path / 'rolog'))
-    result = dispatch_with_bug('hydraulic_axis.experiment', '_run_nodes',
+    result = dispatch_with_bug('hydraulic_axis.commands.run', '_run_nodes',
                                ['run', '--clock', 'simulated', '--out', str(out)], tmp_path, env)
     assert result.returncode == EXIT_INTERNAL_ERROR, result.stdout + result.stderr
     logs = list((out / 'logs').glob('hydraulic-axis-run-error-*.log'))
@@ -100,7 +102,7 @@ def test_two_runs_without_out_in_one_second_both_start(tmp_path):
     """Two ``run`` processes at once, stopped by a bug once each has its directory."""
     procs = [subprocess.Popen(
         [sys.executable, '-c',
-         'import sys, hydraulic_axis.cli as cli, hydraulic_axis.experiment as e\n'
+         'import sys, hydraulic_axis.commands.dispatch as cli, hydraulic_axis.commands.run as e\n'
          'def broken(*args):\n'
          '    raise RuntimeError("stop here")\n'
          'e._run_nodes = broken\n'

@@ -25,6 +25,8 @@ import pytest
 from hydraulic_axis.fit.engine import Journal
 from hydraulic_axis.testing import executable
 
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
+
 SHORT = ['--program', 'start_delay=0.05', '--program', 'on_time=0.3', '--duration', '0.4']
 PARAMS = ['--param', 'friction.coulomb=200:0:800', '--param', 'valve.cv_bt=2e-7:1e-7:4e-7']
 SWEEP = ['--method', 'lhs', '--samples', '24', *PARAMS, *SHORT, '--chunk', '2',

@@ -5,11 +5,13 @@
 import pytest
 
 from hydraulic_axis.compare import compare, compare_run, load_trace
-from hydraulic_axis.compare.bagtrace import RECEPTION_EDGE_NOTE, write_bag
-from hydraulic_axis.compare.traces import from_model, Trace
+from hydraulic_axis.compare.bag_loader import RECEPTION_EDGE_NOTE, write_bag
+from hydraulic_axis.compare.loaders import from_model, Recording
 from hydraulic_axis.model import load_preset, simulate
+from hydraulic_axis.model.valve_program import ValveProgram
 from hydraulic_axis.paths import config_dir
-from hydraulic_axis.signals import ValveProgram
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 OLD_TOPICS = ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', 'valve_command')
 
@@ -37,7 +39,7 @@ def test_valve_state_gives_the_applied_edge_whatever_the_delay(tmp_path, model_t
 def test_recording_that_starts_late_keeps_the_edge(tmp_path, model_trace):
     """The first 0.3 s lost (recorder subscribed late): same edge, same features."""
     k = 300
-    cut = Trace(model_trace.t[k:], {n: v[k:] for n, v in model_trace.signals.items()}, 'cut')
+    cut = Recording(model_trace.t[k:], {n: v[k:] for n, v in model_trace.signals.items()}, 'cut')
     write_bag(cut, tmp_path / 'bag', latency_ns=2_000_000)
     late = compare(load_trace(tmp_path / 'bag')).to_dict()
     direct = compare(model_trace).to_dict()

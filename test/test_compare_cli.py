@@ -13,7 +13,7 @@ import yaml
 from helpers import check_png_figure
 from hydraulic_axis.bag import BagWriter
 from hydraulic_axis.compare.measurements import default_path
-from hydraulic_axis.processes import executable
+from hydraulic_axis.ros.processes import executable
 
 EXE = executable('hydraulic-axis')
 
@@ -26,7 +26,7 @@ def compare(*args):
 @pytest.fixture(scope='module')
 def trace_csv(tmp_path_factory):
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
     path = tmp_path_factory.mktemp('sim') / 'trace.csv'
     simulate(load_preset('paper_simulation'), ValveProgram(), 3.0).write_csv(path)
     return path
@@ -132,10 +132,10 @@ def test_preset_picks_the_labels(trace_csv):
 
 
 def test_bag_without_valve_state_warns_on_stderr(tmp_path):
-    from hydraulic_axis.compare.bagtrace import write_bag
-    from hydraulic_axis.compare.traces import from_model
+    from hydraulic_axis.compare.bag_loader import write_bag
+    from hydraulic_axis.compare.loaders import from_model
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
     trace = from_model(simulate(load_preset('paper_simulation'), ValveProgram(), 3.0))
     write_bag(trace, tmp_path / 'old', latency_ns=4_000_000, topics=(
         'joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', 'valve_command'))

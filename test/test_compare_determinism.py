@@ -5,8 +5,12 @@
 import json
 import subprocess
 
+import pytest
+
 from hydraulic_axis.bag import open_bag
-from hydraulic_axis.processes import executable
+from hydraulic_axis.ros.processes import executable
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
 
 CLI = executable('hydraulic-axis')
 RUNS = 3

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from hydraulic_axis.compare.features import extract, FEATURES
-from hydraulic_axis.compare.traces import from_model, Trace
+from hydraulic_axis.compare.loaders import from_model, Recording
 from hydraulic_axis.errors import UserError
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 BAR = 1e5
 LPM = 1e-3 / 60
@@ -68,7 +70,7 @@ def sampled(rate, t_open, start=0.0, duration=3.0, drop=()):
     signals = analytic(t - t_open)
     for name in drop:
         signals.pop(name)
-    return Trace(t=t, signals=signals, source=f'analytic {rate} Hz').check()
+    return Recording(t=t, signals=signals, source=f'analytic {rate} Hz').check()
 
 
 @pytest.mark.parametrize('rate', [200.0, 1000.0, 5000.0])
@@ -123,8 +125,8 @@ def test_no_end_stop_leaves_end_features_absent():
 
 def test_no_edge_is_a_user_error():
     t = np.arange(3000) * 1e-3
-    trace = Trace(t=t, signals={'p_a': np.zeros_like(t), 'p_b': np.zeros_like(t)},
-                  source='flat.csv')
+    trace = Recording(t=t, signals={'p_a': np.zeros_like(t), 'p_b': np.zeros_like(t)},
+                      source='flat.csv')
     with pytest.raises(UserError, match='flat.csv: no valve-opening edge found'):
         extract(trace)
     trace.signals['valve'] = np.ones_like(t)
@@ -137,7 +139,7 @@ def test_no_edge_is_a_user_error():
 @pytest.fixture(scope='module')
 def model_runs():
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
     params = load_preset('paper_simulation')
     program = ValveProgram(start_delay=1.0, on_time=1.0)
     return {dt: simulate(params, program, 3.0, dt=dt) for dt in (1e-3, 2e-4, 5e-5)}
@@ -163,8 +165,8 @@ def model_answer(run):
 
 def decimate(trace, step, offset):
     t = trace.t[::step] + offset
-    return Trace(t=t, signals={k: v[::step] for k, v in trace.signals.items()},
-                 source=f'{trace.source} every {step}')
+    return Recording(t=t, signals={k: v[::step] for k, v in trace.signals.items()},
+                     source=f'{trace.source} every {step}')
 
 
 @pytest.mark.parametrize('dt,step', [(1e-3, 1), (1e-3, 5), (2e-4, 1)])

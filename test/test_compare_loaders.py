@@ -13,11 +13,13 @@ from std_msgs.msg import Float64
 
 from hydraulic_axis.bag import BagWriter
 from hydraulic_axis.compare import compare, load_measurement
-from hydraulic_axis.compare.bagtrace import read_bag, write_bag
+from hydraulic_axis.compare.bag_loader import read_bag, write_bag
 from hydraulic_axis.compare.cdr import decode_field
+from hydraulic_axis.compare.loaders import from_model, load_trace, read_csv
 from hydraulic_axis.compare.measurements import default_path
-from hydraulic_axis.compare.traces import from_model, load_trace, read_csv
 from hydraulic_axis.errors import UserError
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 BAR = 1e5
 
@@ -25,7 +27,7 @@ BAR = 1e5
 @pytest.fixture(scope='module')
 def model_trace():
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
     return from_model(simulate(load_preset('paper_simulation'), ValveProgram(), 3.0))
 
 
@@ -44,7 +46,7 @@ def write_logger_csv(path, trace, time_unit, pressure_unit, step=1, sep=',', dec
 
 def test_trace_csv_round_trip(tmp_path, model_trace):
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
     run = simulate(load_preset('paper_simulation'), ValveProgram(), 3.0)
     run.write_csv(tmp_path / 'trace.csv')
     trace = read_csv(tmp_path / 'trace.csv')

@@ -9,12 +9,14 @@ import pytest
 
 from hydraulic_axis.compare import compare, sense
 from hydraulic_axis.compare.features import extract
+from hydraulic_axis.compare.loaders import from_model, Recording
 from hydraulic_axis.compare.measurements import load_measurement
 from hydraulic_axis.compare.sensor import LN9, SensorModel
-from hydraulic_axis.compare.traces import from_model, Trace
 from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import load_preset, simulate
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 BAR = 1e5
 
@@ -89,7 +91,7 @@ def test_logger_is_anchored_on_the_applied_edge(paper_traces):
     assert np.min(np.abs(logged.t - t_open)) == 0.0
     assert extract(logged).events.t_open == t_open
     # shifting where the record starts does not move the logger's instants off the edge
-    cut = Trace(trace.t[37:], {k: v[37:] for k, v in trace.signals.items()}, 'cut')
+    cut = Recording(trace.t[37:], {k: v[37:] for k, v in trace.signals.items()}, 'cut')
     again = sensor.apply(cut, t_edge=t_open)
     common = np.intersect1d(again.t, logged.t)
     assert common.size > 2500
@@ -99,20 +101,20 @@ def test_logger_is_anchored_on_the_applied_edge(paper_traces):
 
 def test_valve_end_sensors_read_the_valve_port_pressures(paper_traces):
     full = paper_traces[1e-3]
-    trace = Trace(full.t, {k: v for k, v in full.signals.items()
-                           if k not in ('p_a_valve', 'p_b_valve')}, 'chambers only')
+    trace = Recording(full.t, {k: v for k, v in full.signals.items()
+                               if k not in ('p_a_valve', 'p_b_valve')}, 'chambers only')
     sensor = SensorModel(location='valve', model='none', sample_rate=0.0)
     fallback = sensor.apply(trace)
     assert any('no valve-port pressures' in note for note in fallback.notes)
     np.testing.assert_array_equal(fallback['p_a'], trace['p_a'])
     signals = dict(trace.signals, p_a_valve=trace['p_a'] + 3 * BAR,
                    p_b_valve=trace['p_b'] - 1 * BAR)
-    ported = sensor.apply(Trace(trace.t, signals, 'ported'))
+    ported = sensor.apply(Recording(trace.t, signals, 'ported'))
     np.testing.assert_allclose(ported['p_a'], trace['p_a'] + 3 * BAR)
     np.testing.assert_allclose(ported['p_b'], trace['p_b'] - 1 * BAR)
     assert not ported.has('p_a_valve')
     cylinder = SensorModel(location='cylinder', model='none', sample_rate=0.0)
-    np.testing.assert_array_equal(cylinder.apply(Trace(trace.t, signals, 'c'))['p_a'],
+    np.testing.assert_array_equal(cylinder.apply(Recording(trace.t, signals, 'c'))['p_a'],
                                   trace['p_a'])
 
 

@@ -21,6 +21,10 @@ from pathlib import Path
 import re
 import subprocess
 
+import pytest
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
+
 ROOT = Path(__file__).resolve().parent.parent
 
 REMOVED_MODULES = {'distutils', 'imp', 'asynchat', 'asyncore', 'smtpd'}

@@ -145,8 +145,8 @@ def test_a_full_tap_drops_and_the_recorder_counts_it(tmp_path):
     from rclpy.qos import QoSProfile
     from rclpy.serialization import serialize_message
 
-    from hydraulic_axis.plant_node.tap import OutputTap, tapped
-    from hydraulic_axis.recorder.node import RecorderNode
+    from hydraulic_axis.nodes.plant.tap import OutputTap, tapped
+    from hydraulic_axis.nodes.recorder.node import RecorderNode
 
     bag = tmp_path / 'bag'
     with isolated_domain():

@@ -18,8 +18,9 @@ from std_msgs.msg import Float64
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from hydraulic_axis.bag import Bag
-from hydraulic_axis.control import (closed_loop, full_opening_velocities, Gains, gains_for_valve,
-                                    PositionLaw, Trajectory, TrajectoryPoint)
+from hydraulic_axis.controller.position import (closed_loop, full_opening_velocities, Gains,
+                                                gains_for_valve, PositionLaw, Trajectory,
+                                                TrajectoryPoint)
 from hydraulic_axis.model import load_preset
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
                                     stamp_ns, wait_for)
@@ -28,7 +29,7 @@ START = 60.0     # [s] a cold start compiles the model kernel
 NS = '/hydraulic_axis'
 STOP = 1.2       # [s] simulated
 STEP_AT = 0.2    # [s] simulated: the 100 mm step of the trajectory test
-EXAMPLE = 'hydraulic_axis.example_controller:ExampleController'
+EXAMPLE = 'hydraulic_axis.nodes.example_controller:ExampleController'
 OUTPUTS = {**plant_topics(), 'valve_state': JointState}
 
 
@@ -188,7 +189,8 @@ def test_realtime_composed_command_applied_at_the_next_step(tmp_path):
 def test_bad_controller_is_one_line_and_status_2(tmp_path):
     with isolated_domain() as env:
         for spec, text in (('no_such_module_here:Ctl', 'cannot import no_such_module_here'),
-                           ('hydraulic_axis.control:Gains', 'is not an rclpy Node subclass'),
+                           ('hydraulic_axis.controller.position:Gains',
+                            'is not an rclpy Node subclass'),
                            ('position', 'expected position_controller or module:Class'),
                            ('rclpy.node:Node', 'rclpy.node:Node: construction failed')):
             plant = NodeProcess('plant_node', env=env, log_dir=tmp_path, ros_args=[

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
-from hydraulic_axis.rosutil import PROFILE_VARIABLES, use_dds_profile
+from hydraulic_axis.ros.util import PROFILE_VARIABLES, use_dds_profile
 from hydraulic_axis.testing import isolated_domain
 
 NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
@@ -48,7 +48,7 @@ def test_a_profile_of_the_users_or_another_middleware_is_left_alone(monkeypatch,
 
 
 def test_fast_dds_loads_the_profile_without_complaint():
-    script = ('from hydraulic_axis.rosutil import rclpy_init\n'
+    script = ('from hydraulic_axis.ros.util import rclpy_init\n'
               'import rclpy\n'
               'from std_msgs.msg import Float64\n'
               'rclpy_init()\n'

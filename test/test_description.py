@@ -7,9 +7,11 @@ import xml.etree.ElementTree as ET
 import pytest
 from urdf_parser_py.urdf import URDF
 
-from hydraulic_axis.control import full_opening_velocities, max_velocities
-from hydraulic_axis.description import axis_urdf, joint_limits
+from hydraulic_axis.controller.position import full_opening_velocities, max_velocities
 from hydraulic_axis.model import list_presets, load_preset
+from hydraulic_axis.ros.description import axis_urdf, joint_limits
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
 
 
 @pytest.mark.parametrize('preset', list_presets())

@@ -1,13 +1,13 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 hydraulic_axis maintainers
-"""hydraulic_axis.diagnostics: levels from thresholds, and the array on /diagnostics."""
+"""hydraulic_axis.ros.diagnostics: levels from thresholds, and the array on /diagnostics."""
 
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 
-from hydraulic_axis.diagnostics import Diagnostics, ERROR, level, OK, Status, values, WARN
-from hydraulic_axis.rosutil import rclpy_init
+from hydraulic_axis.ros.diagnostics import Diagnostics, ERROR, level, OK, Status, values, WARN
+from hydraulic_axis.ros.util import rclpy_init
 from hydraulic_axis.testing import isolated_domain, Observer
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from helpers import check_png_figure
 from hydraulic_axis.bag import open_bag
-from hydraulic_axis.processes import executable
+from hydraulic_axis.ros.processes import executable
 
 CLI = executable('hydraulic-axis')
 AXIS = '/hydraulic_axis/'
@@ -71,7 +71,7 @@ def test_run_refuses_an_existing_bag(simulated_run):
     before = sorted(p.name for p in (out / 'bag').iterdir())
     result = run_cli('--clock', 'simulated', '--out', str(out))
     assert result.returncode == 2
-    assert 'already holds a bag' in result.stderr
+    assert 'already holds bag from an earlier run' in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in (out / 'bag').iterdir()) == before
 

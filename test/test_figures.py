@@ -63,8 +63,8 @@ def texts_outside(fig):
 @pytest.fixture(scope='module')
 def run_bag(tmp_path_factory):
     """A bag of simulate's paper_simulation trace, under a long absolute path."""
-    from hydraulic_axis.compare.bagtrace import write_bag
-    from hydraulic_axis.compare.traces import load_trace
+    from hydraulic_axis.compare.bag_loader import write_bag
+    from hydraulic_axis.compare.loaders import load_trace
     tmp = tmp_path_factory.mktemp('figures')
     r = cli('simulate', '--out', tmp / 'sim')
     assert r.returncode == 0, r.stderr
@@ -170,14 +170,14 @@ def test_sweep_scatter_leaves_constant_features_out_with_units_and_resolution(tm
 def test_simulate_and_fit_figures_keep_their_text_inside_and_mark_clipped_pressures(run_bag):
     import matplotlib.pyplot as plt
 
+    from hydraulic_axis.commands.simulate import simulation_figure
     from hydraulic_axis.compare.plot import CLIPPED_GID
     from hydraulic_axis.fit.objective import evaluate
     from hydraulic_axis.fit.problem import make_experiment
     from hydraulic_axis.fit.report import residuals_figure
     from hydraulic_axis.model import load_params, simulate
+    from hydraulic_axis.model.valve_program import ValveProgram
     from hydraulic_axis.paths import config_dir
-    from hydraulic_axis.signals import ValveProgram
-    from hydraulic_axis.simulate import simulation_figure
     tmp, bag = run_bag
     params_file = bag.parent / 'lab_rig_as_measured_on_the_second_day_of_the_campaign.yaml'
     shutil.copy(config_dir() / 'lab_rig.yaml', params_file)

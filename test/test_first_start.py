@@ -2,12 +2,12 @@
 # Copyright 2026 hydraulic_axis maintainers
 """The first start of a node: what it says, SIGINT / SIGTERM at any moment, "plant ready" hot.
 
-Real processes of the package's executables (hydraulic_axis.startup). A cold numba cache is made
-with a fresh ``NUMBA_CACHE_DIR`` (numba then caches there only, so the plant compiles its
-kernels as on the first start of an install whose build did not compile them, ~40 s on 2
-cores). The times these take are measured in bench/bench_first_start.py, not asserted here:
-the bounds below only tell an interrupted start (well under a second of work) from one that
-ran on to its end (tens of seconds).
+Real processes of the package's executables (hydraulic_axis.ros.startup). A cold numba cache is
+made with a fresh ``NUMBA_CACHE_DIR`` (numba then caches there only, so the plant compiles its
+kernels as on the first start of an install whose build did not compile them, ~40 s on 2 cores).
+The times these take are measured in bench/bench_first_start.py, not asserted here: the bounds
+below only tell an interrupted start (well under a second of work) from one that ran on to its end
+(tens of seconds).
 """
 
 import json
@@ -26,7 +26,7 @@ SIGTERM_BIT = 1 << (signal.SIGTERM - 1)
 
 
 def handlers_installed(proc):
-    """True once the process catches SIGTERM (hydraulic_axis.startup's handlers are in)."""
+    """True once the process catches SIGTERM (hydraulic_axis.ros.startup's handlers are in)."""
     try:
         with open(f'/proc/{proc.pid}/status') as f:
             fields = dict(line.split(':', 1) for line in f if ':' in line)

@@ -20,11 +20,13 @@ import pytest
 import yaml
 
 from hydraulic_axis.compare import load_measurement, sense
-from hydraulic_axis.compare.traces import from_model
+from hydraulic_axis.compare.loaders import from_model
 from hydraulic_axis.model import load_params, load_preset, PARAM_SPECS, simulate
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 from hydraulic_axis.testing import executable, isolated_domain, Observer, plant_topics, \
     start_plant
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 TRUE = {'friction.coulomb': 320.0, 'valve.cv_bt': 1.7e-7}
 START = {'friction.coulomb': 180.0, 'valve.cv_bt': 2.4e-7}

@@ -24,8 +24,10 @@ import numpy as np
 import pytest
 
 from hydraulic_axis.model import load_preset, Params, simulate
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 from hydraulic_axis.testing import executable
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
 
 NOISE_PA = 0.05e5
 SIGMA = ['--sigma', f'p_a={NOISE_PA!r}', '--sigma', f'p_b={NOISE_PA!r}']

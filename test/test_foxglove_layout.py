@@ -6,11 +6,14 @@ import json
 import re
 
 from diagnostic_msgs.msg import DiagnosticArray
+import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from hydraulic_axis.paths import config_dir
 from hydraulic_axis.testing import plant_topics
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
 
 NS = '/hydraulic_axis'
 LAYOUT = config_dir() / 'foxglove_layout.json'

@@ -9,7 +9,7 @@ from conftest import installed_site_packages
 import pytest
 
 import hydraulic_axis
-from hydraulic_axis.processes import executable
+from hydraulic_axis.ros.processes import executable
 
 
 def test_the_tests_use_the_installed_copy_under_colcon():

@@ -49,12 +49,12 @@ def test_a_recorder_started_late_reports_what_it_missed(tmp_path):
     assert lead.lost >= lead.leading_sequence
     assert account.topics[f'{NS}/flow_a'].leading_sequence > 300   # no header: sequence only
 
-    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'info', str(bag_dir)],
+    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'info', str(bag_dir)],
                           capture_output=True, text=True, timeout=120)
     assert info.returncode == 0, info.stderr
     assert 'messages LOST' in info.stdout and f'{NS}/pressure_a:' in info.stdout
     assert f'(first sequence number {lead.first_sequence})' in info.stdout, info.stdout
-    compare = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'compare',
+    compare = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'compare',
                               str(bag_dir), '--out', str(tmp_path / 'report')],
                              capture_output=True, text=True, timeout=120)
     assert compare.returncode == 2, compare.stdout + compare.stderr

@@ -16,7 +16,9 @@ import pytest
 from hydraulic_axis.model import kernel as k
 from hydraulic_axis.model import load_preset, Plant, simulate
 from hydraulic_axis.model.reference import solve_reference
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 BAR = 1e5
 DT = 1e-5                          # 10 us plant step: one line step, 139 reaches of 14 mm

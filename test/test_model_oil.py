@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 from hydraulic_axis.model import kernel as k, list_presets, load_preset, Plant, simulate
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 PAPER = load_preset('paper_simulation')
 # the sealed transient of issue 19: 200 kg extending, valve shut at 0.35 s during the motion;

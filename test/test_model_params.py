@@ -14,6 +14,8 @@ from hydraulic_axis.model.operating_point import BAR, derive, LPM
 from hydraulic_axis.model.params import params_from_ros_yaml, SPECS_BY_NAME
 from hydraulic_axis.paths import config_dir
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 
 def test_specs_are_complete_and_self_describing():
     names = [s.name for s in PARAM_SPECS]

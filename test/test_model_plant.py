@@ -11,7 +11,9 @@ from scipy.optimize import brentq
 
 from hydraulic_axis.model import kernel as k, load_preset, Plant, Sample, simulate
 from hydraulic_axis.model.operating_point import BAR, derive, LPM
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 RIG = load_preset('paper_simulation')
 

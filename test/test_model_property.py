@@ -11,7 +11,7 @@ import pytest
 
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
 
-pytestmark = pytest.mark.slow   # seconds each: not in make test-quick
+pytestmark = [pytest.mark.quick, pytest.mark.slow]   # seconds each: not in make test-quick
 
 
 def value_strategy(spec):

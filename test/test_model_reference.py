@@ -7,9 +7,9 @@ import pytest
 
 from hydraulic_axis.model import load_preset, simulate
 from hydraulic_axis.model.reference import solve_reference
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 
-pytestmark = pytest.mark.slow   # seconds each: not in make test-quick
+pytestmark = [pytest.mark.quick, pytest.mark.slow]   # seconds each: not in make test-quick
 
 BAR = 1e5
 

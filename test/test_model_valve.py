@@ -10,6 +10,8 @@ import pytest
 from hydraulic_axis.model import ParamError, Params
 from hydraulic_axis.model.valve import spool_trajectory, SpoolModel
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 DT = 1e-3
 
 

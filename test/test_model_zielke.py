@@ -13,6 +13,8 @@ from scipy.integrate import trapezoid
 from hydraulic_axis.model import load_preset, simulate, zielke
 from hydraulic_axis.model.reference import line_chamber_step
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 RIG = load_preset('lab_rig')
 STEP = 100e5      # supply step at the valve port [Pa]
 T_OPEN = 0.01

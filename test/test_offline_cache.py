@@ -11,6 +11,8 @@ from hydraulic_axis.compare import cache
 from hydraulic_axis.compare.cache import cached_offline_columns, offline_key
 from hydraulic_axis.compare.measurements import default_path
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 PARAMS = paths.config_dir() / 'paper_simulation.yaml'
 
 

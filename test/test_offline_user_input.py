@@ -94,8 +94,8 @@ def test_a_closed_stdout_pipe_is_not_an_internal_error(tmp_path):
 def bags(tmp_path_factory):
     """A real bag of ``hydraulic-axis simulate``'s trace (the project's writer), a copy cut to
     half its size (``truncate -s 50%``), and the same in another namespace."""
-    from hydraulic_axis.compare.bagtrace import write_bag
-    from hydraulic_axis.compare.traces import load_trace
+    from hydraulic_axis.compare.bag_loader import write_bag
+    from hydraulic_axis.compare.loaders import load_trace
     tmp = tmp_path_factory.mktemp('bags')
     r = cli('simulate', '--out', tmp / 'sim')
     assert r.returncode == 0, r.stderr

@@ -16,6 +16,8 @@ from hydraulic_axis.errors import UserError
 from hydraulic_axis.outputs import MANIFEST, OwnedOutputs
 from hydraulic_axis.testing import executable
 
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
+
 
 def cli(*args):
     return subprocess.run([executable('hydraulic-axis'), *map(str, args)], capture_output=True,

@@ -21,6 +21,8 @@ APACHE_2_0_SHA256 = 'cfc7749b96f63bd31c3c42b5c471bf756814053e847c10f3eb003417bc5
 sys.path.insert(0, str(ROOT / 'tools'))
 import license_header  # noqa: E402
 
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
+
 
 def test_license_is_the_apache_2_0_text():
     text = (ROOT / 'LICENSE').read_bytes()

@@ -9,7 +9,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64
 
-from hydraulic_axis.diagnostics import level, OK, values, WARN
+from hydraulic_axis.ros.diagnostics import level, OK, values, WARN
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, start_plant,
                                     wait_for)
 

@@ -16,7 +16,8 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.model import PARAM_SPECS
-from hydraulic_axis.plant_node import parameter_descriptors, parameter_table_markdown
+from hydraulic_axis.nodes.plant import parameter_descriptors, parameter_table_markdown
+from hydraulic_axis.ros.conventions import time_ns
 from hydraulic_axis.testing import (gauge_pressure, isolated_domain, NodeProcess, Observer,
                                     plant_topics, stamp_ns, wait_for)
 
@@ -353,7 +354,7 @@ def test_pump_preset_file_publishes_supply_pressure():
 def test_output_frames_match_the_middleware_serialization(frame_id, joint_name, pump):
     from rclpy.serialization import serialize_message
 
-    from hydraulic_axis.plant_node import OutputFrames
+    from hydraulic_axis.nodes.plant import OutputFrames
 
     located = {'pressure_a': 'port_a', 'pressure_b': 'transducer_b_long_name',
                'supply_pressure': 's'}
@@ -387,7 +388,7 @@ def test_output_frames_match_the_middleware_serialization(frame_id, joint_name, 
 
 
 def test_step_stats_percentiles_and_period_jitter():
-    from hydraulic_axis.plant_node import HIST_US, StepStats
+    from hydraulic_axis.nodes.plant import HIST_US, StepStats
 
     stats = StepStats()
     start = 5_000_000_000
@@ -446,8 +447,8 @@ def test_frame_id_change_applies_to_every_stamped_output():
 @pytest.mark.parametrize('atmospheric', [None, 95000.0])
 def test_pressures_are_absolute_pascals_at_their_sensor_frames(atmospheric):
     """FluidPressure.fluid_pressure = the model's gauge pressure + atmospheric_pressure."""
-    from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE
     from hydraulic_axis.model import load_preset, Plant
+    from hydraulic_axis.ros.conventions import ATMOSPHERIC_PRESSURE
 
     rest = Plant(load_preset('paper_simulation')).step(0.0)  # the closed valve holds this state
     atm = ATMOSPHERIC_PRESSURE if atmospheric is None else atmospheric
@@ -560,7 +561,7 @@ def test_stop_after_publishes_up_to_its_step_and_exits_0(tmp_path, clock_mode):
         obs.drain()
         stamps = [stamp_ns(deserialize_message(r.msg, JointState))
                   for r in obs.messages('joint_states')]
-        clocks = [m.clock.sec * 1_000_000_000 + m.clock.nanosec for m in obs.values('/clock')]
+        clocks = [time_ns(m.clock) for m in obs.values('/clock')]
     assert json.loads(stats_file.read_text())['steps'] == 251
     if simulated:
         assert stamps == [k * 1_000_000 for k in range(251)]

@@ -5,7 +5,7 @@
 from sensor_msgs.msg import FluidPressure
 from std_msgs.msg import Float64
 
-from hydraulic_axis.plant_node import OutputFrames
+from hydraulic_axis.nodes.plant import OutputFrames
 from hydraulic_axis.testing import gauge_pressure, isolated_domain, Observer, stamp_ns, start_plant
 
 NS = '/hydraulic_axis'

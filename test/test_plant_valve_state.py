@@ -5,7 +5,7 @@
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import FluidPressure, JointState
 
-from hydraulic_axis.plant_node import OutputFrames
+from hydraulic_axis.nodes.plant import OutputFrames
 from hydraulic_axis.testing import (gauge_pressure, isolated_domain, NodeProcess, Observer,
                                     stamp_ns, wait_for)
 

@@ -16,11 +16,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from hydraulic_axis.control import (closed_loop, full_opening_velocities, Gains,
-                                    gains_for_valve, PositionLaw, Trajectory, TrajectoryPoint)
-from hydraulic_axis.diagnostics import ERROR, level, values, WARN
+from hydraulic_axis.controller.position import (closed_loop, full_opening_velocities, Gains,
+                                                gains_for_valve, PositionLaw, Trajectory,
+                                                TrajectoryPoint)
 from hydraulic_axis.model import load_preset
 from hydraulic_axis.model.params import preset_path
+from hydraulic_axis.ros.diagnostics import ERROR, level, values, WARN
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, stamp_ns,
                                     start_plant, wait_for)
 

@@ -14,6 +14,8 @@ from hydraulic_axis.model.params import params_from_ros_yaml, SPECS_BY_NAME
 from hydraulic_axis.model.valve import flow_coefficient
 from hydraulic_axis.paths import config_dir
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 LPM = 1e-3 / 60.0
 BAR = 1e5
 PRESETS = ('paper_simulation', 'lab_rig', 'lab_rig_proportional')

@@ -16,11 +16,13 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import FluidPressure
 
 from hydraulic_axis.bag import BagWriter
-from hydraulic_axis.compare.bagtrace import read_bag, write_bag
-from hydraulic_axis.compare.traces import from_model
-from hydraulic_axis.conventions import ATMOSPHERIC_PRESSURE, PRESSURE_FRAMES, to_gauge
+from hydraulic_axis.compare.bag_loader import read_bag, write_bag
+from hydraulic_axis.compare.loaders import from_model
 from hydraulic_axis.errors import EXIT_USAGE
-from hydraulic_axis.processes import executable
+from hydraulic_axis.ros.conventions import ATMOSPHERIC_PRESSURE, PRESSURE_FRAMES, to_gauge
+from hydraulic_axis.ros.processes import executable
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 CLI = executable('hydraulic-axis')
 
@@ -28,7 +30,7 @@ CLI = executable('hydraulic-axis')
 @pytest.fixture(scope='module')
 def model_trace():
     from hydraulic_axis.model import load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
     return from_model(simulate(load_preset('paper_simulation'), ValveProgram(), 3.0))
 
 

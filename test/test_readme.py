@@ -7,7 +7,11 @@ live; every relative link of the README and the doc pages reaches a file and, if
 from pathlib import Path
 import re
 
-from hydraulic_axis.plant_node import parameter_table_markdown
+import pytest
+
+from hydraulic_axis.nodes.plant import parameter_table_markdown
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / 'README.md'
@@ -34,7 +38,7 @@ def anchors(path):
 def test_parameter_table_matches_the_descriptors():
     page = ROOT / 'doc' / 'ros.md'
     assert block(page, 'parameter-table') == parameter_table_markdown().strip(), (
-        'doc/ros.md parameter table is stale: paste hydraulic_axis.plant_node.'
+        'doc/ros.md parameter table is stale: paste hydraulic_axis.nodes.plant.'
         'parameter_table_markdown() between the parameter-table markers')
 
 

@@ -22,8 +22,9 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from hydraulic_axis.bag import open_bag
-from hydraulic_axis.diagnostics import ERROR, level, values
-from hydraulic_axis.interface import DIAGNOSTICS, STEP_STATISTICS_KEY
+from hydraulic_axis.ros.conventions import stamp_ns
+from hydraulic_axis.ros.diagnostics import ERROR, level, values
+from hydraulic_axis.ros.interface import DIAGNOSTICS, STEP_STATISTICS_KEY
 from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_for
 
 NS = '/hydraulic_axis'
@@ -124,7 +125,7 @@ def valve_states(bag):
     out = []
     for data in bag.read_topic(f'{NS}/valve_state').data:
         msg = deserialize_message(data, JointState)
-        out.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
+        out.append((stamp_ns(msg),
                     msg.position[0]))
     return out
 
@@ -133,7 +134,7 @@ def joint_stamps(bag):
     stamps = []
     for data in bag.read_topic(f'{NS}/joint_states').data:
         msg = deserialize_message(data, JointState)
-        stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+        stamps.append(stamp_ns(msg))
     return stamps
 
 
@@ -283,7 +284,8 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                     assert 'SCHED_FIFO priority 50' in said[0] and 'WARN' not in said[0], said
                     # the threads that asked, nothing else of the process: the plant's executor
                     # and main threads one below its stepping thread (they share the GIL)
-                    asked = [expected, expected - 1, expected - 1] if name == 'plant' else [expected]
+                    asked = ([expected, expected - 1, expected - 1] if name == 'plant'
+                             else [expected])
                     assert sorted(prio for _, prio in threads[name]) == sorted(asked), threads
                     if name == 'plant':
                         assert log.count('executor thread: real-time scheduling, SCHED_FIFO '

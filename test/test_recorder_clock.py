@@ -2,7 +2,7 @@
 # Copyright 2026 hydraulic_axis maintainers
 """The recorder's reception clock alone: no rclpy, no DDS."""
 
-from hydraulic_axis.recorder.clock import ReceptionClock
+from hydraulic_axis.nodes.recorder.clock import ReceptionClock
 
 
 def test_reception_clock_maps_reception_times_onto_sim_time():
@@ -31,13 +31,13 @@ def test_clock_module_imports_no_rclpy():
     import subprocess
     import sys
 
-    code = ('import sys; import hydraulic_axis.recorder.clock; '
+    code = ('import sys; import hydraulic_axis.nodes.recorder.clock; '
             'assert not any(m.split(".")[0] == "rclpy" for m in sys.modules), "rclpy imported"')
     subprocess.run([sys.executable, '-c', code], check=True)
 
 
 def test_publication_clock_gives_the_last_clock_published_before():
-    from hydraulic_axis.recorder.clock import PublicationClock
+    from hydraulic_axis.nodes.recorder.clock import PublicationClock
 
     clock = PublicationClock()
     assert clock.sim_at([5]).tolist() == [0] and clock.last_source == -1

@@ -10,10 +10,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 import yaml
 
 from hydraulic_axis.bag import open_bag
-from hydraulic_axis.diagnostics import level, OK, values, WARN
+from hydraulic_axis.ros.diagnostics import level, OK, values, WARN
 from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer
 
-LOAD_PUBLISHER = ['-m', 'hydraulic_axis.traffic']   # the deterministic load publisher
+LOAD_PUBLISHER = ['-m', 'hydraulic_axis.testing.traffic']   # the deterministic load publisher
 NS = '/recorder_diag_test'
 START = 60.0
 LIVE = 120.0   # [s] liveness bound on a loaded machine (not a measurement)

@@ -18,13 +18,13 @@ from mcap_ros2.decoder import DecoderFactory
 import pytest
 import yaml
 
-from hydraulic_axis import traffic as load_publisher
 from hydraulic_axis.bag import message_definition, open_bag, qos_profiles_from_yaml
 from hydraulic_axis.bag.losses import header_stamp, LOST_KEY
 from hydraulic_axis.testing import executable, isolated_domain, NodeProcess, wait_for
+from hydraulic_axis.testing import traffic as load_publisher
 
 ROOT = Path(__file__).resolve().parents[1]
-LOAD_PUBLISHER = ['-m', 'hydraulic_axis.traffic']   # the deterministic load publisher
+LOAD_PUBLISHER = ['-m', 'hydraulic_axis.testing.traffic']   # the deterministic load publisher
 # Not the package's namespace: a stray node of another test in a reused domain cannot mix in.
 NS = '/recorder_test'
 
@@ -172,7 +172,7 @@ def check_metadata(bag, lost=0):
 def test_subscription_qos_is_compatible_with_every_publisher():
     from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
 
-    from hydraulic_axis.recorder.discovery import subscription_qos
+    from hydraulic_axis.nodes.recorder.discovery import subscription_qos
 
     def offer(r, d):
         return QoSProfile(depth=10, reliability=r, durability=d)
@@ -234,14 +234,14 @@ def test_sigkill_loses_at_most_the_last_chunk_and_reindex_recovers(tmp_path):
     assert recovered
     assert killed_at - max(m.log_time for m in recovered) < 1.0e9
 
-    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'info', str(bag)],
+    info = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'info', str(bag)],
                           capture_output=True, text=True, timeout=60)
     assert info.returncode == 0, info.stderr
     assert str(len(recovered)) in info.stdout
     assert 'unfinished' in info.stdout.lower() or 'truncated' in info.stdout.lower()
 
     fixed = tmp_path / 'recovered'
-    reindex = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'reindex', str(bag),
+    reindex = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'reindex', str(bag),
                               '--out', str(fixed)], capture_output=True, text=True, timeout=60)
     assert reindex.returncode == 0, reindex.stderr
     files = check_metadata(fixed, lost=None)   # no account: the recorder was killed
@@ -581,7 +581,7 @@ def test_recorder_hosted_in_another_process_executor(tmp_path):
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from hydraulic_axis.recorder.node import RecorderNode
+    from hydraulic_axis.nodes.recorder.node import RecorderNode
 
     bag = tmp_path / 'hosted'
     with isolated_domain():

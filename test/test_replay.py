@@ -10,9 +10,9 @@ import time
 import numpy as np
 import pytest
 
-from hydraulic_axis import traffic as load_publisher
 from hydraulic_axis.bag import BagWriter, open_bag, qos_profiles_to_yaml
 from hydraulic_axis.testing import isolated_domain, NodeProcess, wait_for
+from hydraulic_axis.testing import traffic as load_publisher
 
 NS = '/replay_test'  # not the package's: stray nodes in a reused domain cannot mix in
 
@@ -53,7 +53,7 @@ def replay(env, bag_path, *args, sigint_ignored=False):
     def ignore_sigint():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-    return subprocess.Popen([sys.executable, '-m', 'hydraulic_axis.cli', 'replay',
+    return subprocess.Popen([sys.executable, '-m', 'hydraulic_axis.commands', 'replay',
                              str(bag_path), *map(str, args)], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
                             preexec_fn=ignore_sigint if sigint_ignored else None)
@@ -264,8 +264,8 @@ def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path, ra
 def test_publisher_qos_and_remap_parsing():
     from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
 
+    from hydraulic_axis.ros.player import parse_remaps, publisher_qos
     from hydraulic_axis.errors import UserError
-    from hydraulic_axis.replay import parse_remaps, publisher_qos
 
     q = publisher_qos([QoSProfile(depth=1, durability=D.TRANSIENT_LOCAL)])
     assert (q.reliability, q.durability, q.depth) == (R.RELIABLE, D.TRANSIENT_LOCAL, 1)
@@ -286,7 +286,7 @@ def test_publisher_qos_and_remap_parsing():
     (['replay', 'run/bag'], 'run/bag', None),
 ])
 def test_clock_with_or_without_a_rate_anywhere(argv, bag, clock):
-    from hydraulic_axis.cli import parse_args
+    from hydraulic_axis.commands.dispatch import parse_args
 
     args = parse_args(argv)
     assert (args.bag, args.clock) == (bag, clock)
@@ -298,7 +298,7 @@ def test_clock_with_or_without_a_rate_anywhere(argv, bag, clock):
 ])
 def test_bad_input_is_one_line_and_status_2(tmp_path, make, message):
     path = make(tmp_path)
-    proc = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'replay', str(path)],
+    proc = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'replay', str(path)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -313,7 +313,7 @@ def test_bad_input_is_one_line_and_status_2(tmp_path, make, message):
 ])
 def test_bad_options_are_one_line_and_status_2(bag, args, message):
     with isolated_domain() as env:
-        proc = subprocess.run([sys.executable, '-m', 'hydraulic_axis.cli', 'replay', str(bag),
+        proc = subprocess.run([sys.executable, '-m', 'hydraulic_axis.commands', 'replay', str(bag),
                                '--wait-subscribers', '0', *args],
                               env=env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stderr

@@ -22,9 +22,9 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from sensor_msgs.msg import JointState
 import yaml
 
-from hydraulic_axis.description import axis_urdf, TOPIC_SYSTEM
 from hydraulic_axis.model import load_preset
 from hydraulic_axis.paths import config_dir
+from hydraulic_axis.ros.description import axis_urdf, TOPIC_SYSTEM
 from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, start_plant, wait_for
 
 NS = '/hydraulic_axis'
@@ -94,7 +94,7 @@ class TopicSystemStandIn:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
-        from hydraulic_axis.rosutil import rclpy_init
+        from hydraulic_axis.ros.util import rclpy_init
 
         self.context = rclpy.Context()
         rclpy_init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)

@@ -154,7 +154,7 @@ def test_readme_lab_rig_command_refuses_its_existing_bag(workspace, domain, tmp_
     before = snapshot(bag)
     again = workspace.run(line, tmp_path, domain, LAUNCH_TIMEOUT)
     assert not again.leftover, again.output
-    # refused by the launch file before any node starts (hydraulic_axis.launch_checks)
+    # refused by the launch file before any node starts (hydraulic_axis.ros.launch_checks)
     assert again.returncode == 1, again.output
     refusals = [line for line in again.output.splitlines() if str(bag) in line
                 and 'exists' in line and '[ERROR] [launch]' in line]

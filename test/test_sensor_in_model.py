@@ -9,13 +9,15 @@ import pytest
 
 from hydraulic_axis.compare import compare, sense
 from hydraulic_axis.compare.features import extract
+from hydraulic_axis.compare.loaders import from_model, load_trace
 from hydraulic_axis.compare.measurements import load_measurement
 from hydraulic_axis.compare.sensor import SensorModel
-from hydraulic_axis.compare.traces import from_model, load_trace
 from hydraulic_axis.model import kernel as k
 from hydraulic_axis.model import load_preset, ParamError, Params, Plant, simulate
-from hydraulic_axis.processes import executable
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
+from hydraulic_axis.ros.processes import executable
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 BAR = 1e5
 

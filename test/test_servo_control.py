@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from hydraulic_axis.control import (closed_loop, full_opening_velocities, Gains,
-                                    gains_for_valve, Hold, PositionLaw, step_metrics,
-                                    tracking_rms, Trajectory, TrajectoryPoint)
+from hydraulic_axis.controller.position import (closed_loop, full_opening_velocities, Gains,
+                                                gains_for_valve, Hold, PositionLaw, step_metrics,
+                                                tracking_rms, Trajectory, TrajectoryPoint)
 from hydraulic_axis.model import load_preset, simulate
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 
 def P(**kwargs):

@@ -7,7 +7,9 @@ import math
 import pytest
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
+
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 
 
 def test_default_is_the_paper_experiment():

@@ -95,7 +95,7 @@ def test_unreadable_params_file_content(tmp_path):
 
 
 def test_module_runs_without_ros():
-    code = ('import sys, hydraulic_axis.simulate, hydraulic_axis.model; '
+    code = ('import sys, hydraulic_axis.commands.simulate, hydraulic_axis.model; '
             'import hydraulic_axis.model.reference; '
             'assert "rclpy" not in sys.modules')
     subprocess.run([sys.executable, '-c', code], check=True, timeout=60)

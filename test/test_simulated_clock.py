@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from hydraulic_axis.bag import Bag
 from hydraulic_axis.model import PARAM_SPECS, Params, Plant
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 from hydraulic_axis.testing import (isolated_domain, NodeProcess, Observer, plant_topics,
                                     stamp_ns, start_plant, wait_for)
 

@@ -10,9 +10,12 @@ import math
 import subprocess
 
 import numpy as np
+import pytest
 
 from hydraulic_axis.fit.sweep import design, sensitivity
 from hydraulic_axis.testing import executable
+
+pytestmark = pytest.mark.compat   # make test-compat (with the quick modules)
 
 NAMES = ['x1', 'x2', 'x3']
 

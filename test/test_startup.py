@@ -61,7 +61,7 @@ def test_without_blas_is_refused_once_numba_is_set_up():
 def test_teardown_watchdog_exits_with_the_status():
     result = python("""
         import time
-        from hydraulic_axis.rosutil import exit_if_teardown_hangs
+        from hydraulic_axis.ros.util import exit_if_teardown_hangs
         exit_if_teardown_hangs(3, timeout=0.2)
         time.sleep(60)   # a hung teardown
     """, timeout=60)
@@ -74,7 +74,7 @@ def test_hard_teardown_watchdog_ends_a_hang_that_holds_the_gil():
     timer cannot run, the hard watchdog ends the process and says where it hung."""
     result = python("""
         import ctypes
-        from hydraulic_axis.rosutil import exit_if_teardown_hangs
+        from hydraulic_axis.ros.util import exit_if_teardown_hangs
         exit_if_teardown_hangs(3, timeout=0.2, hard=True)
         ctypes.PyDLL(None).sleep(60)   # a C call that keeps the GIL: a hung destroy
     """, timeout=60)
@@ -87,7 +87,7 @@ def test_hard_teardown_watchdog_ends_a_hang_that_holds_the_gil():
 def test_teardown_watchdog_cancelled_fires_neither_timer():
     result = python("""
         import time
-        from hydraulic_axis.rosutil import exit_if_teardown_hangs
+        from hydraulic_axis.ros.util import exit_if_teardown_hangs
         exit_if_teardown_hangs(3, timeout=0.2, hard=True).cancel()
         time.sleep(2.6)
         print('alive')
@@ -97,7 +97,7 @@ def test_teardown_watchdog_cancelled_fires_neither_timer():
 
 def test_teardown_watchdog_lets_a_quick_exit_keep_its_status():
     result = python("""
-        from hydraulic_axis.rosutil import exit_if_teardown_hangs
+        from hydraulic_axis.ros.util import exit_if_teardown_hangs
         exit_if_teardown_hangs(3, timeout=30)
         raise SystemExit(0)
     """)
@@ -137,10 +137,11 @@ def test_yaml_errors_are_yaml_errors():
         yamlutil.safe_load('a: [1, 2\n')
 
 
-def test_nothing_of_ros_or_numba_to_read_the_plant_constants():
+def test_nothing_of_ros_or_numba_to_read_the_interface_or_the_plant_constants():
     result = python("""
         import sys
-        from hydraulic_axis.plant_node.constants import TIME_RUNS
+        from hydraulic_axis.nodes.plant.constants import STEP
+        from hydraulic_axis.ros.interface import TIME_RUNS
         print('rclpy' in sys.modules, 'numba' in sys.modules, TIME_RUNS)
     """)
     assert result.stdout.split()[:2] == ['False', 'False'], result.stderr

@@ -18,6 +18,8 @@ from hydraulic_axis.fit.problem import make_parameter
 from hydraulic_axis.fit.sweep import design, is_constant, sensitivity, sobol_indices
 from hydraulic_axis.testing import executable
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 SHORT = ['--program', 'start_delay=0.05', '--program', 'on_time=0.3', '--duration', '0.4']
 PARAMS = ['--param', 'friction.coulomb=200:0:800', '--param', 'valve.cv_bt=2e-7:1e-7:4e-7']
 

@@ -13,7 +13,7 @@ import pytest
 CODE = """
 import sys
 sys.modules['pyarrow'] = None          # `import pyarrow` raises ImportError
-from hydraulic_axis.cli import main
+from hydraulic_axis.commands.dispatch import main
 sys.exit(main(sys.argv[1:]))
 """
 ARGS = ['sweep', '--method', 'lhs', '--samples', '6', '--param', 'friction.coulomb=200:0:800',

@@ -11,7 +11,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from hydraulic_axis.signals import ValveProgram
+from hydraulic_axis.model.valve_program import ValveProgram
 from hydraulic_axis.testing import (gauge_pressure, isolated_domain, NodeProcess, Observer,
                                     plant_topics, stamp_ns, wait_for)
 

@@ -35,7 +35,7 @@ import struct
 
 import numpy as np
 
-from hydraulic_axis.interface import GRID_TOPICS
+from hydraulic_axis.ros.interface import GRID_TOPICS
 
 LOSSES_KEY = 'hydraulic_axis.losses'
 LOST_KEY = 'hydraulic_axis.lost_messages'

@@ -50,8 +50,8 @@ def _versions():
 
 def offline_key(params_file, measurement, presets, dt) -> str:
     """The cache key of ``offline_columns(params_file, measurement, presets, dt)``."""
-    from hydraulic_axis.compare.pipeline import report_presets
     from hydraulic_axis.compare.measurements import default_path
+    from hydraulic_axis.compare.pipeline import report_presets
     from hydraulic_axis.model.params import preset_path
 
     h = hashlib.sha256()

@@ -17,8 +17,9 @@ import struct
 
 import numpy as np
 
-from hydraulic_axis import msgtypes
 from hydraulic_axis.errors import UserError
+from hydraulic_axis.ros import msgtypes
+from hydraulic_axis.ros.conventions import stamp_ns
 
 FIELD_RE = re.compile(r'^([A-Za-z_][A-Za-z0-9_.]*)(?:\[(-?\d+|[A-Za-z_][\w\-]*)\])?$')
 
@@ -179,7 +180,7 @@ def _slow(datas, type_name, field, topic):
         if has_header is None:
             has_header = hasattr(msg, 'header')
         if has_header:
-            stamps[i] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            stamps[i] = stamp_ns(msg)
     return (stamps if has_header else None), values
 
 

@@ -239,7 +239,7 @@ def extract(trace, edge='auto', end='auto', valve_open_s=1.0, on_time_s=1.0) -> 
 
     Parameters
     ----------
-    trace : Trace
+    trace : Recording
         SI units; needs ``p_a`` and ``p_b``.
     edge : {'auto', 'valve', 'pressure'}
         How to find the opening edge (auto: the command if recorded).

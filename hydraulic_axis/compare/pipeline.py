@@ -5,9 +5,9 @@
 from pathlib import Path
 
 from hydraulic_axis.compare.features import extract, find_opening
+from hydraulic_axis.compare.loaders import load_trace
 from hydraulic_axis.compare.measurements import is_features_file, load_measurement
 from hydraulic_axis.compare.report import compare_features, compare_traces, Comparison, Report
-from hydraulic_axis.compare.traces import load_trace
 from hydraulic_axis.errors import UserError
 
 #: The presets ``hydraulic-axis run`` puts side by side (the ROS run's own preset from the bag,
@@ -33,20 +33,20 @@ def sense(sim_trace, measurement, edge='auto', on_time_s=1.0):
 
 def compare(sim_trace, measurement=None, meas_trace=None, sim_name='', meas_name='',
             preset=''):
-    """Compare a loaded simulated Trace with a Measurement (features) or a measured Trace.
+    """Compare a loaded simulated Recording with a Measurement (features) or a measured Recording.
 
     The simulated trace first goes through the measurement's transducer and data-logger model
     (:func:`sense`); the measured one is taken as recorded. A trace whose transducer
     readings p_a_sensor / p_b_sensor were made by the model with the measurement's sensor
-    (``Trace.sensor``) is read by the logger as it is, without a second filter.
+    (``Recording.sensor``) is read by the logger as it is, without a second filter.
 
     Parameters
     ----------
-    sim_trace : Trace
+    sim_trace : Recording
     measurement : Measurement, optional
         Features file; with ``meas_trace`` it only supplies the tolerances and conditions
         (default: the shipped gregov2010.yaml).
-    meas_trace : Trace, optional
+    meas_trace : Recording, optional
         A measured trace; the features are extracted from it the same way as from the
         simulation (same edge and end-stop methods for both).
     preset : str, optional
@@ -62,9 +62,11 @@ def compare(sim_trace, measurement=None, meas_trace=None, sim_name='', meas_name
         notes = list(sim_trace.notes)
         sim_features = extract(sim_trace, **kwargs)
         rows = compare_features(sim_features.values, measurement.features, preset=preset)
-        return Report(sim_name or sim_trace.source, meas_name or measurement.path, 'features',
-                      rows, {}, sim_features, sim_trace=sim_trace, measured=measurement,
-                      notes=notes, reported_discrepancies=measurement.reported_discrepancies,
+        return Report(simulation=sim_name or sim_trace.source,
+                      measurement=meas_name or measurement.path, measurement_kind='features',
+                      features=rows, traces={}, sim_features=sim_features, sim_trace=sim_trace,
+                      measured=measurement, notes=notes,
+                      reported_discrepancies=measurement.reported_discrepancies,
                       conditions=cond, preset=preset)
     edge = 'valve' if sim_trace.has('valve') and meas_trace.has('valve') else 'pressure'
     end = 'position' if sim_trace.has('x') and meas_trace.has('x') else 'pressure'
@@ -81,9 +83,13 @@ def compare(sim_trace, measurement=None, meas_trace=None, sim_name='', meas_name
     notes += meas_trace.notes
     notes.append(f'tolerances: the uncertainties of {measurement.path} (the measured trace '
                  f'carries none)')
-    return Report(sim_name or sim_trace.source, meas_name or meas_trace.source, 'trace', rows,
-                  traces, sim_features, meas_features, sim_trace, meas_trace, measurement,
-                  notes, measurement.reported_discrepancies, cond, preset=preset)
+    return Report(simulation=sim_name or sim_trace.source,
+                  measurement=meas_name or meas_trace.source, measurement_kind='trace',
+                  features=rows, traces=traces, sim_features=sim_features,
+                  meas_features=meas_features, sim_trace=sim_trace, meas_trace=meas_trace,
+                  measured=measurement, notes=notes,
+                  reported_discrepancies=measurement.reported_discrepancies, conditions=cond,
+                  preset=preset)
 
 
 def write_outputs(report, out_dir=None, plot=None):
@@ -181,9 +187,9 @@ def offline_columns(params_file, measurement=None, presets=None, dt=1e-3):
     -------
     list of Report
     """
-    from hydraulic_axis.compare.traces import from_model
+    from hydraulic_axis.compare.loaders import from_model
     from hydraulic_axis.model import load_params, load_preset, simulate
-    from hydraulic_axis.signals import ValveProgram
+    from hydraulic_axis.model.valve_program import ValveProgram
 
     meas = load_measurement(measurement)
     own = Path(params_file).stem
@@ -219,7 +225,7 @@ def compare_run(bag, params_file, measurement=None, out_dir=None, presets=None, 
     presets, dt
         The offline columns (:func:`offline_columns`).
     run_sensor : dict, optional
-        The ``sensor.*`` parameters the ROS run's plant ran with (:attr:`Trace.sensor`
+        The ``sensor.*`` parameters the ROS run's plant ran with (:attr:`Recording.sensor`
         layout); when they are the measurement's, the bag's pressure_a_sensor /
         pressure_b_sensor readings are used instead of filtering its 1 ms pressures.
     offline : list of Report, optional

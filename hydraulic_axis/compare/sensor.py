@@ -31,7 +31,7 @@ output rate is what coarse samples cannot carry: content above their Nyquist fre
 
 That is why the same transducer also runs **inside the model** (``sensor.*`` parameters,
 integrated with the kernel's substeps; ``doc/comparison.md``): a trace whose ``p_a_sensor`` /
-``p_b_sensor`` were made with this sensor (:attr:`Trace.sensor` matches, see
+``p_b_sensor`` were made with this sensor (:attr:`Recording.sensor` matches, see
 :meth:`SensorModel.matches`) is only read by the logger, not filtered a second time; the
 comparison's own offline simulations run with it (:meth:`SensorModel.in_model`). Traces
 without those channels (old CSV files and bags), or with readings of unknown parameters, are
@@ -142,7 +142,7 @@ class SensorModel:
         return params.from_flat(self.params(), base=params)
 
     def matches(self, sensor) -> bool:
-        """True if ``sensor`` (a :attr:`Trace.sensor` dict) is this transducer."""
+        """True if ``sensor`` (a :attr:`Recording.sensor` dict) is this transducer."""
         if not sensor or sensor.get('model') != self.model or (
                 sensor.get('location') != self.location):
             return False
@@ -208,17 +208,17 @@ class SensorModel:
         return _filter_general(a, b, c, steps, u)
 
     def apply(self, trace, t_edge=None):
-        """The trace as the instruments record it: a new Trace (notes say what was done).
+        """The trace as the instruments record it: a new Recording (notes say what was done).
 
         Parameters
         ----------
-        trace : Trace
+        trace : Recording
             A simulated trace (SI units).
         t_edge : float, optional
             Applied valve-opening edge on the trace's clock [s], the logger's phase; default:
             the trace's first sample.
         """
-        from hydraulic_axis.compare.trace import Trace
+        from hydraulic_axis.compare.recording import Recording
 
         notes = list(trace.notes)
         in_model = (self.matches(trace.sensor) and trace.has('p_a_sensor')
@@ -260,7 +260,7 @@ class SensorModel:
                          f'resolution), the logger reads them')
         else:
             notes.append(f'sensor model on the simulation: {self.describe()}')
-        return Trace(t=grid, signals=signals, source=trace.source, notes=notes).check()
+        return Recording(t=grid, signals=signals, source=trace.source, notes=notes).check()
 
 
 def preload():

@@ -36,9 +36,9 @@ import signal
 import socket
 import struct
 import sys
-import threading
 import time
 
+from hydraulic_axis import interrupts
 from hydraulic_axis.errors import UserError
 
 #: simulations per Dask task when mapping many cheap simulations (scheduler overhead ~1 ms)
@@ -89,8 +89,7 @@ def dask_setup(worker):
     ignored. A Ctrl-C at the terminal goes to the whole process group, these workers with it;
     they would die mid-task and be restarted while the command stops. The command alone takes
     the interrupt and stops them. (Workers of an external cluster are left as they are.)"""
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    interrupts.ignore((signal.SIGINT,))
 
 
 def _make_plugin():
@@ -205,15 +204,16 @@ class Interrupts:
         return self.requested
 
     def install(self):
-        if not self._installed and threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handler)
-            self._installed = True
+        if not self._installed:
+            self._previous = interrupts.handle((signal.SIGINT,), self._handler)
+            self._installed = bool(self._previous)
         return self
 
     def uninstall(self):
         if self._installed:
-            signal.signal(signal.SIGINT, self._previous if self._previous is not None
-                          else signal.default_int_handler)
+            interrupts.restore({sig: handler if handler is not None
+                                else signal.default_int_handler
+                                for sig, handler in self._previous.items()})
             self._installed = False
 
     def __enter__(self):

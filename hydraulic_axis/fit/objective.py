@@ -61,11 +61,11 @@ def _command(exp):
 
 
 def simulate_raw(exp, values):
-    """The model's own trace (compare Trace, transducer integrated inside the model).
+    """The model's own trace (compare Recording, transducer integrated inside the model).
 
     Raises UserError (ParamError) when the parameter combination is invalid.
     """
-    from hydraulic_axis.compare.traces import from_model
+    from hydraulic_axis.compare.loaders import from_model
     from hydraulic_axis.model import Params, simulate
     params = Params.from_flat(dict(exp.base_flat, **values))
     sensor = getattr(exp.measurement, 'sensor', None)
@@ -81,7 +81,7 @@ def sense_model(exp, raw):
 
 
 def simulate_experiment(exp, values):
-    """Run the model for ``exp`` with the flat overrides ``values``; return a compare Trace
+    """Run the model for ``exp`` with the flat overrides ``values``; return a compare Recording
     as the measurement's instruments record it.
 
     Raises UserError (ParamError) when the parameter combination is invalid.
@@ -115,7 +115,7 @@ def _interpolant(t, fine, raw, sensor, signal):
 
 
 def profile_offset(exp, raw, lag0, block=1):
-    """Trace residuals with the lag L profiled out (``align: offset``).
+    """Recording residuals with the lag L profiled out (``align: offset``).
 
     ``raw``: the model's own trace; ``lag0``: the model's lag from its command edge to the
     reference edge (the start of the search); ``block`` > 1: the lag minimises the block means

@@ -7,8 +7,9 @@ transmission lines; the spool from ``valve``) or ``simulate`` (compiled offline 
 ``Sample`` / ``Trace``; ``reference`` holds the stiff solve_ivp check (lumped lines).
 """
 
+from hydraulic_axis.model.param_specs import PARAM_SPECS, ParamError, ParamSpec
 from hydraulic_axis.model.params import (DEFAULT_PRESET, list_presets, load_params, load_preset,
-                                         PARAM_SPECS, ParamError, Params, ParamSpec)
+                                         Params)
 
 #: imported on first use: loading parameters needs no compiled kernel (numba: ~0.3 s import)
 _PLANT_NAMES = ('Plant', 'Sample', 'simulate', 'Trace')

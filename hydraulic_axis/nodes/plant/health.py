@@ -1,0 +1,162 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
+"""``/diagnostics`` of the plant node: the step loop's health once a second (wall clock).
+
+The step loops pay almost nothing for it. In real time the executor thread reads the loop's
+lateness histogram (``StepStats.hist``, one increment per step that the loop makes anyway)
+and takes the difference to its copy of the previous report, in slices of
+:data:`SLICE` bins compared at C speed, so only the few bins that changed are walked in
+Python: steps, overruns and the lateness p99 of the last period come from that difference.
+The simulated-clock loop writes its step count into :attr:`PlantHealth.live` at every sync
+point. Both loops add a step with a chamber void (``void_a + void_b > 0``) to
+``live[CAVITATING]``, a test of two floats per step. Everything else (commands, watchdog,
+timeouts, bad outputs) is in ``PlantNode.counts``, which the loops update in place.
+
+The report runs on a steady-clock timer of the executor thread, also under the simulated
+clock: the plant does not use ``/clock`` itself (it publishes it), and a report must still
+come when simulated time is held (waiting for a command source or a slow subscriber). The
+array is stamped with the node clock (system time).
+"""
+
+import math
+import time
+
+from rclpy.clock import Clock, ClockType
+
+from hydraulic_axis.model import kernel
+from hydraulic_axis.nodes.plant.constants import HIST_US, STEP, STEP_NS
+from hydraulic_axis.ros.diagnostics import Diagnostics
+
+SLICE = 1000
+# indices of PlantHealth.live: written by the step loops, read (PERIOD_MAX_LATE reset) here
+STEPS, CAVITATING, LATE_STEPS, PERIOD_MAX_LATE, SLIPPED = range(5)
+OVERRUN_BIN = STEP_NS // 1000  # lateness bins [us] from which a step counts as an overrun
+
+#: thresholds (WARN, ERROR) of the plant's report; None: no threshold
+THRESHOLDS = {
+    'steps per second': ('< 990 Hz', '< 900 Hz'),
+    'lateness p99': ('> 500 us', '> 1000 us'),
+    'overruns': ('> 0', '> 10'),
+    'largest lag': ('> 5 ms', '> 50 ms'),
+    'late steps': ('> 0', None),
+    'time skipped': (None, '> 0 s'),
+    'real-time factor': ('< 0.9 x real_time_factor', None),
+    'sync timeouts': ('> 0', None),
+    'ack timeouts': ('> 0', None),
+    'watchdog trips': ('> 0', None),
+    'clamped commands': ('> 0', None),
+    'ignored commands': ('> 0', None),
+    'bad outputs': (None, '> 0'),
+    'cavitation time': ('> 0.5 s', None),
+}
+
+
+def _hist_delta(hist, previous):
+    """(bin -> count) added to ``hist`` since ``previous`` (updated in place to ``hist``)."""
+    delta = {}
+    for start in range(0, len(hist), SLICE):
+        now = hist[start:start + SLICE]
+        before = previous[start:start + SLICE]
+        if now == before:
+            continue
+        for offset, (a, b) in enumerate(zip(now, before)):
+            if a != b:
+                delta[start + offset] = a - b
+        previous[start:start + SLICE] = now
+    return delta
+
+
+def _percentile(delta, total, q):
+    if total <= 0:
+        return 0.0
+    rank = math.ceil(q * total)
+    seen = 0
+    for index in sorted(delta):
+        seen += delta[index]
+        if seen >= rank:
+            return float(index)
+    return float(HIST_US)
+
+
+class PlantHealth:
+    """The plant's ``/diagnostics`` task ``step loop`` (status ``plant: step loop``)."""
+
+    def __init__(self, node, period=1.0):
+        self.node = node
+        self.live = [0] * 5
+        self._hist_seen = [0] * (HIST_US + 1)
+        self._last = {'steps': 0, 'cavitating': 0, 'late': 0, 'slipped': 0,
+                      'wall': time.monotonic(), 'counts': dict(node.counts)}
+        self.diagnostics = Diagnostics(node, period=period, timer=False)
+        self.diagnostics.add('step loop', self.report)
+        self.timer = node.create_timer(period, self.diagnostics.update,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def report(self, status):
+        node = self.node
+        wall = time.monotonic()
+        last = self._last
+        elapsed = max(wall - last['wall'], 1e-9)
+        counts = dict(node.counts)
+        new = {key: counts[key] - last['counts'].get(key, 0) for key in counts}
+        cavitating = self.live[CAVITATING]
+        if node.simulated:
+            steps = self.live[STEPS]
+            period_steps = steps - last['steps']
+        else:
+            delta = _hist_delta(node.stats.hist, self._hist_seen)
+            period_steps = sum(delta.values())
+            steps = last['steps'] + period_steps
+        late, slipped = self.live[LATE_STEPS], self.live[SLIPPED]
+        period_lag, self.live[PERIOD_MAX_LATE] = self.live[PERIOD_MAX_LATE], 0
+        self._last = {'steps': steps, 'cavitating': cavitating, 'late': late, 'slipped': slipped,
+                      'wall': wall, 'counts': counts}
+        running = node._thread.is_alive()
+        if not running and node.failed:
+            status.error('step loop failed')
+        if node.simulated:
+            rtf = period_steps * STEP / elapsed
+            target = node._rtf
+            status.value('real-time factor', rtf,
+                         **({'warn_below': 0.9 * target} if target > 0 and running else {}))
+            status.value('simulated time', steps * STEP, unit='s')
+            status.value('sync timeouts', new['sync_timeouts'], warn_above=0)
+            status.value('ack timeouts', new['ack_timeouts'], warn_above=0)
+        else:
+            status.value('steps per second', period_steps / elapsed, unit='Hz',
+                         **({'warn_below': 990.0, 'error_below': 900.0} if running else {}))
+            status.value('lateness p99', _percentile(delta, period_steps, 0.99), unit='us',
+                         warn_above=500.0, error_above=1000.0)
+            status.value('overruns', sum(n for b, n in delta.items() if b >= OVERRUN_BIN),
+                         warn_above=0, error_above=10)
+            # the plant's lateness account (realtime.py): what a stall did in this period
+            status.value('largest lag', period_lag * 1e-6, unit='ms', warn_above=5.0,
+                         error_above=50.0)
+            status.value('late steps', late - last['late'], warn_above=0)
+            status.value('late steps total', late)
+            status.value('time skipped', (slipped - last['slipped']) * 1e-9, unit='s',
+                         error_above=0.0)
+            status.value('time skipped total', slipped * 1e-9, unit='s')
+        status.value('steps', steps)
+        status.value('watchdog trips', new['watchdog'], warn_above=0)
+        status.value('watchdog trips total', counts['watchdog'])
+        if node._watchdog_active and counts['watchdog']:
+            status.warn('no valve command (command_timeout): valve centred')
+        status.value('valve centred by watchdog', bool(node._watchdog_active))
+        status.value('commands', new['commands'])
+        status.value('clamped commands', new['clamped'], warn_above=0)
+        status.value('ignored commands', new['ignored'], warn_above=0)
+        status.value('bad outputs', new['bad_outputs'], error_above=0)
+        status.value('cavitation time', (cavitating - last['cavitating']) * STEP, unit='s',
+                     warn_above=0.5)
+        status.value('cavitation time total', cavitating * STEP, unit='s')
+        status.value('line nodes cavitating', _line_cavities(node.plant))
+        status.value('period', elapsed, unit='s')
+
+
+def _line_cavities(plant):
+    """Line nodes holding a vapour cavity now (0 with lumped lines)."""
+    lines = plant.lines
+    if lines.ndim != 3 or lines.shape[1] <= kernel.LVC or lines.shape[2] == 0:
+        return 0
+    return int((lines[:, kernel.LVC, :] > 0.0).sum())

@@ -1,7 +1,0 @@
-# SPDX-License-Identifier: Apache-2.0
-# Copyright 2026 hydraulic_axis maintainers
-"""``python -m hydraulic_axis.plant_node``: the same as the ``plant_node`` executable."""
-
-from hydraulic_axis.startup import plant_node
-
-raise SystemExit(plant_node())
