@@ -19,6 +19,8 @@ from helpers import sample_messages, write_bag
 from hydraulic_axis.bag import open_bag
 from hydraulic_axis.ros.processes import executable
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 CLI = executable('hydraulic-axis')
 
 KILLED_WRITER = r"""
@@ -27,8 +29,6 @@ import hydraulic_axis
 from hydraulic_axis.bag import BagWriter
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
-
-pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 w = BagWriter(sys.argv[1], chunk_size=3000, chunk_interval=100.0, max_bag_size=20000)
 w.add_topic('/x', 'std_msgs/msg/Float64', '', 'RIHS01_' + '1' * 64)
 w.add_topic('/y', 'std_msgs/msg/Float64', '')

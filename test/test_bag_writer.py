@@ -20,6 +20,8 @@ import yaml
 from helpers import HASH, sample_messages, T0, TOPICS, write_bag
 from hydraulic_axis.bag import BagError, BagWriter, message_definition, qos_profiles_to_yaml
 
+pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
+
 SHARE = os.path.join(sys.prefix, 'share')
 
 
@@ -384,8 +386,6 @@ FULL_DISK_SCRIPT = r"""
 import resource, signal, sys
 import hydraulic_axis
 from hydraulic_axis.bag import BagError, BagWriter
-
-pytestmark = pytest.mark.quick   # make test-quick (its tests not marked slow), test-compat
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)     # exceeding the limit: EFBIG, no signal
 w = BagWriter(sys.argv[1], chunk_size=4096, compression='none')
 w.add_topic('/x', 'std_msgs/msg/Float64', '')

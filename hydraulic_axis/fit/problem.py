@@ -12,7 +12,7 @@ A problem file (YAML) holds both; the command line can give the same for one exp
         measurement: config/measurements/gregov2010.yaml  # features YAML, logger CSV or bag
         preset: lab_rig                 # or params: FILE (ROS params file)
         set: {load.mass: 2.0}           # fixed overrides of this experiment
-        program: {start_delay: 1.0, on_time: 1.0}   # the PLC valve program (model/valve_program.py)
+        program: {start_delay: 1.0, on_time: 1.0}   # the PLC valve program (valve_program.py)
         duration: 3.0                   # [s], default from the measurement's conditions
         dt: 0.001                       # output step of the simulation [s]
         features: [p_a_motion_bar, velocity_mps]    # default: every stated feature
