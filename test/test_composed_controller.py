@@ -59,12 +59,23 @@ def _traces(out):
     return (data[f'{NS}/joint_states'].data, data[f'{NS}/valve_command'].data, stats)
 
 
-def _publish_acknowledged(obs, pub, msg):
-    """Publish once the controller matched, and wait until it acknowledged: in its queue before
-    simulated time may run (a reader whose side of the match came late would miss it)."""
+def _publish_acknowledged(obs, pub, msg, reader='position_controller'):
+    """Publish once the controller (node ``reader``) matched, and wait until it acknowledged: in
+    its queue before simulated time may run (a reader whose side of the match came late would
+    miss it). Matched means the controller's subscription is in the graph and this publisher
+    has matched every subscription there: the recorder records the topic too, and a count of
+    one could be the recorder alone (the trajectory acknowledged by the recorder, then lost
+    for a controller matched after it; seen under load)."""
     from rclpy.duration import Duration
 
-    obs.wait_for_matched(pub, timeout=START)
+    topic = pub.topic_name
+
+    def controller_matched():
+        infos = obs.node.get_subscriptions_info_by_topic(topic)
+        return (any(info.node_name == reader for info in infos)
+                and pub.get_subscription_count() >= len(infos))
+
+    wait_for(controller_matched, START, what=f'{reader} matched on {topic}')
     pub.publish(msg)
     wait_for(lambda: pub.wait_for_all_acked(Duration(seconds=0.1)), START,
              what='the trajectory acknowledged by the controller')
