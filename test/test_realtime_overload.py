@@ -18,6 +18,7 @@ import signal
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
@@ -26,6 +27,10 @@ from hydraulic_axis.ros.conventions import stamp_ns
 from hydraulic_axis.ros.diagnostics import ERROR, level, values
 from hydraulic_axis.ros.interface import DIAGNOSTICS, STEP_STATISTICS_KEY
 from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_for
+
+# one controlled stall is judged by what the plant reports of it: alone, after the shared phase,
+# so that the load of other tests adds no stalls of its own (pytest.ini, `exclusive`)
+pytestmark = pytest.mark.exclusive
 
 NS = '/hydraulic_axis'
 START = 60.0
@@ -96,9 +101,14 @@ def run_axis(tmp_path, plant_args=(), stall=None, on_time=1.0, stop_while_frozen
                     frozen = freeze(plant, at_ns, length)
             assert valve.wait(timeout=START) == 0, valve.output()
             if said is not None:
-                obs.wait_for(DIAGNOSTICS, lambda array: any(
-                    s.name == STEP_LOOP and said(s) for s in array.status), timeout=START,
-                    what='the status awaited on /diagnostics')
+                try:
+                    obs.wait_for(DIAGNOSTICS, lambda array: any(
+                        s.name == STEP_LOOP and said(s) for s in array.status), timeout=START,
+                        what='the status awaited on /diagnostics')
+                except TimeoutError:
+                    seen = [(level(s), s.message) for array in obs.values(DIAGNOSTICS)
+                            for s in array.status if s.name == STEP_LOOP]
+                    raise AssertionError((seen, plant.output())) from None
             if stop_sent is None:
                 stop_sent = time.time_ns()
             assert plant.stop(timeout=30) == 0, plant.output()

@@ -33,7 +33,8 @@ import threading
 from hydraulic_axis.errors import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, UserError
 from hydraulic_axis.ros.parameters import check_overrides, check_params_files
 from hydraulic_axis.ros.util import (exit_if_teardown_hangs, flush_publishers,
-                                     init_with_stop_event, set_fifo_priority, spin_until_shutdown)
+                                     init_with_stop_event, set_fifo_priority,
+                                     set_normal_scheduling, spin_until_shutdown)
 
 
 SIGNAL_POLL = 0.25   # [s] the main thread of a stepping node looks for signals this often
@@ -232,13 +233,18 @@ class SteppingNodeMain(NodeMain):
         priority = executor_priority(node)
         self.spin_in_background(stop, priority, node.get_logger())
         node.start()
-        # so does this thread, which wakes for signals (below) and then holds the GIL too
-        set_fifo_priority(priority)
+        # so does this thread, which wakes for signals (below) and then holds the GIL too, while
+        # the node runs (its shutdown, flush and teardown after it run with normal scheduling)
+        fifo = set_fifo_priority(priority)
         # bounded waits: Python runs a signal's handler in the main thread only when that thread
         # runs, and a SIGINT the kernel hands to another thread (after a SIGSTOP, the first to
         # run again: the SCHED_FIFO stepping thread) would not wake an unbounded wait
-        while not stop.wait(SIGNAL_POLL):
-            pass
+        try:
+            while not stop.wait(SIGNAL_POLL):
+                pass
+        finally:
+            if fifo:
+                set_normal_scheduling()
         return EXIT_FAILURE if node.failed else EXIT_OK
 
     def finish(self, status):

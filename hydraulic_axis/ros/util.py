@@ -320,6 +320,16 @@ def set_fifo_priority(priority, logger=None, what='thread'):
     return True
 
 
+def set_normal_scheduling():
+    """Back to normal scheduling (SCHED_OTHER) for the calling thread, as far as permitted."""
+    import os
+
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (OSError, AttributeError):
+        pass
+
+
 def set_timer_slack(ns=1):
     """Let the calling thread's sleeps end on time (Linux timer slack, default 50 us)."""
     import ctypes
