@@ -193,16 +193,10 @@ class PositionControllerNode(SteppingThread, Node):
             JointState, JOINT_STATES, self._on_state,
             RELIABLE_STATE_QOS if qos_name == 'reliable' else qos_profile_sensor_data,
             callback_group=ManualCallbackGroup())
-        # under the simulated clock the references are taken by the thread answering /clock,
-        # before each answer, so that one acknowledged before /clock t applies from t in every
-        # run (from the executor it would apply whenever that thread got to it)
-        group = ManualCallbackGroup() if self.sim_time else None
-        references = [(self.create_subscription(msg_type, topic, callback, REFERENCE_QOS,
-                                                callback_group=group), msg_type, callback)
-                      for topic, msg_type, callback in (
-                          (JOINT_COMMANDS, JointState, self._on_joint_command),
-                          (JOINT_TRAJECTORY, JointTrajectory, self._on_trajectory))]
-        self._references = references if self.sim_time else []
+        self.create_subscription(JointState, JOINT_COMMANDS, self._on_joint_command,
+                                 REFERENCE_QOS)
+        self.create_subscription(JointTrajectory, JOINT_TRAJECTORY, self._on_trajectory,
+                                 REFERENCE_QOS)
         self.sub_clock = None
         if self.sim_time:
             self.sub_clock = self.create_subscription(
@@ -592,22 +586,9 @@ class PositionControllerNode(SteppingThread, Node):
                         newest = state
             self._answer_clock(t_c, newest)
 
-    def _take_references(self):
-        """Simulated clock: apply every queued joint command and trajectory, in arrival order
-        per topic (joint commands first)."""
-        for sub, msg_type, callback in self._references:
-            with sub.handle:
-                while True:
-                    taken = sub.handle.take_message(msg_type, False)
-                    if taken is None:
-                        break
-                    callback(taken[0])
-
     def _answer_clock(self, t_c, newest):
         """Simulated clock: the one command answering ``/clock`` t_c [ns], from state
-        ``newest`` (stamp_ns, x, v; None: none yet), published; the references that arrived
-        before it apply first."""
-        self._take_references()
+        ``newest`` (stamp_ns, x, v; None: none yet), published."""
         last_t = self._last_t
         dt = 1e-3 if last_t is None else max((t_c - last_t) * 1e-9, 0.0)
         self._last_t = t_c
