@@ -7,7 +7,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
-from hydraulic_axis.ros.util import PROFILE_VARIABLES, use_dds_profile
+from hydraulic_axis.ros.util import fifo_permitted, PROFILE_VARIABLES, use_dds_profile
 from hydraulic_axis.testing import isolated_domain
 
 NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
@@ -63,3 +63,69 @@ def test_fast_dds_loads_the_profile_without_complaint():
     assert proc.returncode == 0, output
     assert proc.stdout.strip().endswith('fastdds_profile.xml'), output
     assert 'XMLPARSER' not in output and 'Error' not in output, output
+
+
+def _middleware_threads(pid):
+    """{thread name: SCHED_FIFO priority or 0} of Fast DDS's event and reception threads."""
+    out = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        stat = open(f'/proc/{pid}/task/{tid}/stat').read()
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        fields = stat.rsplit(')', 1)[1].split()
+        if name.startswith(('dds.ev.', 'dds.udp.', 'dds.shm.')) and name != 'dds.shm.wdog':
+            out[name] = int(fields[37]) if int(fields[38]) == os.SCHED_FIFO else 0
+    return out
+
+
+def test_a_profile_of_the_users_keeps_its_own_thread_settings(tmp_path):
+    """The package's profile puts the middleware threads at SCHED_FIFO 40 where permitted
+    (test_realtime_overload checks that); a profile of the user's (here ours at 30) is Fast
+    DDS's to apply, also with thread_priority:=0, and the plant says what they run with."""
+    import shutil
+    import time
+
+    from hydraulic_axis.paths import config_dir
+    from hydraulic_axis.testing import NodeProcess
+
+    mine = tmp_path / 'mine.xml'
+    shutil.copy(config_dir() / 'fastdds_profile.xml', mine)
+    mine.write_text(mine.read_text().replace('<priority>40</priority>', '<priority>30</priority>'))
+    permitted = fifo_permitted(30)
+    with isolated_domain() as env:
+        env = {k: v for k, v in env.items() if k not in PROFILE_VARIABLES}
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(mine)
+        plant = NodeProcess('plant_node', env=env, ros_args=['-p', 'thread_priority:=0'])
+        try:
+            deadline = time.monotonic() + 60.0
+            while 'plant ready' not in plant.output() and time.monotonic() < deadline:
+                time.sleep(0.1)
+            assert 'plant ready' in plant.output(), plant.output()
+            threads = _middleware_threads(plant.pid)
+        finally:
+            assert plant.stop() == 0
+    assert threads and set(threads.values()) == ({30} if permitted else {0}), threads
+    if permitted:
+        assert 'middleware threads: SCHED_FIFO priority 30' in plant.output(), plant.output()
+
+
+def test_without_real_time_permission_the_profile_has_no_thread_settings(tmp_path):
+    """Where SCHED_FIFO is not permitted Fast DDS gets a copy of the profile without its thread
+    settings (it would log an error for every thread it cannot set): the same profile
+    otherwise, and accepted without complaint."""
+    from hydraulic_axis.paths import config_dir
+    from hydraulic_axis.ros.util import profile_without_thread_settings, THREAD_SETTINGS
+
+    path = profile_without_thread_settings(config_dir() / 'fastdds_profile.xml')
+    assert path == profile_without_thread_settings(config_dir() / 'fastdds_profile.xml')
+    full = ET.parse(config_dir() / 'fastdds_profile.xml').getroot()
+    copy = ET.parse(path).getroot()
+
+    settings = [e for name in THREAD_SETTINGS for e in full.iter(NS + name)]
+    assert settings
+    # every element but the thread settings (and what they hold), unchanged
+    assert len(list(copy.iter())) == len(list(full.iter())) - sum(len(list(e.iter()))
+                                                                  for e in settings)
+    for name in THREAD_SETTINGS:
+        assert full.find(f'.//{NS}{name}') is not None and copy.find(f'.//{NS}{name}') is None
+    assert copy.find(f'.//{NS}heartbeatPeriod') is not None
+    assert copy.find(f'.//{NS}useBuiltinTransports').text == 'false'

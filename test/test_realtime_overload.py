@@ -248,13 +248,16 @@ def test_a_plant_stopped_while_lagging_first_computes_the_steps_due(tmp_path):
     assert account_of(bag)['level'] == 'WARN'
 
 
-def fifo_threads(pid):
-    """(thread id, rt priority) of every SCHED_FIFO thread of process ``pid`` (/proc)."""
+def fifo_threads(pid, middleware=False):
+    """(thread id, rt priority) of every SCHED_FIFO thread of process ``pid`` (/proc): the
+    node's own threads, or with ``middleware`` Fast DDS's (named dds.*)."""
     out = []
     for tid in os.listdir(f'/proc/{pid}/task'):
-        fields = open(f'/proc/{pid}/task/{tid}/stat').read().rsplit(')', 1)[1].split()
+        stat = open(f'/proc/{pid}/task/{tid}/stat').read()
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        fields = stat.rsplit(')', 1)[1].split()
         # after the name: state is field 3 of stat(5); rt_priority 40 and policy 41
-        if int(fields[38]) == os.SCHED_FIFO:
+        if int(fields[38]) == os.SCHED_FIFO and name.startswith('dds.') == middleware:
             out.append((int(tid), int(fields[37])))
     return out
 
@@ -280,6 +283,8 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                 wait_for(lambda: 'program started' in valve.output(), START,
                          what='the program')
                 threads = {'plant': fifo_threads(plant.pid), 'valve': fifo_threads(valve.pid)}
+                dds = {'plant': fifo_threads(plant.pid, True),
+                       'valve': fifo_threads(valve.pid, True)}
             finally:
                 assert valve.stop() == 0 and plant.stop() == 0
             for name, process, what in (('plant', plant, 'stepping thread'),
@@ -289,7 +294,7 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                 assert len(said) == 1, (name, log)   # once
                 if expected is None:
                     assert 'normal scheduling (thread_priority 0)' in said[0], said
-                    assert threads[name] == [], threads
+                    assert threads[name] == [] and dds[name] == [], (threads, dds)
                 elif permitted:
                     assert 'SCHED_FIFO priority 50' in said[0] and 'WARN' not in said[0], said
                     # the threads that asked, nothing else of the process: the plant's executor
@@ -300,6 +305,9 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                     if name == 'plant':
                         assert log.count('executor thread: real-time scheduling, SCHED_FIFO '
                                          'priority 49') == 1, log
+                    # and Fast DDS's event and reception threads below them, said once
+                    assert dds[name] and {prio for _, prio in dds[name]} == {40}, dds
+                    assert log.count('middleware threads: SCHED_FIFO priority 40') == 1, log
                 else:
                     assert 'not permitted' in said[0] and 'WARN' in said[0], said
-                    assert threads[name] == [], threads
+                    assert threads[name] == [] and dds[name] == [], (threads, dds)

@@ -32,8 +32,9 @@ import threading
 
 from hydraulic_axis.errors import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, UserError
 from hydraulic_axis.ros.parameters import check_overrides, check_params_files
-from hydraulic_axis.ros.util import (exit_if_teardown_hangs, flush_publishers,
-                                     init_with_stop_event, set_fifo_priority,
+from hydraulic_axis.ros.util import (DEFAULT_FIFO_PRIORITY, exit_if_teardown_hangs,
+                                     flush_publishers, init_with_stop_event,
+                                     middleware_scheduling, set_fifo_priority,
                                      set_normal_scheduling, spin_until_shutdown)
 
 
@@ -88,6 +89,15 @@ class NodeMain:
                                          name='executor', daemon=True)
         self._spinner.start()
 
+    def set_middleware_scheduling(self):
+        """Say what the middleware's event and reception threads run with (the package's
+        Fast DDS profile asks for SCHED_FIFO where permitted), back to normal scheduling if
+        the node asks for that (``thread_priority`` 0):
+        :func:`~hydraulic_axis.ros.util.middleware_scheduling`."""
+        node = self.nodes[0]
+        middleware_scheduling(getattr(node, 'thread_priority', DEFAULT_FIFO_PRIORITY) > 0,
+                              node.get_logger())
+
     # --- the skeleton -------------------------------------------------------------------
 
     def run(self, args=None):
@@ -112,6 +122,7 @@ class NodeMain:
         try:
             self.build(stop)
             check_overrides(self.nodes)
+            self.set_middleware_scheduling()
             self.executor = SingleThreadedExecutor()
             for node in self.nodes:
                 self.executor.add_node(node)

@@ -19,6 +19,7 @@
 """
 
 import contextlib
+from pathlib import Path
 import threading
 import time
 
@@ -135,6 +136,21 @@ PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES
 FASTDDS_RMWS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
 
 
+def _user_profile():
+    """True if a Fast DDS profile file other than the package's (or its copy without thread
+    settings) is set."""
+    import os
+
+    from hydraulic_axis.paths import config_dir
+
+    ours = str(config_dir() / 'fastdds_profile.xml')
+    for name in PROFILE_VARIABLES:
+        value = os.environ.get(name)
+        if value and value != ours and not Path(value).name.startswith('hydraulic_axis_fastdds_'):
+            return True
+    return False
+
+
 def use_dds_profile():
     """Give Fast DDS the package's profile (config/fastdds_profile.xml); its path, or None.
 
@@ -142,19 +158,23 @@ def use_dds_profile():
     before ``rclpy.init``. The profile shortens two periods that are 3 s by default: the
     writers' heartbeat (a node that stops publishing has its last messages acknowledged, and
     any lost one resent, within 0.1 s) and the participants' announcements (a process that
-    missed the others' first announcements finds them within 0.5 s). Child processes inherit
-    the variable.
+    missed the others' first announcements finds them within 0.5 s), and puts Fast DDS's event
+    and reception threads at SCHED_FIFO 40 (MIDDLEWARE_FIFO_PRIORITY); where that is not
+    permitted, a copy without the thread settings is used
+    (:func:`profile_without_thread_settings`). Child processes inherit the variable.
     """
     import os
 
     from hydraulic_axis.paths import config_dir
 
-    if os.environ.get('RMW_IMPLEMENTATION', FASTDDS_RMWS[0]) not in FASTDDS_RMWS or any(
-            os.environ.get(name) for name in PROFILE_VARIABLES):
+    if os.environ.get('RMW_IMPLEMENTATION', FASTDDS_RMWS[0]) not in FASTDDS_RMWS or (
+            _user_profile()):
         return None
     path = config_dir() / 'fastdds_profile.xml'
     if not path.is_file():
         return None
+    if os.environ.get(PROFILE_VARIABLES[0]) != str(path) and not fifo_permitted():
+        path = profile_without_thread_settings(path)
     os.environ[PROFILE_VARIABLES[0]] = str(path)
     return path
 
@@ -318,6 +338,108 @@ def set_fifo_priority(priority, logger=None, what='thread'):
     if logger is not None:
         logger.info(f'{what}: real-time scheduling, SCHED_FIFO priority {priority}')
     return True
+
+
+#: SCHED_FIFO priority of the middleware's event and reception threads, as the package's Fast DDS
+#: profile sets it (below the stepping threads' 50 and the executors' 49)
+MIDDLEWARE_FIFO_PRIORITY = 40
+#: the Fast DDS threads it is for: timed events, shared-memory and UDP reception
+MIDDLEWARE_THREADS = ('dds.ev.', 'dds.udp.', 'dds.shm.')
+#: the profile's elements that set thread scheduling
+THREAD_SETTINGS = ('default_reception_threads', 'timed_events_thread')
+
+
+def fifo_permitted(priority=MIDDLEWARE_FIFO_PRIORITY):
+    """True if this process may run a thread at SCHED_FIFO ``priority`` (tried on the calling
+    thread, which keeps its scheduling)."""
+    import os
+
+    try:
+        policy = os.sched_getscheduler(0)
+        param = os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError):
+        return False
+    try:
+        os.sched_setscheduler(0, policy, param)
+    except OSError:
+        set_normal_scheduling()
+    return True
+
+
+def profile_without_thread_settings(path):
+    """A copy of the Fast DDS profile ``path`` without its thread settings (THREAD_SETTINGS),
+    in the temporary directory, named by its content (written atomically: processes that start
+    together write the same file)."""
+    import hashlib
+    import os
+    import tempfile
+    import xml.etree.ElementTree as ET
+
+    text = Path(path).read_text()
+    tree = ET.ElementTree(ET.fromstring(text))
+    namespace = tree.getroot().tag.partition('}')[0] + '}' if '}' in tree.getroot().tag else ''
+    ET.register_namespace('', namespace.strip('{}'))
+    for parent in tree.iter():
+        for child in list(parent):
+            if child.tag in tuple(namespace + name for name in THREAD_SETTINGS):
+                parent.remove(child)
+    data = ET.tostring(tree.getroot(), encoding='unicode')
+    digest = hashlib.sha256(data.encode()).hexdigest()[:16]
+    target = Path(tempfile.gettempdir()) / f'hydraulic_axis_fastdds_{digest}.xml'
+    if not target.is_file() or target.read_text() != data:
+        part = target.with_name(f'{target.name}.{os.getpid()}.part')
+        part.write_text(data)
+        os.replace(part, target)
+    return target
+
+
+def middleware_threads():
+    """{thread id: SCHED_FIFO priority, 0 at normal scheduling} of this process's Fast DDS
+    event and reception threads (MIDDLEWARE_THREADS; /proc)."""
+    import os
+
+    out = {}
+    for tid in os.listdir('/proc/self/task'):
+        try:
+            with open(f'/proc/self/task/{tid}/stat') as f:
+                stat = f.read()
+        except OSError:
+            continue
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        if name.startswith(MIDDLEWARE_THREADS) and name != 'dds.shm.wdog':
+            fields = stat.rsplit(')', 1)[1].split()
+            fifo = int(fields[38]) == os.SCHED_FIFO
+            out[int(tid)] = int(fields[37]) if fifo else 0
+    return out
+
+
+def middleware_scheduling(real_time, logger=None):
+    """Say once in ``logger`` what the middleware's threads run with; with ``real_time``
+    False (``thread_priority`` 0) put those the package's profile made SCHED_FIFO back to
+    normal scheduling (a profile of the user's keeps its settings). Returns how many run at
+    SCHED_FIFO."""
+    import os
+
+    threads = middleware_threads()
+    if not real_time and not _user_profile():
+        for tid, priority in threads.items():
+            if priority:
+                try:
+                    os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+                except OSError:
+                    pass
+        threads = middleware_threads()
+    fifo = sorted({p for p in threads.values() if p})
+    count = sum(1 for p in threads.values() if p)
+    if logger is not None and threads:
+        if count:
+            logger.info(f'middleware threads: SCHED_FIFO priority '
+                        f'{", ".join(map(str, fifo))} ({count} of {len(threads)} Fast DDS event '
+                        f'and reception threads)')
+        elif real_time and not _user_profile():
+            logger.info('middleware threads: normal scheduling (SCHED_FIFO not permitted)')
+    return count
 
 
 def set_normal_scheduling():
