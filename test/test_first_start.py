@@ -93,8 +93,8 @@ def test_the_cold_plant_says_what_it_does_and_is_hot_when_ready(cold, tmp_path):
         assert plant.wait(timeout=300) == 0, plant.output()
         log = plant.output()
     # (the threads' scheduling lines, doc/ros.md "Real time and overload", aside)
-    lines = [line for line in log.splitlines()
-             if 'stepping thread:' not in line and 'executor thread:' not in line]
+    aside = ('stepping thread:', 'executor thread:', 'middleware threads:')
+    lines = [line for line in log.splitlines() if not any(what in line for what in aside)]
     assert lines[0].endswith(LOADING) and COMPILING in lines[1], log
     assert 'model kernels compiled in' in lines[2] and 'plant ready' in lines[3], log
     s = json.loads(stats.read_text())
