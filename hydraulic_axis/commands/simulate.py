@@ -3,6 +3,8 @@
 """``hydraulic-axis simulate``: the paper's experiment offline (no ROS), trace + figure + table.
 
 Default: preset ``paper_simulation``, 3 s, valve +1 from 1 s to 2 s, output in ``out/simulate/``.
+``--axes FILE``: several axes on one power unit (model.multi_axis), each with its own program,
+beside each axis alone on the same unit.
 """
 
 import argparse
@@ -18,6 +20,7 @@ from hydraulic_axis.outputs import OwnedOutputs
 BAR = 1e5
 LPM = 1e-3 / 60.0
 OUTPUT_FILES = ('trace.csv', 'simulation.png')
+AXES_FILES = ('axes.csv', 'axes.png')
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +29,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='parameter preset config/NAME.yaml (default: paper_simulation)')
     source.add_argument('--params', metavar='FILE', default=None,
                         help='ROS params-file YAML with /**/plant: ros__parameters')
+    source.add_argument('--axes', metavar='FILE', default=None,
+                        help='several axes on one power unit, each with its valve program '
+                        '(e.g. config/axes_lab_rig.yaml): axes.csv and axes.png, each axis '
+                        'alone beside them')
     parser.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
                         dest='overrides', help='override one parameter, e.g. friction.coulomb=150'
                         ' (repeatable)')
@@ -203,6 +210,8 @@ def run(args) -> int:
     from hydraulic_axis.model import simulate
     from hydraulic_axis.model.valve_program import ValveProgram
 
+    if args.axes:
+        return run_axes(args)
     params = resolve_params(args.preset, args.params, args.overrides)
     program = ValveProgram()
     out = Path(args.out)
@@ -227,3 +236,120 @@ def run(args) -> int:
         print(table(summarise(trace, program, fine)))
     print(f'wrote {out / "trace.csv"} and {out / "simulation.png"}')
     return 0
+
+
+def run_axes(args) -> int:
+    """``simulate --axes FILE``: all axes together on the unit, and each alone on it."""
+    from hydraulic_axis.model.multi_axis import axis_arrays, load_axes, simulate_axes
+
+    if args.overrides:
+        raise UserError('--set: not with --axes (an axis\'s changes go in its "set" entry)')
+    unit, axes = load_axes(args.axes)
+    out = Path(args.out)
+    outputs = OwnedOutputs(out, 'simulate', '--out')
+    if out.exists() and not out.is_dir():
+        raise UserError(f'--out {out}: exists and is not a directory')
+    outputs.check(AXES_FILES)
+    params = [a.params for a in axes]
+    commands = [a.command for a in axes]
+    rows, supply = simulate_axes(params, commands, args.duration, supply=unit)
+    together = [axis_arrays(r) for r in rows]
+    alone = []
+    for spec in axes:
+        r, s = simulate_axes([spec.params], [spec.command], args.duration, supply=unit)
+        alone.append((axis_arrays(r[0]), np.array([x.p_s for x in s])))
+    sup = {name: np.array([getattr(x, name) for x in supply]) for name in supply[0]._fields}
+    names = [a.name for a in axes]
+    outputs.write({'axes.csv': lambda path: _write_axes_csv(path, names, together, alone, sup),
+                   'axes.png': lambda path: _plot_axes(path, names, together, alone, sup,
+                                                       unit, args.axes)})
+    print(f'simulated {args.duration:g} s: {len(axes)} axes on one power unit '
+          f'({unit.supply.mode} supply, {unit.pump_flow / LPM:.2f} l/min pump) from {args.axes}')
+    print(axes_table(names, [a.params for a in axes], together, alone, sup))
+    print(f'wrote {out / "axes.csv"} and {out / "axes.png"}')
+    return 0
+
+
+def _travel(arrays, params):
+    """(time [s] the piston first moves, time it first reaches 95 % of its travel towards the
+    end it heads for); nan where it does not."""
+    x, t = arrays['x'], arrays['t']
+    moved = np.nonzero(np.abs(x - x[0]) > 1e-4)[0]
+    if not len(moved):
+        return math.nan, math.nan
+    goal = params.cylinder.stroke if x[moved[0]] > x[0] else 0.0
+    near = np.nonzero(np.abs(x - goal) <= 0.05 * abs(goal - x[0]))[0]
+    return float(t[moved[0]]), float(t[near[0]]) if len(near) else math.nan
+
+
+def axes_table(names, params, together, alone, sup) -> str:
+    """Per axis: its stroke time together and alone; the supply's lowest pressure."""
+    lines = [f'{"axis":<12} {"starts":>7} {"95 % stroke together":>21} {"alone":>8} '
+             f'{"slower":>7}', '-' * 59]
+    for name, prm, a, (b, _) in zip(names, params, together, alone):
+        start, end = _travel(a, prm)
+        start_b, end_b = _travel(b, prm)
+        slower = (end - start) / (end_b - start_b) if end_b > start_b else math.nan
+        lines.append(f'{name:<12} {start:>6.3f}s {end - start:>20.3f}s {end_b - start_b:>7.3f}s '
+                     f'{slower:>6.2f}x')
+    dt = float(sup['t'][1] - sup['t'][0]) if len(sup['t']) > 1 else 0.0
+    half = 0.5 * max(float(np.max(sup['p_s'])), 1.0)
+
+    def sagged(p_s):
+        return float(np.count_nonzero(p_s[1:] < half)) * dt
+    alone_text = ', '.join(f'{sagged(p_s):.3f} s' for _, p_s in alone)
+    lines.append(f'supply below half its peak ({half / BAR:.0f} bar): {sagged(sup["p_s"]):.3f} s '
+                 f'together; {alone_text} for each axis alone')
+    return '\n'.join(lines)
+
+
+def _write_axes_csv(path, names, together, alone, sup):
+    import csv
+
+    head = ['t [s]', 'p_s [Pa]', 'q_pump [m^3/s]', 'q_relief [m^3/s]', 'q_centre [m^3/s]',
+            'q_drawn [m^3/s]']
+    cols = [sup['t'], sup['p_s'], sup['q_pump'], sup['q_relief'], sup['q_centre'],
+            sup['q_drawn']]
+    for name, a, (b, p_s) in zip(names, together, alone):
+        for field, unit in (('u', '-'), ('x', 'm'), ('v', 'm/s'), ('p_a', 'Pa'), ('p_b', 'Pa')):
+            head.append(f'{name}.{field} [{unit}]')
+            cols.append(a[field])
+        head += [f'{name}.x_alone [m]', f'{name}.p_s_alone [Pa]']
+        cols += [b['x'], p_s]
+    with open(path, 'w', newline='') as f:
+        writer = csv.writer(f)
+        writer.writerow(head)
+        for row in np.column_stack(cols):
+            writer.writerow([f'{row[0]:.6f}'] + [f'{v:.9g}' for v in row[1:]])
+
+
+def _plot_axes(path, names, together, alone, sup, unit, source):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    t = sup['t']
+    fig, axs = plt.subplots(3, 1, figsize=(10, 10), sharex=True, constrained_layout=True)
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    for i, (name, a, (b, p_s)) in enumerate(zip(names, together, alone)):
+        c = colours[i % len(colours)]
+        axs[0].plot(t, a['x'], color=c, label=f'{name}, together')
+        axs[0].plot(t, b['x'], color=c, ls='--', lw=1.0, label=f'{name}, alone')
+        axs[1].plot(t, p_s / BAR, color=c, ls='--', lw=1.0, label=f'{name} alone')
+        axs[2].plot(t, a['v'], color=c, label=f'{name}, together')
+        axs[2].plot(t, b['v'], color=c, ls='--', lw=1.0, label=f'{name}, alone')
+    axs[1].plot(t, sup['p_s'] / BAR, color='k', label='all axes together')
+    axs[1].axhline(unit.supply.relief_pressure / BAR, color='0.5', ls=':', lw=1.0,
+                   label='relief cracking pressure')
+    axs[0].set(title='Piston positions: together on one pump (solid) and each alone (dashed)',
+               ylabel='x [m]')
+    axs[1].set(title='Supply pressure', ylabel='$p_s$ [bar]')
+    axs[2].set(title='Piston velocities', ylabel='v [m/s]', xlabel='t [s]')
+    for ax in axs:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+    from hydraulic_axis.compare.plot import _fit_text, _short
+    _fit_text(fig, fig.suptitle(_short(f'{len(names)} axes on one power unit ({source}, '
+                                       f'pump {unit.pump_flow / LPM:.2f} l/min)')))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -63,7 +63,8 @@ State vector ``s`` (float64[N_STATE]):
     with the substeps, after void_b), PORT_A/B oil into the lines at the valve ports, LOIL_A/B
     the lines' oil and LCAV_A/B their cavities (line_oil), COUPLE_A/B the chamber-line
     coupling's quadrature difference left after _chamber_take (rounding); LINE_PMIN the
-    lowest node pressure of the last step.
+    lowest node pressure of the last step; SUP_DRAW the oil drawn from the supply through the
+    P edges (P->A, P->B; the tandem centre's P->T flow is the supply's, see axes_step).
 
 Transducers (``sensor.*``): a linear low-pass per pressure, integrated exactly (ramp-invariant
 update: the input taken linear between the ends of each RK4 substep, or, for valve-end sensors
@@ -87,8 +88,8 @@ from hydraulic_axis.model.jit import njit
 # state indices
 (X, V, PA, PB, PSUP, VOID_A, VOID_B, QIN_A, QIN_B, SPOOL, STUCK, DIRECTION, CEND_A, CEND_B,
  SEN_A, SEN_A_RATE, SEN_B, SEN_B_RATE, PORT_A, PORT_B, LOIL_A, LOIL_B, LCAV_A, LCAV_B,
- COUPLE_A, COUPLE_B, LINE_PMIN) = range(27)
-N_STATE = 27
+ COUPLE_A, COUPLE_B, LINE_PMIN, SUP_DRAW) = range(28)
+N_STATE = 28
 N_ODE = 9
 
 # parameter indices
@@ -138,6 +139,11 @@ W_ROW = W_OUT + N_OUT
 W_DT = W_ROW + N_ROW
 W_N = W_DT + 1
 N_WORK = W_N + 1
+
+# state of the shared supply of axes_step: pressure [Pa]; the oil [m^3] pumped, passed by the
+# relief valve, passed by the tandem centres and drawn through the axes' P edges
+SU_P, SU_PUMPED, SU_RELIEVED, SU_CENTRE, SU_DRAWN = range(5)
+N_SU = 5
 
 # context of one step (spool interpolation, chamber-end characteristics over the line step)
 CX_Y0, CX_Y1, CX_DT, CX_CA0, CX_CA1, CX_CB0, CX_CB1, CX_T0, CX_DTL = range(9)
@@ -409,9 +415,10 @@ def _liquid_pressure(p_ch, void, vol, p):
 
 @njit(cache=True, inline='always')
 def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction, p):
-    """Time derivatives of (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s], and
-    the flows into the chambers through their ports (line ends or valve ports) [m^3/s], whose
-    integrals QIN_A, QIN_B the oil balance keeps.
+    """Time derivatives of (x, v, p_a, p_b, p_s, void_a, void_b) at step time tau [s], the
+    flows into the chambers through their ports (line ends or valve ports) [m^3/s], whose
+    integrals QIN_A, QIN_B the oil balance keeps, and the flow drawn from the supply through
+    the P edges (lumped lines; 0 with transmission lines, whose ports draw it) [m^3/s].
 
     Cavitation: the oil deficit d = void - (p - p_cav)*V/E' has d' = -(net inflow) on both
     sides of the floor; above it the pressure moves, at it the void does.
@@ -428,11 +435,13 @@ def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction,
     p_b = lb if lb > p_cav else p_cav
     p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else p_s
     dps = 0.0
+    q_sup = 0.0
     if p[LINE_MODEL] == 0.0:
         spool = ctx[CX_Y0] + (ctx[CX_Y1] - ctx[CX_Y0]) * (tau / ctx[CX_DT])
         q1, q2, q3, q4 = valve_flows(spool, p_sup, p_a, p_b, p)
         qin_a = q1 - q2
         qin_b = q3 - q4
+        q_sup = q1 + q3
         if p[MODE] != 0.0:
             dps = supply_gain(p_s, p) * (p[Q_PUMP] - relief_flow(p_s, p) - q1 - q3
                                          - centre_flow(spool, p_s, p))
@@ -470,7 +479,7 @@ def derivatives(x, v, pa_, pb_, p_s, void_a, void_b, tau, ctx, stuck, direction,
     else:
         dpb = bulk_modulus(p_b, p) / vol_b * net_b
         dvb = 0.0
-    return vel, acc, dpa, dpb, dps, dva, dvb, qin_a, qin_b
+    return vel, acc, dpa, dpb, dps, dva, dvb, qin_a, qin_b, q_sup
 
 
 @njit(cache=True)
@@ -507,7 +516,7 @@ def _rk4(s, t, h, ctx, p):
     direction = s[DIRECTION]
     hh = 0.5 * h
     k0 = k1 = k2 = k3 = k4 = k5 = k6 = 0.0
-    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = 0.0
     for stage in range(4):
         if stage == 0:
             c, tau = 0.0, t
@@ -515,23 +524,24 @@ def _rk4(s, t, h, ctx, p):
             c, tau = h, t + h
         else:
             c, tau = hh, t + hh
-        k0, k1, k2, k3, k4, k5, k6, k7, k8 = derivatives(
+        k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = derivatives(
             y0 + c * k0, y1 + c * k1, y2 + c * k2, y3 + c * k3, y4 + c * k4, y5 + c * k5,
             y6 + c * k6, tau, ctx, stuck, direction, p)
         if stage == 0:
             a0, a1, a2, a3, a4, a5, a6 = k0, k1, k2, k3, k4, k5, k6
-            a7, a8 = k7, k8
+            a7, a8, a9 = k7, k8, k9
         elif stage == 3:
             a0, a1, a2, a3 = a0 + k0, a1 + k1, a2 + k2, a3 + k3
             a4, a5, a6 = a4 + k4, a5 + k5, a6 + k6
-            a7, a8 = a7 + k7, a8 + k8
+            a7, a8, a9 = a7 + k7, a8 + k8, a9 + k9
         else:
             a0, a1, a2, a3 = a0 + 2.0 * k0, a1 + 2.0 * k1, a2 + 2.0 * k2, a3 + 2.0 * k3
             a4, a5, a6 = a4 + 2.0 * k4, a5 + 2.0 * k5, a6 + 2.0 * k6
-            a7, a8 = a7 + 2.0 * k7, a8 + 2.0 * k8
+            a7, a8, a9 = a7 + 2.0 * k7, a8 + 2.0 * k8, a9 + 2.0 * k9
     h6 = h / 6.0
     s[QIN_A] += h6 * a7
     s[QIN_B] += h6 * a8
+    s[SUP_DRAW] += h6 * a9
     s[0] = y0 + h6 * a0
     s[1] = y1 + h6 * a1
     s[2] = y2 + h6 * a2
@@ -950,6 +960,62 @@ def _supply_step(s, p, dtl, q1, q3, spool):
 
 
 @njit(cache=True)
+def _line_step(s, ln, p, spool, dtl, k, h, ctx, save, new_a, new_b):
+    """One line step dtl [s] of both lines and the chambers (k RK4 substeps of h), the valve
+    ports at the step's end with the spool at ``spool``; returns (q1, q3, low): the P-edge
+    flows at the ports [m^3/s] (also added to SUP_DRAW) and the lowest node pressure [Pa].
+    new_a, new_b: scratch (5, nodes) for the lines' new time level."""
+    sensing = p[SEN_MODEL] != 0.0
+    at_chamber = sensing and p[SEN_LOCATION] == 0.0
+    at_port = sensing and p[SEN_LOCATION] != 0.0
+    na = int(p[LINE0 + L_NSEG])
+    nb = int(p[LINE0 + LINE_STRIDE + L_NSEG])
+    c_ma = _line_interior(ln, 0, p, dtl, new_a)
+    c_mb = _line_interior(ln, 1, p, dtl, new_b)
+    c_pa = _line_end_c(ln, 0, p)
+    c_pb = _line_end_c(ln, 1, p)
+    ctx[CX_CA0] = s[CEND_A]
+    ctx[CX_CA1] = c_pa
+    ctx[CX_CB0] = s[CEND_B]
+    ctx[CX_CB1] = c_pb
+    ctx[CX_T0] = 0.0    # substep times from the line step's start: the same bits for a
+    # line step whatever the plant step it falls in (the spool enters only at the port)
+    ctx[CX_DTL] = dtl
+    qin_a = s[QIN_A]
+    qin_b = s[QIN_B]
+    for i in range(k):
+        ua = s[PA]
+        ub = s[PB]
+        substep(s, i * h, h, ctx, p, save)
+        if at_chamber:
+            _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
+            _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
+    x_c = min(max(s[X], 0.0), p[STROKE])
+    _chamber_take(s, PA, VOID_A, QIN_A, p[V_A0] + p[AREA] * x_c, ln[0, LQD, na], c_pa,
+                  p[LINE0 + L_BP], dtl, qin_a, p)
+    _chamber_take(s, PB, VOID_B, QIN_B, p[V_B0] + p[ALPHA] * p[AREA] * (p[STROKE] - x_c),
+                  ln[1, LQD, nb], c_pb, p[LINE0 + LINE_STRIDE + L_BP], dtl, qin_b, p)
+    s[CEND_A] = c_pa
+    s[CEND_B] = c_pb
+    p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else s[PSUP]
+    q1, qva = _port(ln, 0, p, c_ma, spool, p_sup, dtl, new_a)
+    q3, qvb = _port(ln, 1, p, c_mb, spool, p_sup, dtl, new_b)
+    s[PORT_A] += dtl * qva
+    s[PORT_B] += dtl * qvb
+    s[SUP_DRAW] += dtl * (q1 + q3)
+    if at_port:
+        _sense(s, SEN_A, ln[0, LP, 0], new_a[0, 0], p, SEN_LINE)
+        _sense(s, SEN_B, ln[1, LP, 0], new_b[0, 0], p, SEN_LINE)
+    qe_a = ln[0, LQD, na]
+    qe_b = ln[1, LQD, nb]
+    low = min(_line_commit(ln, 0, p, new_a, c_pa, s[PA]),
+              _line_commit(ln, 1, p, new_b, c_pb, s[PB]))
+    s[COUPLE_A] += (s[QIN_A] - qin_a) - 0.5 * dtl * (qe_a + ln[0, LQD, na])
+    s[COUPLE_B] += (s[QIN_B] - qin_b) - 0.5 * dtl * (qe_b + ln[1, LQD, nb])
+    return q1, q3, low
+
+
+@njit(cache=True)
 def advance(s, ln, y0, y1, p, dt, n):
     """Advance state s and lines ln in place by exactly dt [s], spool y0 -> y1 (linear).
 
@@ -981,8 +1047,6 @@ def advance(s, ln, y0, y1, p, dt, n):
         s[PORT_B] = s[QIN_B]
         s[LINE_PMIN] = min(s[PA], s[PB])
         return
-    at_chamber = sensing and p[SEN_LOCATION] == 0.0
-    at_port = sensing and p[SEN_LOCATION] != 0.0
     m = int(p[LINE_STEPS])
     k = max(1, n // m)
     dtl = dt / m
@@ -1007,52 +1071,9 @@ def advance(s, ln, y0, y1, p, dt, n):
     new_a = np.empty((5, nodes))
     new_b = np.empty((5, nodes))
     p_min = min(s[PA], s[PB])
-    na = int(p[LINE0 + L_NSEG])
-    nb = int(p[LINE0 + LINE_STRIDE + L_NSEG])
     for j in range(m):
-        t1 = (j + 1) * dtl
-        c_ma = _line_interior(ln, 0, p, dtl, new_a)
-        c_mb = _line_interior(ln, 1, p, dtl, new_b)
-        c_pa = _line_end_c(ln, 0, p)
-        c_pb = _line_end_c(ln, 1, p)
-        ctx[CX_CA0] = s[CEND_A]
-        ctx[CX_CA1] = c_pa
-        ctx[CX_CB0] = s[CEND_B]
-        ctx[CX_CB1] = c_pb
-        ctx[CX_T0] = 0.0    # substep times from the line step's start: the same bits for a
-        # line step whatever the plant step it falls in (the spool enters only at the port)
-        ctx[CX_DTL] = dtl
-        qin_a = s[QIN_A]
-        qin_b = s[QIN_B]
-        for i in range(k):
-            ua = s[PA]
-            ub = s[PB]
-            substep(s, i * h, h, ctx, p, save)
-            if at_chamber:
-                _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
-                _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
-        x_c = min(max(s[X], 0.0), p[STROKE])
-        _chamber_take(s, PA, VOID_A, QIN_A, p[V_A0] + p[AREA] * x_c, ln[0, LQD, na], c_pa,
-                      p[LINE0 + L_BP], dtl, qin_a, p)
-        _chamber_take(s, PB, VOID_B, QIN_B, p[V_B0] + p[ALPHA] * p[AREA] * (p[STROKE] - x_c),
-                      ln[1, LQD, nb], c_pb, p[LINE0 + LINE_STRIDE + L_BP], dtl, qin_b, p)
-        s[CEND_A] = c_pa
-        s[CEND_B] = c_pb
-        spool = y0 + (y1 - y0) * (t1 / dt)
-        p_sup = p[P_SUPPLY] if p[MODE] == 0.0 else s[PSUP]
-        q1, qva = _port(ln, 0, p, c_ma, spool, p_sup, dtl, new_a)
-        q3, qvb = _port(ln, 1, p, c_mb, spool, p_sup, dtl, new_b)
-        s[PORT_A] += dtl * qva
-        s[PORT_B] += dtl * qvb
-        if at_port:
-            _sense(s, SEN_A, ln[0, LP, 0], new_a[0, 0], p, SEN_LINE)
-            _sense(s, SEN_B, ln[1, LP, 0], new_b[0, 0], p, SEN_LINE)
-        qe_a = ln[0, LQD, na]
-        qe_b = ln[1, LQD, nb]
-        low = min(_line_commit(ln, 0, p, new_a, c_pa, s[PA]),
-                  _line_commit(ln, 1, p, new_b, c_pb, s[PB]))
-        s[COUPLE_A] += (s[QIN_A] - qin_a) - 0.5 * dtl * (qe_a + ln[0, LQD, na])
-        s[COUPLE_B] += (s[QIN_B] - qin_b) - 0.5 * dtl * (qe_b + ln[1, LQD, nb])
+        spool = y0 + (y1 - y0) * (((j + 1) * dtl) / dt)
+        q1, q3, low = _line_step(s, ln, p, spool, dtl, k, h, ctx, save, new_a, new_b)
         if low < p_min:
             p_min = low
         if p[MODE] != 0.0:
@@ -1162,6 +1183,179 @@ def plant_step(w, ln, y0, y1, t, u):
 def plant_sample(w, ln, t, u):
     """sample_row() on the packed work array w, no integration (Plant.sample)."""
     sample_row(w[W_S:W_P], ln, w[W_P:W_OUT], t, u, w[W_OUT:W_ROW], w[W_ROW:W_DT])
+
+
+@njit(cache=True)
+def _draw(s, ln, p, spool, p_sup):
+    """P-edge flow of one axis at supply pressure p_sup [Pa] with the spool at ``spool`` and
+    the valve-port pressures of now, and its slope d/dp_sup [m^3/s], [m^3/(s*Pa)]."""
+    g1, g2, g3, g4 = edge_gains(spool, p)
+    if p[LINE_MODEL] == 0.0:
+        p_a, p_b = s[PA], s[PB]
+    else:
+        p_a, p_b = ln[0, LP, 0], ln[1, LP, 0]
+    p_tr = p[P_TRANSITION]
+    q = 0.0
+    slope = 0.0
+    if g1 > 0.0:
+        q += g1 * orifice(p_sup - p_a, p_tr)
+        slope += g1 * orifice_slope(p_sup - p_a, p_tr)
+    if g3 > 0.0:
+        q += g3 * orifice(p_sup - p_b, p_tr)
+        slope += g3 * orifice_slope(p_sup - p_b, p_tr)
+    return q, slope
+
+
+@njit(cache=True)
+def _axis_resting(s, ln, p, ctx, w, y0, y1):
+    """True if the axis is an exact fixed point over the whole step whatever the supply
+    pressure does: spool still with both P edges shut, and (lumped) at rest, or
+    (transmission) the lines and the chambers at rest."""
+    if y0 != y1 or s[STUCK] == 0.0:
+        return False
+    g1, g2, g3, g4 = edge_gains(y0, p)
+    if g1 != 0.0 or g3 != 0.0:
+        return False
+    if p[LINE_MODEL] == 0.0:
+        return _at_rest(s, ctx, p, w)
+    if not _lines_at_rest(s, ln, p, y0):
+        return False
+    ctx[CX_CA0] = ctx[CX_CA1] = s[CEND_A]
+    ctx[CX_CB0] = ctx[CX_CB1] = s[CEND_B]
+    return _at_rest(s, ctx, p, w)
+
+
+@njit(cache=True)
+def axes_step(wk, lines, spools, commands, t, pu, su, kc, ks):
+    """One plant step of several axes on one supply (pump + relief + volume + accumulator).
+
+    wk (N, N_WORK): the axes' packed work arrays (layout W_*), their parameters in constant
+    supply mode (P_SUPPLY is the shared supply pressure, set here); lines (N, 2, N_LFIELD,
+    nodes): their lines, padded to the most nodes; spools (N, 2): each spool at the step's
+    start and end; commands (N): the commands (for the sample rows); t [s] the time at the
+    step's end; pu: the supply's parameter vector (pump mode: Q_PUMP, relief, V_SUPPLY,
+    accumulator, fluid); su: the supply state (SU_*), advanced in place; kc: coupling
+    intervals per step; ks (N): RK4 substeps per interval of each axis (a transmission-line
+    axis has exactly kc line steps per step: one per interval).
+
+    Coupling: over each interval dtc = dt/kc the axes advance with the supply pressure held
+    at a predicted value p*, and the supply then advances with the oil they drew (SUP_DRAW):
+        p* = p + dtc*G*(Q - R(p) - C(p) - D(p)) / (1 + dtc*G*(R' + C' + D'))
+        p' = p + (dtc*G*(Q - R(p) - C(p)) - G*V_drawn) / (1 + dtc*G*(R' + C'))
+    with G = dp/dV of the supply node, Q the pump flow, R the relief flow, C the tandem
+    centres' P->T flows, D the axes' P-edge flows at the start of the interval (primes:
+    d/dp). The prediction treats the draw implicitly (stable for any supply volume); the
+    update uses the oil actually drawn, so the supply's balance (SU_*, linear in the step as
+    the update) and the axes' balances close. An axis that is an exact fixed point with its
+    P edges shut (:func:`_axis_resting`) is not integrated.
+    """
+    n_ax = wk.shape[0]
+    dt = wk[0, W_DT]
+    dtc = dt / kc
+    nodes = lines.shape[3]
+    new_a = np.empty((5, nodes))
+    new_b = np.empty((5, nodes))
+    save = np.empty(N_STATE)
+    w = np.empty((6, N_ODE))
+    ctxs = np.empty((n_ax, N_CTX))
+    rest = np.zeros(n_ax, dtype=np.bool_)
+    p_min = np.empty(n_ax)
+    ps = su[SU_P]
+    for a in range(n_ax):
+        s = wk[a, W_S:W_P]
+        p = wk[a, W_P:W_OUT]
+        y0 = min(max(spools[a, 0], -1.0), 1.0)
+        y1 = min(max(spools[a, 1], -1.0), 1.0)
+        spools[a, 0] = y0
+        spools[a, 1] = y1
+        ctx = ctxs[a]
+        ctx[CX_Y0] = y0
+        ctx[CX_Y1] = y1
+        ctx[CX_DT] = dt
+        ctx[CX_T0] = 0.0
+        ctx[CX_DTL] = dtc
+        s[SPOOL] = y0
+        p[P_SUPPLY] = ps
+        s[PSUP] = ps
+        p_min[a] = min(s[PA], s[PB])
+        rest[a] = _axis_resting(s, lines[a], p, ctx, w, y0, y1)
+    q_pump = pu[Q_PUMP]
+    for c in range(kc):
+        gain = supply_gain(ps, pu)
+        relief = relief_flow(ps, pu)
+        r_slope = relief_slope(ps, pu)
+        centre = 0.0
+        c_slope = 0.0
+        draw = 0.0
+        d_slope = 0.0
+        f0 = (c * dtc) / dt
+        for a in range(n_ax):
+            p = wk[a, W_P:W_OUT]
+            y0 = spools[a, 0]
+            spool = y0 + (spools[a, 1] - y0) * f0
+            centre += centre_flow(spool, ps, p)
+            c_slope += centre_slope(spool, ps, p)
+            if not rest[a]:
+                q, q_slope = _draw(wk[a, W_S:W_P], lines[a], p, spool, ps)
+                draw += q
+                d_slope += q_slope
+        den = 1.0 + dtc * gain * (r_slope + c_slope)
+        p_star = ps + dtc * gain * (q_pump - relief - centre - draw) / (den + dtc * gain * d_slope)
+        p_star = max(p_star, pu[P_CAV])
+        drawn = 0.0
+        f1 = ((c + 1) * dtc) / dt
+        for a in range(n_ax):
+            if rest[a]:
+                continue
+            s = wk[a, W_S:W_P]
+            p = wk[a, W_P:W_OUT]
+            p[P_SUPPLY] = p_star
+            before = s[SUP_DRAW]
+            k = ks[a]
+            if p[LINE_MODEL] == 0.0:
+                h = dt / (kc * k)
+                sensing = p[SEN_MODEL] != 0.0
+                for i in range(k):
+                    ua = s[PA]
+                    ub = s[PB]
+                    substep(s, (c * k + i) * h, h, ctxs[a], p, save)
+                    if sensing:
+                        _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
+                        _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
+            else:
+                y0 = spools[a, 0]
+                spool = y0 + (spools[a, 1] - y0) * f1
+                q1, q3, low = _line_step(s, lines[a], p, spool, dtc, k, dtc / k, ctxs[a], save,
+                                         new_a, new_b)
+                if low < p_min[a]:
+                    p_min[a] = low
+            drawn += s[SUP_DRAW] - before
+        p_new = ps + (dtc * gain * (q_pump - relief - centre) - gain * drawn) / den
+        p_new = max(p_new, pu[P_CAV])
+        dp = p_new - ps
+        su[SU_PUMPED] += dtc * q_pump
+        su[SU_RELIEVED] += dtc * (relief + r_slope * dp)
+        su[SU_CENTRE] += dtc * (centre + c_slope * dp)
+        su[SU_DRAWN] += drawn
+        ps = p_new
+    su[SU_P] = ps
+    for a in range(n_ax):
+        s = wk[a, W_S:W_P]
+        p = wk[a, W_P:W_OUT]
+        ln = lines[a]
+        s[SPOOL] = spools[a, 1]
+        p[P_SUPPLY] = ps
+        s[PSUP] = ps
+        if p[LINE_MODEL] == 0.0:
+            s[PORT_A] = s[QIN_A]
+            s[PORT_B] = s[QIN_B]
+            s[LINE_PMIN] = min(s[PA], s[PB])
+        else:
+            s[LINE_PMIN] = p_min[a]
+            dtl = dt / p[LINE_STEPS]
+            s[LOIL_A], s[LCAV_A] = line_oil(ln, 0, p, dtl)
+            s[LOIL_B], s[LCAV_B] = line_oil(ln, 1, p, dtl)
+        sample_row(s, ln, p, t, commands[a], wk[a, W_OUT:W_ROW], wk[a, W_ROW:W_DT])
 
 
 @njit(cache=True)

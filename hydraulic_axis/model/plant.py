@@ -83,12 +83,19 @@ class Plant:
     stiffness, so that every validated parameter set is stable.
     """
 
-    def __init__(self, params: Params, dt: float = 1e-3):
+    def __init__(self, params: Params, dt: float = 1e-3, work=None):
         if not (isinstance(dt, (int, float)) and 0.0 < dt <= 1.0 and math.isfinite(dt)):
             raise ValueError(f'dt: expected 0 < dt <= 1 s, got {dt!r}')
         self.dt = float(dt)
         # one work array for the compiled step; state, parameters, outputs and row are views
-        self._w = np.zeros(k.N_WORK)
+        # (``work``: a row of the multi-axis plant's array, see multi_axis.MultiAxisPlant)
+        if work is None:
+            work = np.zeros(k.N_WORK)
+        elif work.shape != (k.N_WORK,) or work.dtype != np.float64:
+            raise ValueError(f'work: expected a float64 array of {k.N_WORK}, got '
+                             f'{work.dtype} {work.shape}')
+        work[:] = 0.0
+        self._w = work
         self._s = self._w[k.W_S:k.W_P]
         self._p = self._w[k.W_P:k.W_OUT]
         self._out = self._w[k.W_OUT:k.W_ROW]
@@ -121,7 +128,7 @@ class Plant:
         chamber pressures).
         """
         old = self.params
-        old_shape = (self._ln.shape, self._p[k.LINE_STEPS],
+        old_shape = (old.line_nodes(self.dt), self._p[k.LINE_STEPS],
                      tuple(self._p[k.LINE0 + j * k.LINE_STRIDE + k.L_NSEG] for j in (0, 1)))
         self._set(params)
         s = self._s
@@ -131,7 +138,7 @@ class Plant:
             s[k.STUCK] = 1.0
         if params.supply.mode == 'constant':
             s[k.PSUP] = params.supply.pressure
-        new_shape = ((2, k.N_LFIELD, params.line_nodes(self.dt)), self._p[k.LINE_STEPS],
+        new_shape = (params.line_nodes(self.dt), self._p[k.LINE_STEPS],
                      tuple(self._p[k.LINE0 + j * k.LINE_STRIDE + k.L_NSEG] for j in (0, 1)))
         if new_shape != old_shape:
             self._ln = initial_lines(params, self.dt, s)
@@ -180,16 +187,16 @@ class Plant:
 
         u is clamped to -1..1; a non-finite u raises ValueError (the state is left unchanged).
         """
-        u = float(u)
-        if not math.isfinite(u):
-            raise ValueError(f'u: expected a finite valve command in -1..1, got {u!r}')
-        u = min(max(u, -1.0), 1.0)
+        u = valve_command(u)
         y0, y1 = self._spool.step(u)
-        t = (self._k + 1) * self.dt
-        k.plant_step(self._w, self._ln, y0, y1, t, u)
+        k.plant_step(self._w, self._ln, y0, y1, (self._k + 1) * self.dt, u)
+        return self._stepped(u)
+
+    def _stepped(self, u: float) -> Sample:
+        """Count the step the kernel made with command u; its Sample."""
         self._u = u
         self._k += 1
-        self.t = t
+        self.t = self._k * self.dt
         row = self._row.tolist()      # Python floats in one call (the kernel filled it)
         row[k.R_END] = int(row[k.R_END])
         return Sample._make(row)
@@ -205,6 +212,14 @@ class Plant:
         row = self._row.tolist()
         row[k.R_END] = int(row[k.R_END])
         return Sample._make(row)
+
+
+def valve_command(u) -> float:
+    """u as a float clamped to -1..1; ValueError naming it if it is not finite."""
+    u = float(u)
+    if not math.isfinite(u):
+        raise ValueError(f'u: expected a finite valve command in -1..1, got {u!r}')
+    return min(max(u, -1.0), 1.0)
 
 
 def sensor_readings(params: Params, sen_a, sen_b, p_a, p_b, p_a_valve, p_b_valve):

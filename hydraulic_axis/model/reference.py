@@ -9,6 +9,8 @@ valve switching instants (command edges), end stops, velocity reversal (stick or
 breakaway (|F| > F_c0 + F_s0 while stuck). Spool lag is an ODE state here (exact exponential
 in valve.py). Chamber cavitation tracks the void volumes as the kernel does (mass-conserving).
 
+:func:`solve_reference_axes`: several such axes on one pump, one ODE system.
+
 Lumped lines only (``line.model: lumped``): the transmission lines are checked against
 analytic results instead (test/test_model_lines.py), and a short transmission line against
 this reference. Spool models: ideal and lag.
@@ -307,6 +309,170 @@ def _events(model, stuck, direction, stroke, breakaway):
     upper.terminal, upper.direction = True, 1
     reverse.terminal, reverse.direction = True, -1
     return [lower, upper, reverse]
+
+
+class AxesReferenceResult(NamedTuple):
+    """Reference solution of several axes on one supply, sampled on ``t``: ``axes`` one
+    ReferenceResult per axis (its p_s the shared supply's), ``p_s`` the supply pressure."""
+
+    t: np.ndarray
+    axes: list
+    p_s: np.ndarray
+    n_rhs: int
+
+
+def solve_reference_axes(axes: Sequence[Params], edges: Sequence[Sequence[Tuple[float, float]]],
+                         duration: float, t_eval: np.ndarray, supply: Params = None,
+                         method='Radau', rtol=1e-9) -> AxesReferenceResult:
+    """Several lumped-line axes on one pump (the ``supply.*`` and ``fluid.*`` of ``supply``,
+    default the first axis's) as one ODE system: y = (p_s, then per axis x, v, p_a, p_b,
+    spool, void_a, void_b); the supply node takes every axis's P-edge and tandem-centre flow.
+    edges[i]: the command edges (t, u_after) of axis i (0 before its first). Each axis keeps its
+    own hybrid mode; an event of one axis restarts the integration of all.
+    """
+    unit = supply if supply is not None else axes[0]
+    if unit.supply.mode != 'pump':
+        raise ValueError(f'solve_reference_axes: a pump supply, got supply.mode '
+                         f'{unit.supply.mode!r}')
+    names = {n: v for n, v in unit.to_flat().items() if n.startswith('supply.')}
+    prms = [Params.from_flat(names, base=a) for a in axes]
+    for prm in prms:
+        if prm.line.model != 'lumped' or prm.valve.model not in ('ideal', 'lag'):
+            raise ValueError('solve_reference_axes: lumped lines and an ideal or lag valve '
+                             'only')
+    models = [_Model(prm) for prm in prms]
+    supply_model = _Model(Params.from_flat(
+        {n: v for n, v in unit.to_flat().items() if n.startswith(('supply.', 'fluid.'))},
+        base=prms[0]))
+    n_ax = len(prms)
+    local = [0, 1, 2, 3, 5, 6, 7]          # an axis's slots in _Model's 8-vector, p_s aside
+
+    def axis_y(y, a):
+        b = 1 + 7 * a
+        return [y[b], y[b + 1], y[b + 2], y[b + 3], y[0], y[b + 4], y[b + 5], y[b + 6]]
+
+    def rhs(t, y, us, stuck, direction):
+        dy = np.zeros_like(y)
+        taken = 0.0
+        for a, model in enumerate(models):
+            ya = axis_y(y, a)
+            d = model.rhs(t, ya, us[a], stuck[a], direction[a])
+            dy[1 + 7 * a:8 + 7 * a] = [d[i] for i in local]
+            q1, _, q3, _ = model.flows(ya)
+            taken += q1 + q3 + model.centre(ya)
+        p_s = y[0]
+        dps = (unit.pump_flow - _relief(p_s, unit) - taken) / supply_model.supply_capacity(p_s)
+        if p_s <= unit.fluid.cavitation_pressure and dps < 0.0:
+            dps = 0.0
+        dy[0] = dps
+        return dy
+
+    y = np.zeros(1 + 7 * n_ax)
+    for a, prm in enumerate(prms):
+        y[1 + 7 * a] = prm.initial.position
+    stuck = [True] * n_ax
+    direction = [1.0] * n_ax
+    atol = np.array([1e-2] + [1e-10, 1e-9, 1e-2, 1e-2, 1e-12, 1e-14, 1e-14] * n_ax)
+    per_axis = [sorted((float(t), float(u)) for t, u in e if 0.0 <= t < duration)
+                for e in edges]
+    bounds = sorted({0.0, duration} | {t for e in per_axis for t, _ in e})
+
+    def command(a, t):
+        u = 0.0
+        for te, ue in per_axis[a]:
+            if te <= t:
+                u = ue
+        return min(max(u, -1.0), 1.0)
+
+    pieces = []
+    n_rhs = 0
+    for seg in range(len(bounds) - 1):
+        t, t_end = bounds[seg], bounds[seg + 1]
+        us = [command(a, t) for a in range(n_ax)]
+        for a, prm in enumerate(prms):
+            if _tau(prm) <= 0.0:
+                y[5 + 7 * a] = us[a]
+        while t < t_end - 1e-15:
+            for a, (model, prm) in enumerate(zip(models, prms)):
+                if stuck[a]:
+                    f = model.force(axis_y(y, a))
+                    if f > prm.breakaway_force and y[1 + 7 * a] < prm.cylinder.stroke:
+                        stuck[a], direction[a] = False, 1.0
+                    elif f < -prm.breakaway_force and y[1 + 7 * a] > 0.0:
+                        stuck[a], direction[a] = False, -1.0
+            events, owners = [], []
+            for a, (model, prm) in enumerate(zip(models, prms)):
+                # a stuck axis's x is constant: its events see the value it stuck at, not
+                # the solver's rounding of it (1e-34 below an end stop reads as breakaway)
+                frozen = y[1 + 7 * a] if stuck[a] else None
+                for j, ev in enumerate(_events(model, stuck[a], direction[a],
+                                               prm.cylinder.stroke, prm.breakaway_force)):
+                    def wrapped(t, yy, *args, ev=ev, a=a, frozen=frozen):
+                        ya = axis_y(yy, a)
+                        if frozen is not None:
+                            ya[0] = frozen
+                        return ev(t, ya)
+                    wrapped.terminal, wrapped.direction = ev.terminal, ev.direction
+                    events.append(wrapped)
+                    owners.append((a, j))
+            sol = solve_ivp(rhs, (t, t_end), y, method=method, rtol=rtol, atol=atol,
+                            args=(us, list(stuck), list(direction)), events=events,
+                            dense_output=True, first_step=1e-7)
+            n_rhs += sol.nfev
+            if not sol.success:
+                raise RuntimeError(sol.message)
+            stuck_x = [y[1 + 7 * a] if stuck[a] else None for a in range(n_ax)]
+            pieces.append((t, sol.t[-1], sol.sol, stuck_x))
+            y = sol.y[:, -1].copy()
+            t = sol.t[-1]
+            if sol.status != 1:
+                continue
+            which = [i for i, te in enumerate(sol.t_events) if len(te)][0]
+            y = sol.y_events[which][0].copy()
+            for c, x in enumerate(pieces[-1][3]):
+                if x is not None:
+                    y[1 + 7 * c] = x
+            a, j = owners[which]
+            b = 1 + 7 * a
+            prm = prms[a]
+            if stuck[a]:
+                stuck[a], direction[a] = False, (1.0 if j == 0 else -1.0)
+            elif j == 0:
+                y[b], y[b + 1], stuck[a] = 0.0, 0.0, True
+            elif j == 1:
+                y[b], y[b + 1], stuck[a] = prm.cylinder.stroke, 0.0, True
+            else:
+                y[b + 1] = 0.0
+                if abs(models[a].force(axis_y(y, a))) <= prm.breakaway_force:
+                    stuck[a] = True
+                else:
+                    direction[a] = -direction[a]
+    t_eval = np.asarray(t_eval, dtype=float)
+    out = np.empty((len(t_eval), len(y)))
+    for i, te in enumerate(t_eval):
+        for t0, t1, dense, frozen in reversed(pieces):
+            if t0 <= te <= t1 + 1e-12 and t1 > t0:
+                out[i] = dense(min(te, t1))
+                for c, x in enumerate(frozen):
+                    if x is not None:
+                        out[i, 1 + 7 * c] = x
+                break
+        else:
+            out[i] = y
+    results = []
+    for a, (model, prm) in enumerate(zip(models, prms)):
+        rows = np.array([axis_y(row, a) for row in out])
+        stroke = prm.cylinder.stroke
+        p_cav = prm.fluid.cavitation_pressure
+        liquid = np.array([model.liquid(row) for row in rows]).reshape(-1, 2)
+        vols = np.array([prm.chamber_volumes(min(max(x, 0.0), stroke))
+                         for x in rows[:, 0]]).reshape(-1, 2)
+        pressure = np.maximum(liquid, p_cav)
+        void = np.maximum(p_cav - liquid, 0.0) * vols / _bulk(p_cav, prm)
+        results.append(ReferenceResult(t_eval, rows[:, 0], rows[:, 1], pressure[:, 0],
+                                       pressure[:, 1], out[:, 0], rows[:, 5], void[:, 0],
+                                       void[:, 1], [], [], [], n_rhs))
+    return AxesReferenceResult(t_eval, results, out[:, 0], n_rhs)
 
 
 def line_chamber_step(t, length, diameter, density, viscosity, speed, end_volume,
