@@ -164,6 +164,11 @@ RULES = [
     Rule('doc/cluster.md', r'(hydraulic-axis|dask) .*10\.0\.0\.5.*', CLUSTER),
     Rule('doc/comparison.md', r'hydraulic-axis compare SIM .*', SYNOPSIS),
     Rule('doc/model.md', r'hydraulic-axis simulate \[.*', SYNOPSIS),
+    # two axes on one pump: each slower together than alone, by the factor the table gives
+    Rule('doc/model.md', r'hydraulic-axis simulate --axes config/axes_lab_rig\.yaml .*',
+         End(expect=r'axis_2 +[\d.]+s +[\d.]+s +[\d.]+s +1\.\d\dx')),
+    Rule('README.md', r'hydraulic-axis simulate --axes config/axes_lab_rig\.yaml.*',
+         End(expect=r'axis_2 +[\d.]+s +[\d.]+s +[\d.]+s +1\.\d\dx')),
     Rule('doc/ros.md', r'hydraulic-axis (run|info|reindex|replay) (\[|BAG).*', SYNOPSIS),
     Rule('doc/ros.md', r"make run RUN_ARGS='--clock simulated'",
          End((0, 1), cwd='repo', expect=r'make run: done')),
