@@ -269,3 +269,20 @@ def test_a_bad_axes_file_names_the_entry(tmp_path, text, expected):
     assert result.returncode != 0 and 'Traceback' not in result.stderr, result.stderr
     assert expected in result.stderr, result.stderr
     assert not (tmp_path / 'out').exists()
+
+
+def test_set_params_of_one_axis_keeps_the_others_and_refuses_a_second_line_step():
+    lab = load_preset('lab_rig')
+    plant = MultiAxisPlant([lab, lab])
+    for _ in range(300):
+        plant.step([1.0, 0.0])
+    heavy = lab.replace(load__mass=3.0 * lab.load.mass)
+    before = plant.plants[1].state
+    plant.set_params(0, heavy)
+    assert plant.plants[0].params.load.mass == heavy.load.mass
+    assert np.array_equal(plant.plants[1].state, before)
+    plant.step([1.0, 0.0])
+    with pytest.raises(ParamError, match='line.time_step'):
+        plant.set_params(1, lab.replace(line__time_step=0.5 * lab.line.time_step))
+    assert plant.plants[1].params.line.time_step == lab.line.time_step
+    assert all(np.isfinite(s.p_s) for s in plant.step([0.0, 0.0]))

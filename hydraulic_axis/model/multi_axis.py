@@ -111,15 +111,17 @@ class MultiAxisPlant:
             flat['supply.pressure'] = self.supply_params.supply.relief_pressure
         return Params.from_flat(flat, base=params)
 
-    def _couple(self) -> None:
-        """Coupling intervals per step and substeps per interval of each axis."""
-        steps = {int(plant._p[k.LINE_STEPS]) for plant in self.plants
-                 if plant.params.line.model == 'transmission'}
+    def _couple(self, params=None) -> None:
+        """Coupling intervals per step and substeps per interval of each axis, for the axes'
+        parameter sets ``params`` (default: the plants'); ParamError (nothing changed) if
+        transmission axes on one pump do not share a line step."""
+        params = [plant.params for plant in self.plants] if params is None else params
+        steps = {p.line_grid(self.dt).steps for p in params if p.line.model == 'transmission'}
         if self.coupled and len(steps) > 1:
             raise ParamError(f'line.time_step: axes with transmission lines on one pump need the '
                              f'same line step; they have {sorted(steps)} line steps per plant '
                              f'step of {self.dt:g} s (set line.time_step to one value for all)')
-        n = [plant.n_substeps for plant in self.plants]
+        n = [p.substeps(self.dt) for p in params]
         self._kc = steps.pop() if steps else max(n)
         self._ks = np.array([max(1, math.ceil(m / self._kc)) for m in n], dtype=np.int64)
 
@@ -154,8 +156,10 @@ class MultiAxisPlant:
     def set_params(self, axis: int, params: Params) -> None:
         """New parameters for one axis from the next step on (Plant.set_params; its
         ``supply.*`` is the unit's)."""
-        self.plants[axis].set_params(self._axis_params(params))
-        self._couple()
+        new = self._axis_params(params)
+        candidate = [new if i == axis else plant.params for i, plant in enumerate(self.plants)]
+        self._couple(candidate)     # refused before anything changes
+        self.plants[axis].set_params(new)
         self._pack_lines()
         if self.coupled:
             self._share_supply()
