@@ -376,15 +376,15 @@ def profile_without_thread_settings(path):
     import tempfile
     import xml.etree.ElementTree as ET
 
-    text = Path(path).read_text()
-    tree = ET.ElementTree(ET.fromstring(text))
-    namespace = tree.getroot().tag.partition('}')[0] + '}' if '}' in tree.getroot().tag else ''
-    ET.register_namespace('', namespace.strip('{}'))
-    for parent in tree.iter():
+    root = ET.parse(path).getroot()
+    uri = root.tag[1:].partition('}')[0] if root.tag.startswith('{') else ''
+    ET.register_namespace('', uri)
+    settings = {f'{{{uri}}}{name}' if uri else name for name in THREAD_SETTINGS}
+    for parent in root.iter():
         for child in list(parent):
-            if child.tag in tuple(namespace + name for name in THREAD_SETTINGS):
+            if child.tag in settings:
                 parent.remove(child)
-    data = ET.tostring(tree.getroot(), encoding='unicode')
+    data = ET.tostring(root, encoding='unicode')
     digest = hashlib.sha256(data.encode()).hexdigest()[:16]
     target = Path(tempfile.gettempdir()) / f'hydraulic_axis_fastdds_{digest}.xml'
     if not target.is_file() or target.read_text() != data:
@@ -400,7 +400,11 @@ def middleware_threads():
     import os
 
     out = {}
-    for tid in os.listdir('/proc/self/task'):
+    try:
+        tids = os.listdir('/proc/self/task')
+    except OSError:      # no /proc: nothing to say
+        return out
+    for tid in tids:
         try:
             with open(f'/proc/self/task/{tid}/stat') as f:
                 stat = f.read()
