@@ -7,7 +7,8 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
-from hydraulic_axis.ros.util import fifo_permitted, PROFILE_VARIABLES, use_dds_profile
+from hydraulic_axis.ros.util import (fifo_permitted, middleware_threads, PROFILE_VARIABLES,
+                                     use_dds_profile)
 from hydraulic_axis.testing import isolated_domain
 
 NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
@@ -65,18 +66,6 @@ def test_fast_dds_loads_the_profile_without_complaint():
     assert 'XMLPARSER' not in output and 'Error' not in output, output
 
 
-def _middleware_threads(pid):
-    """{thread name: SCHED_FIFO priority or 0} of Fast DDS's event and reception threads."""
-    out = {}
-    for tid in os.listdir(f'/proc/{pid}/task'):
-        stat = open(f'/proc/{pid}/task/{tid}/stat').read()
-        name = stat[stat.index('(') + 1:stat.rindex(')')]
-        fields = stat.rsplit(')', 1)[1].split()
-        if name.startswith(('dds.ev.', 'dds.udp.', 'dds.shm.')) and name != 'dds.shm.wdog':
-            out[name] = int(fields[37]) if int(fields[38]) == os.SCHED_FIFO else 0
-    return out
-
-
 def test_a_profile_of_the_users_keeps_its_own_thread_settings(tmp_path):
     """The package's profile puts the middleware threads at SCHED_FIFO 40 where permitted
     (test_realtime_overload checks that); a profile of the user's (here ours at 30) is Fast
@@ -100,7 +89,7 @@ def test_a_profile_of_the_users_keeps_its_own_thread_settings(tmp_path):
             while 'plant ready' not in plant.output() and time.monotonic() < deadline:
                 time.sleep(0.1)
             assert 'plant ready' in plant.output(), plant.output()
-            threads = _middleware_threads(plant.pid)
+            threads = middleware_threads(plant.pid)
         finally:
             assert plant.stop() == 0
     assert threads and set(threads.values()) == ({30} if permitted else {0}), threads

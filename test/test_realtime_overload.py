@@ -26,6 +26,7 @@ from hydraulic_axis.bag import open_bag
 from hydraulic_axis.ros.conventions import stamp_ns
 from hydraulic_axis.ros.diagnostics import ERROR, level, values
 from hydraulic_axis.ros.interface import DIAGNOSTICS, STEP_STATISTICS_KEY
+from hydraulic_axis.ros.util import fifo_permitted, thread_scheduling
 from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_for
 
 # one controlled stall is judged by what the plant reports of it: alone, after the shared phase,
@@ -251,28 +252,12 @@ def test_a_plant_stopped_while_lagging_first_computes_the_steps_due(tmp_path):
 def fifo_threads(pid, middleware=False):
     """(thread id, rt priority) of every SCHED_FIFO thread of process ``pid`` (/proc): the
     node's own threads, or with ``middleware`` Fast DDS's (named dds.*)."""
-    out = []
-    for tid in os.listdir(f'/proc/{pid}/task'):
-        stat = open(f'/proc/{pid}/task/{tid}/stat').read()
-        name = stat[stat.index('(') + 1:stat.rindex(')')]
-        fields = stat.rsplit(')', 1)[1].split()
-        # after the name: state is field 3 of stat(5); rt_priority 40 and policy 41
-        if int(fields[38]) == os.SCHED_FIFO and name.startswith('dds.') == middleware:
-            out.append((int(tid), int(fields[37])))
-    return out
-
-
-def fifo_permitted():
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except OSError:
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
+    return [(tid, priority) for tid, (name, priority) in thread_scheduling(pid).items()
+            if priority and name.startswith('dds.') == middleware]
 
 
 def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
-    permitted = fifo_permitted()
+    permitted = fifo_permitted(50)     # what the nodes ask for
     with isolated_domain() as env:
         for args, expected in (((), 50), (('-p', 'thread_priority:=0'), None)):
             plant = NodeProcess('plant_node', env=env, ros_args=['-r', f'__ns:={NS}', *args])

@@ -206,6 +206,17 @@ def simulation_figure(trace, title='', fine=None):
     return fig
 
 
+def _outputs(path, names):
+    """(--out directory, OwnedOutputs) once it is sure ``names`` can be written there: before the
+    work, a foreign file is refused at once."""
+    out = Path(path)
+    outputs = OwnedOutputs(out, 'simulate', '--out')
+    if out.exists() and not out.is_dir():
+        raise UserError(f'--out {out}: exists and is not a directory')
+    outputs.check(names)
+    return out, outputs
+
+
 def run(args) -> int:
     from hydraulic_axis.model import simulate
     from hydraulic_axis.model.valve_program import ValveProgram
@@ -214,11 +225,7 @@ def run(args) -> int:
         return run_axes(args)
     params = resolve_params(args.preset, args.params, args.overrides)
     program = ValveProgram()
-    out = Path(args.out)
-    outputs = OwnedOutputs(out, 'simulate', '--out')
-    if out.exists() and not out.is_dir():
-        raise UserError(f'--out {out}: exists and is not a directory')
-    outputs.check(OUTPUT_FILES)  # before the work: a foreign file is refused at once
+    out, outputs = _outputs(args.out, OUTPUT_FILES)
     trace = simulate(params, program, args.duration)
     # the breakaway peaks at 10 us; a fixed transmission-line grid is the finest step there
     fine_dt = 1e-5
@@ -245,11 +252,7 @@ def run_axes(args) -> int:
     if args.overrides:
         raise UserError('--set: not with --axes (an axis\'s changes go in its "set" entry)')
     unit, axes = load_axes(args.axes)
-    out = Path(args.out)
-    outputs = OwnedOutputs(out, 'simulate', '--out')
-    if out.exists() and not out.is_dir():
-        raise UserError(f'--out {out}: exists and is not a directory')
-    outputs.check(AXES_FILES)
+    out, outputs = _outputs(args.out, AXES_FILES)
     params = [a.params for a in axes]
     commands = [a.command for a in axes]
     rows, supply = simulate_axes(params, commands, args.duration, supply=unit)

@@ -960,6 +960,19 @@ def _supply_step(s, p, dtl, q1, q3, spool):
 
 
 @njit(cache=True)
+def _substeps(s, first, k, h, ctx, p, save, sensing):
+    """k RK4 substeps of h [s] (:func:`substep`), numbered from ``first`` (substep i starts at
+    i*h from the start of ctx's interval); with ``sensing`` the chamber transducers follow each."""
+    for i in range(k):
+        ua = s[PA]
+        ub = s[PB]
+        substep(s, (first + i) * h, h, ctx, p, save)
+        if sensing:
+            _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
+            _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
+
+
+@njit(cache=True)
 def _line_step(s, ln, p, spool, dtl, k, h, ctx, save, new_a, new_b):
     """One line step dtl [s] of both lines and the chambers (k RK4 substeps of h), the valve
     ports at the step's end with the spool at ``spool``; returns (q1, q3, low): the P-edge
@@ -983,13 +996,7 @@ def _line_step(s, ln, p, spool, dtl, k, h, ctx, save, new_a, new_b):
     ctx[CX_DTL] = dtl
     qin_a = s[QIN_A]
     qin_b = s[QIN_B]
-    for i in range(k):
-        ua = s[PA]
-        ub = s[PB]
-        substep(s, i * h, h, ctx, p, save)
-        if at_chamber:
-            _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
-            _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
+    _substeps(s, 0, k, h, ctx, p, save, at_chamber)
     x_c = min(max(s[X], 0.0), p[STROKE])
     _chamber_take(s, PA, VOID_A, QIN_A, p[V_A0] + p[AREA] * x_c, ln[0, LQD, na], c_pa,
                   p[LINE0 + L_BP], dtl, qin_a, p)
@@ -1034,14 +1041,7 @@ def advance(s, ln, y0, y1, p, dt, n):
     sensing = p[SEN_MODEL] != 0.0
     if p[LINE_MODEL] == 0.0:
         if not _shortcut(s, ctx, p, w):
-            h = dt / n
-            for i in range(n):
-                ua = s[PA]
-                ub = s[PB]
-                substep(s, i * h, h, ctx, p, save)
-                if sensing:
-                    _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
-                    _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
+            _substeps(s, 0, n, dt / n, ctx, p, save, sensing)
         s[SPOOL] = y1
         s[PORT_A] = s[QIN_A]      # lumped: the chamber's port is the valve port
         s[PORT_B] = s[QIN_B]
@@ -1313,15 +1313,7 @@ def axes_step(wk, lines, spools, commands, t, pu, su, kc, ks):
             before = s[SUP_DRAW]
             k = ks[a]
             if p[LINE_MODEL] == 0.0:
-                h = dt / (kc * k)
-                sensing = p[SEN_MODEL] != 0.0
-                for i in range(k):
-                    ua = s[PA]
-                    ub = s[PB]
-                    substep(s, (c * k + i) * h, h, ctxs[a], p, save)
-                    if sensing:
-                        _sense(s, SEN_A, ua, s[PA], p, SEN_SUB)
-                        _sense(s, SEN_B, ub, s[PB], p, SEN_SUB)
+                _substeps(s, c * k, k, dt / (kc * k), ctxs[a], p, save, p[SEN_MODEL] != 0.0)
             else:
                 y0 = spools[a, 0]
                 spool = y0 + (spools[a, 1] - y0) * f1

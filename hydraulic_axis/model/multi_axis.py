@@ -177,8 +177,8 @@ class MultiAxisPlant:
                 us.append(valve_command(u))
             except (TypeError, ValueError) as e:
                 raise ValueError(f'axis {i}: {e}') from None
-        self._drawn = self._axes_drawn()
         if not self.coupled:
+            self._drawn = self._axes_drawn()    # (coupled: the supply's own account has it)
             return [plant.step(u) for plant, u in zip(self.plants, us)]
         self._last[:] = self._su
         for i, (plant, u) in enumerate(zip(self.plants, us)):
@@ -200,12 +200,12 @@ class MultiAxisPlant:
         """The supply's pressure now and its mean flows over the last step (the relief and
         centre flows of an uncoupled supply, which the axis's kernel keeps inside: those of
         now; a constant supply delivers what is drawn)."""
-        drawn = self._axes_drawn()
-        q_drawn = (drawn - self._drawn) / self.dt if self.t > 0.0 else 0.0
         if self.coupled:
             d = (self._su - self._last) / self.dt if self.t > 0.0 else np.zeros(k.N_SU)
             return SupplySample(self.t, float(self._su[k.SU_P]), float(d[k.SU_PUMPED]),
-                                float(d[k.SU_RELIEVED]), float(d[k.SU_CENTRE]), q_drawn)
+                                float(d[k.SU_RELIEVED]), float(d[k.SU_CENTRE]),
+                                float(d[k.SU_DRAWN]))
+        q_drawn = (self._axes_drawn() - self._drawn) / self.dt if self.t > 0.0 else 0.0
         samples = self.samples()
         p_s = samples[0].p_s
         centre = sum(k.centre_flow(s.spool, p_s, plant._p)

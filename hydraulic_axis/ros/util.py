@@ -394,28 +394,35 @@ def profile_without_thread_settings(path):
     return target
 
 
-def middleware_threads():
-    """{thread id: SCHED_FIFO priority, 0 at normal scheduling} of this process's Fast DDS
-    event and reception threads (MIDDLEWARE_THREADS; /proc)."""
+def thread_scheduling(pid='self'):
+    """{thread id: (name, SCHED_FIFO priority or 0 at other scheduling)} of process ``pid``
+    (/proc; empty without it)."""
     import os
 
     out = {}
     try:
-        tids = os.listdir('/proc/self/task')
-    except OSError:      # no /proc: nothing to say
+        tids = os.listdir(f'/proc/{pid}/task')
+    except OSError:      # no /proc, or the process has ended
         return out
     for tid in tids:
         try:
-            with open(f'/proc/self/task/{tid}/stat') as f:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
                 stat = f.read()
         except OSError:
             continue
-        name = stat[stat.index('(') + 1:stat.rindex(')')]
-        if name.startswith(MIDDLEWARE_THREADS) and name != 'dds.shm.wdog':
-            fields = stat.rsplit(')', 1)[1].split()
-            fifo = int(fields[38]) == os.SCHED_FIFO
-            out[int(tid)] = int(fields[37]) if fifo else 0
+        # after the name: state is field 3 of stat(5); rt_priority 40 and policy 41
+        fields = stat.rsplit(')', 1)[1].split()
+        fifo = int(fields[38]) == os.SCHED_FIFO
+        out[int(tid)] = (stat[stat.index('(') + 1:stat.rindex(')')],
+                         int(fields[37]) if fifo else 0)
     return out
+
+
+def middleware_threads(pid='self'):
+    """{thread id: SCHED_FIFO priority, 0 at normal scheduling} of the Fast DDS event and
+    reception threads (MIDDLEWARE_THREADS) of process ``pid``."""
+    return {tid: priority for tid, (name, priority) in thread_scheduling(pid).items()
+            if name.startswith(MIDDLEWARE_THREADS) and name != 'dds.shm.wdog'}
 
 
 def middleware_scheduling(real_time, logger=None):
