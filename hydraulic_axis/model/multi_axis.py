@@ -164,6 +164,18 @@ class MultiAxisPlant:
         if self.coupled:
             self._share_supply()
 
+    def set_supply(self, params: Params) -> None:
+        """A new power unit (its ``supply.*`` and ``fluid.*``) from the next step on; the
+        supply's state (pressure, oil account) is kept. ``supply.mode`` cannot change: that
+        would make the axes coupled or not (ParamError)."""
+        if params.supply.mode != self.supply_params.supply.mode:
+            raise ParamError(f'supply.mode: cannot change from {self.supply_params.supply.mode} '
+                             f'to {params.supply.mode} while running')
+        self.supply_params = params
+        self._pu = params.to_array(self.dt)
+        for i, plant in enumerate(self.plants):
+            self.set_params(i, plant.params)
+
     def step(self, commands: Sequence[float]) -> list:
         """Advance every axis by dt, axis i with valve command commands[i] [-]; one Sample
         per axis. A wrong count or a non-finite command raises ValueError naming the axis;

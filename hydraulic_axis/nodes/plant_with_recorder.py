@@ -85,8 +85,8 @@ class PlantWithRecorderMain(NodeMain):
         # the recorder takes what the plant left in the tap, then closes the bag
         if self.recorder is not None and not close_reporting(self.recorder):
             status = EXIT_FAILURE
-        return status, plant.publishers() + (
-            plant.composed.publishers() if plant.composed is not None else [])
+        return status, plant.publishers() + [
+            pub for controller, _ in plant.composed for pub in controller.publishers()]
 
     def release(self):
         if self.recorder is not None:

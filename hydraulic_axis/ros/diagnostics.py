@@ -133,14 +133,16 @@ class Diagnostics:
         self.timer = node.create_timer(period, self.update) if timer else None
         self.published = 0
 
-    def add(self, name: str, callback: Callable[[Status], None]) -> None:
-        """Register task ``name``: ``callback(status)`` fills its report at every update."""
-        self._tasks.append((name, callback))
+    def add(self, name: str, callback: Callable[[Status], None],
+            hardware_id: Optional[str] = None) -> None:
+        """Register task ``name``: ``callback(status)`` fills its report at every update;
+        ``hardware_id``: the task's own (default: the node's, see the constructor)."""
+        self._tasks.append((name, callback, hardware_id or self.hardware_id))
 
     def statuses(self) -> List[DiagnosticStatus]:
         """Run every task now; their DiagnosticStatus messages (a failing task is an ERROR)."""
         out = []
-        for name, callback in self._tasks:
+        for name, callback, hardware_id in self._tasks:
             status = Status()
             try:
                 callback(status)
@@ -148,7 +150,7 @@ class Diagnostics:
                 status.error(f'task failed: {exc!r}')
             out.append(DiagnosticStatus(
                 level=bytes([status.level]), name=f'{self.node.get_name()}: {name}',
-                message=status.message(), hardware_id=self.hardware_id,
+                message=status.message(), hardware_id=hardware_id,
                 values=status.values))
         return out
 

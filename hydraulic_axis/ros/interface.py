@@ -16,6 +16,9 @@ JOINT_STATES = 'joint_states'          # sensor_msgs/JointState: piston position
 PRESSURE_A = 'pressure_a'              # sensor_msgs/FluidPressure, absolute [Pa]
 PRESSURE_B = 'pressure_b'
 SUPPLY_PRESSURE = 'supply_pressure'    # pump mode only
+# several axes on a pump: the unit's mean flows over the step, std_msgs/Float64 [m^3/s]
+# (delivered by the pump, passed by the relief valve, by tandem centres, taken by the axes)
+SUPPLY_FLOWS = ('pump_flow', 'relief_flow', 'centre_flow', 'supply_flow')
 FLOW_A = 'flow_a'                      # std_msgs/Float64 [m^3/s]
 FLOW_B = 'flow_b'
 VALVE_STATE = 'valve_state'            # sensor_msgs/JointState: command applied, spool opening

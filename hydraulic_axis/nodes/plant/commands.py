@@ -10,12 +10,12 @@ from hydraulic_axis.nodes.plant.frames import command_value
 
 
 class CommandInput:
-    """Mixin of :class:`~hydraulic_axis.nodes.plant.node.PlantNode`: the ``valve_command`` input.
+    """Mixin of an axis (:class:`~hydraulic_axis.nodes.plant.axes.Axis`): its ``valve_command``.
 
     The stepping thread takes the queued commands itself (``self._take``, the subscription's
     raw ``take_message``); non-finite commands are ignored, out-of-range ones clamped to -1..1,
     and with ``command_timeout`` > 0 the valve is centred when no valid command came for that
-    long.
+    long. Log lines start with ``self.label`` (the axis's name in a node with several).
     """
 
     def _take_commands(self, now_ns):
@@ -32,16 +32,16 @@ class CommandInput:
     def _accept(self, value, now_ns):
         if not math.isfinite(value):
             self.counts['ignored'] += 1
-            self._warn_ignored(lambda: f'ignored non-finite valve command ({value!r}); '
-                               f'{self.counts["ignored"]} ignored so far')
+            self._warn_ignored(lambda: f'{self.label}ignored non-finite valve command '
+                               f'({value!r}); {self.counts["ignored"]} ignored so far')
             return
         if value > 1.0 or value < -1.0:
             self.counts['clamped'] += 1
             if not self._clamping:
                 self._clamping = True
                 self.get_logger().warning(
-                    f'valve command {value:g} out of range -1..1, clamped (no further warning '
-                    f'until the command is back in range)')
+                    f'{self.label}valve command {value:g} out of range -1..1, clamped (no '
+                    f'further warning until the command is back in range)')
             value = 1.0 if value > 0 else -1.0
         else:
             self._clamping = False
@@ -50,7 +50,8 @@ class CommandInput:
         self._last_command_ns = now_ns
         if self._watchdog_active:
             self._watchdog_active = False
-            self.get_logger().info('valve command received again: watchdog released')
+            self.get_logger().info(f'{self.label}valve command received again: watchdog '
+                                   'released')
 
     def _command_now(self, now_ns):
         """Command to apply from now on, with the watchdog (time base: ``now_ns``)."""
@@ -63,7 +64,7 @@ class CommandInput:
                     if last is not None or self._command != 0.0:
                         self.counts['watchdog'] += 1
                         self.get_logger().warning(
-                            f'no valid valve command for {since * 1e-9:.3g} s (command_timeout):'
-                            f' valve centred')
+                            f'{self.label}no valid valve command for {since * 1e-9:.3g} s '
+                            f'(command_timeout): valve centred')
                 self._command = 0.0
         return self._command

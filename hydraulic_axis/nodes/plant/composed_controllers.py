@@ -70,7 +70,7 @@ def controller_class(spec):
     return cls
 
 
-def own_name(cls):
+def own_name(cls, namespace=None):
     """``cls`` made to keep the node name its constructor gives, whatever ``__node:=`` the
     process's ROS arguments have.
 
@@ -81,13 +81,17 @@ def own_name(cls):
     rules before the global ones, so the class returned here, a subclass of ``cls`` with a
     step between ``cls`` and ``Node`` in its method resolution order, adds the local rule
     ``__node:=<the name cls gives>`` when ``cls`` calls ``Node.__init__``. The namespace and
-    the other global arguments (``__ns:=``, parameters, topic remappings) still apply.
+    the other global arguments (``__ns:=``, parameters, topic remappings) still apply, but for
+    ``namespace`` (an absolute namespace): given, a local ``__ns:=`` puts the node there (the
+    controller of one axis of several, in the axis's namespace).
     """
     from rclpy.node import Node
 
     class OwnName(Node):
         def __init__(self, node_name, *args, cli_args=None, **kwargs):
             cli_args = [*(cli_args or ()), '--ros-args', '-r', f'__node:={node_name}']
+            if namespace is not None:
+                cli_args += ['-r', f'__ns:={namespace}']
             super().__init__(node_name, *args, cli_args=cli_args, **kwargs)
 
     try:
@@ -108,19 +112,28 @@ class ComposedController:
 
     Parameters
     ----------
-    plant : PlantNode
-        The plant (constructed; its stepping thread not started).
+    axis : Axis
+        The plant's axis it commands (:mod:`hydraulic_axis.nodes.plant.axes`; the plant
+        constructed, its stepping thread not started). With several axes the controller node
+        is built in the axis's namespace.
     spec : str
         ``position_controller`` or ``module:Class``.
     """
 
-    def __init__(self, plant, spec):
+    def __init__(self, axis, spec):
         from rclpy.parameter import Parameter
 
-        cls = own_name(controller_class(spec))
-        kwargs = {'parameter_overrides': [Parameter('use_sim_time', value=plant.simulated)]}
+        plant = axis.node
+        namespace = None
+        if plant.several:
+            namespace = axis.sub_command.topic_name.rsplit('/', 1)[0] or '/'
+        cls = own_name(controller_class(spec), namespace)
+        overrides = [Parameter('use_sim_time', value=plant.simulated)]
+        if plant.several:   # the joint it commands: the axis's
+            overrides.append(Parameter('joint_name', value=axis._joint_name))
+        kwargs = {'parameter_overrides': overrides}
         if getattr(cls, 'composed_model_params', False):
-            kwargs['model_params'] = plant.plant.params   # the plant's own figures
+            kwargs['model_params'] = axis.params   # the axis's own figures
         try:
             node = cls(**kwargs)
         except UserError:
@@ -131,9 +144,11 @@ class ComposedController:
         self.node = node
         self.spec = spec
         self._plant = plant
+        self._axis = axis
         self.simulated = plant.simulated
-        state_topic = plant.pub_joint.topic_name
-        self.command_topic = plant.sub_command.topic_name
+        state_topic = axis.pub_joint.topic_name
+        self.command_topic = axis.sub_command.topic_name
+        self._tap_key = axis.key + VALVE_COMMAND
         subs = list(node.subscriptions)
         states = [s for s in subs if s.topic_name == state_topic]
         clocks = [s for s in subs if s.topic_name == CLOCK]
@@ -173,7 +188,7 @@ class ComposedController:
         self.unanswered = 0           # sync points the node published no command at
         self._now = 0                 # the plant's time base for the command (watchdog) [ns]
         self._log = 0                 # the tap's log time of the command [ns]
-        self._joint = plant._joint_name
+        self._joint = axis._joint_name
         from rclpy.clock import ClockType
         from rclpy.impl.implementation_singleton import rclpy_implementation
         from rclpy.time import Time
@@ -189,7 +204,7 @@ class ComposedController:
 
     def tap_topics(self):
         """Relative name -> (full name, type) of the command, for the plant's output tap."""
-        return {VALVE_COMMAND: (self.command_topic, COMMAND_TYPE)}
+        return {self._tap_key: (self.command_topic, COMMAND_TYPE)}
 
     def check_subscribers(self):
         """Send the commands to the middleware only while someone subscribes there."""
@@ -200,7 +215,8 @@ class ComposedController:
 
     def _wrap(self, send):
         plant = self._plant
-        accept = plant._accept
+        accept = self._axis._accept
+        key = self._tap_key
         pack = _F64.pack
         time_ns = time.time_ns
         from hydraulic_axis.nodes.plant.frames import command_value
@@ -218,7 +234,7 @@ class ComposedController:
             accept(value, self._now)
             tap = plant.tap
             if tap is not None:
-                t = tap.topics.get(VALVE_COMMAND)
+                t = tap.topics.get(key)
                 if t is not None:
                     if len(t.publish_times) < t.limit:
                         t.datas.append(data if data is not None else _CDR_LE + pack(value))
@@ -235,7 +251,7 @@ class ComposedController:
         msg = self._joint_state()
         stamp = msg.header.stamp
         stamp.sec, stamp.nanosec = divmod(t_ns, 1_000_000_000)
-        msg.header.frame_id = self._plant._frame_id
+        msg.header.frame_id = self._axis._frame_id
         msg.name = [self._joint]
         msg.position = [s.x]
         msg.velocity = [s.v]

@@ -261,7 +261,7 @@ class OutputPublishers:
 
 
 def step_publisher(frames, pubs: OutputPublishers, counts, valve_last=None, spool_jumps=False,
-                   tap=None, quiet=()):
+                   tap=None, quiet=(), prefix=''):
     """``publish(sample, sec, nanosec) -> bool``: all outputs of one step, raw CDR.
 
     ``frames`` is the :class:`OutputFrames`, ``pubs`` the :class:`OutputPublishers`,
@@ -284,7 +284,8 @@ def step_publisher(frames, pubs: OutputPublishers, counts, valve_last=None, spoo
     ``tap`` (:class:`hydraulic_axis.nodes.plant.tap.OutputTap`) receives every message after it
     was published, with the step's stamp as log time, for a recorder in the same process.
     ``quiet``: output topics (relative names) without a subscriber, not handed to the
-    middleware (their tap still gets them).
+    middleware (their tap still gets them). ``prefix``: of the names in ``tap`` and ``quiet``
+    (an axis's namespace and ``/`` in a node with several axes).
     """
     f = frames
     pub_joint, pub_pa, pub_pb = pubs.joint_states, pubs.pressure_a, pubs.pressure_b
@@ -318,6 +319,7 @@ def step_publisher(frames, pubs: OutputPublishers, counts, valve_last=None, spoo
                SUPPLY_PRESSURE: pub_ps, FLOW_A: pub_qa, FLOW_B: pub_qb,
                VALVE_STATE: pub_valve, PRESSURE_A_SENSOR: pub_xa,
                PRESSURE_B_SENSOR: pub_xb}
+        raw = {prefix + name: fn for name, fn in raw.items()}
         raw = {name: _unsent if fn is not None and name in quiet else fn
                for name, fn in raw.items()}
         raw = {name: tapped(fn, taps[name], now) if fn is not None and name in taps else fn

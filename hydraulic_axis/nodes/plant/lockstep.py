@@ -34,7 +34,7 @@ from rclpy.duration import Duration
 
 from hydraulic_axis.nodes.plant.constants import HIST_NS, HIST_US, STEP_NS, SUBSCRIBER_CHECK_STEPS
 from hydraulic_axis.nodes.plant.frames import clock_value
-from hydraulic_axis.nodes.plant.health import CAVITATING, STEPS
+from hydraulic_axis.nodes.plant.health import STEPS
 from hydraulic_axis.ros.interface import CLOCK, TIME_RUNS
 
 
@@ -42,14 +42,14 @@ class LockstepLoop:
     """Mixin of :class:`~hydraulic_axis.nodes.plant.node.PlantNode`: the simulated-clock loop."""
 
     def _publish_clock(self, t_ns):
-        self.frames.set_clock(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
-        self.pub_clock.handle.publish_raw(self.frames.clock)
+        self.clock_frames.set_clock(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+        self.pub_clock.handle.publish_raw(self.clock_frames.clock)
         tap = self.tap
         if tap is not None:   # an in-process recorder takes /clock in memory too
             clock = tap.topics.get(CLOCK)
             if clock is not None:
                 if len(clock.publish_times) < clock.limit:
-                    clock.datas.append(bytes(self.frames.clock))
+                    clock.datas.append(bytes(self.clock_frames.clock))
                     # log time: the simulated time now, one sync period before the value
                     clock.log_times.append(max(t_ns - self.sync_steps * STEP_NS, 0))
                     clock.publish_times.append(time.time_ns())
@@ -58,15 +58,16 @@ class LockstepLoop:
 
     def _report(self, t_ns):
         """Follower: tell the clock owner that sync point ``t_ns`` is reached."""
-        self.frames.set_clock(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
-        self.pub_lockstep.handle.publish_raw(self.frames.clock)
+        self.clock_frames.set_clock(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+        self.pub_lockstep.handle.publish_raw(self.clock_frames.clock)
 
     def _run_simulated(self):
         clock = time.monotonic_ns
         sleep = time.sleep
         stop = self._stop.is_set
-        command_now = self._command_now
-        step = self.plant.step
+        axes = self.axes
+        command_nows = [axis._command_now for axis in axes]
+        step = self.model.step
         publish = self._publisher()
         stats = self.stats
         live = self.health.live
@@ -78,7 +79,7 @@ class LockstepLoop:
         checked = -SUBSCRIBER_CHECK_STEPS
         steps = max_dev = sync_wait = 0
         end_steps = self._end_steps
-        sample = self.plant.sample()
+        samples = self.model.samples()
         self._ready()
         self._start_ns = 0
         k = 0
@@ -149,20 +150,22 @@ class LockstepLoop:
                     stats.first_ns = now
                 last = now
                 steps += 1
-                if not publish(sample, sec, nanosec):
+                if not publish(samples, sec, nanosec):
                     self._bad_output()
-                elif composed is not None:
-                    composed.pending.append((t_ns, sample))
+                else:
+                    for controller, index in composed:
+                        controller.pending.append((t_ns, samples[index]))
                 if steps >= end_steps:
                     self._ended()
                     break
-                u = command_now(t_ns)
+                us = [command_now(t_ns) for command_now in command_nows]
                 if self._dirty:
                     self._between_steps()
                     publish = self._publisher()
-                sample = step(u)
-                if sample.void_a or sample.void_b:
-                    live[CAVITATING] += 1
+                samples = step(us)
+                for axis, sample in zip(axes, samples):
+                    if sample.void_a or sample.void_b:
+                        axis.cavitating += 1
                 k += 1
                 nanosec += STEP_NS
                 if nanosec >= 1_000_000_000:
@@ -246,57 +249,63 @@ class LockstepLoop:
     def _sync(self, t_ns, first):
         """Lockstep at sync time ``t_ns``; False when the node is stopping.
 
-        Waits for one answer of every matched ``valve_command`` publisher and, on the clock
-        owner, for the report of ``t_ns`` of every matched follower plant.
+        Waits for one answer of every matched ``valve_command`` publisher of every axis
+        (``sync_min_publishers``: on each axis without a composed controller) and, on the clock
+        owner, for the report of ``t_ns`` of every matched follower plant. A composed
+        controller answers in memory, once time may run: at the first sync point after the
+        subscriber gate, which a reader of its commands may be part of.
         """
-        sub = self.sub_command
         followers = self.sub_lockstep
         stop = self._stop.is_set
-        answered = reported = 0
+        composed = self.composed
+        inputs = [axis for axis in self.axes if axis.composed is None]
+        if not inputs and not first and (
+                followers is None or followers.get_publisher_count() == 0):
+            for controller, _ in composed:
+                controller.answer(t_ns)
+            return True
+        answered = [0] * len(inputs)
+        reported = 0
         deadline = time.monotonic() + self._sync_timeout
         held = False
-        # a composed controller answers in memory (the plant takes no other command), once
-        # time may run: at the first sync point after the subscriber gate, which a reader
-        # of its commands may be part of
-        composed = self.composed
-        if composed is not None and not first and (
-                followers is None or followers.get_publisher_count() == 0):
-            composed.answer(t_ns)
-            return True
+        source = ('the composed controller' + ('s' if len(composed) > 1 else '')
+                  if not inputs else None)
         while not stop():
-            if composed is None:
-                taken = self._take_commands(t_ns)
-                answered += taken
-                matched = sub.get_publisher_count()
-            else:
-                taken = matched = 0
+            taken = 0
+            matched = []
+            for i, axis in enumerate(inputs):
+                got = axis._take_commands(t_ns)
+                answered[i] += got
+                taken += got
+                matched.append(axis.sub_command.get_publisher_count())
             f_matched = 0
             if followers is not None:
                 got = self._take_reports(t_ns)
                 reported += got
                 taken += got
                 f_matched = followers.get_publisher_count()
-            enough = (composed is not None or matched >= self._sync_min) and (not first or (
+            enough = all(m >= self._sync_min for m in matched) and (not first or (
                 f_matched >= self._followers and self._subscribed()))
-            if enough and answered >= matched and reported >= f_matched:
+            publishers = source or self._publishers_text(inputs, matched)
+            if enough and all(a >= m for a, m in zip(answered, matched)) and \
+                    reported >= f_matched:
                 if held or first:
                     self.get_logger().info(
-                        ('the composed controller' if composed is not None else
-                         f'{matched} valve_command publisher(s)')
-                        + f', {f_matched} follower plant(s): '
+                        f'{publishers}, {f_matched} follower plant(s): '
                         f'{TIME_RUNS} {t_ns * 1e-9:.3f} s')
-                if composed is not None:
-                    composed.check_subscribers()
-                    composed.answer(t_ns)
+                for controller, _ in composed:
+                    controller.check_subscribers()
+                    controller.answer(t_ns)
                 return True
-            if not enough or (first and composed is None):
+            if not enough or (first and inputs):   # t = 0 waits for every answer
                 if not held:
                     held = True
+                    need = max(self._sync_min, 1) if first else self._sync_min
                     self.get_logger().info(
                         f'simulated time held at {t_ns * 1e-9:.3f} s: waiting for '
-                        + ('the composed controller' if composed is not None else
-                           f'{max(self._sync_min, 1) if first else self._sync_min} valve_command '
-                           f'publisher(s) to answer /clock ({matched} matched)')
+                        + (source if source else
+                           f'{need} valve_command publisher(s) to answer /clock '
+                           + self._matched_text(inputs, matched))
                         + (f' and {self._followers} follower plant(s) ({f_matched} matched)'
                            if followers is not None and self._followers else '')
                         + (f' and {self._sync_min_subs} subscriber(s) of every output'
@@ -304,18 +313,34 @@ class LockstepLoop:
                 deadline = time.monotonic() + self._sync_timeout
             elif time.monotonic() > deadline:
                 self.counts['sync_timeouts'] += 1
+                missing = sum(m - a for a, m in zip(answered, matched) if m > a)
                 self._warn_sync(lambda: (
-                    f'sync at {t_ns * 1e-9:.3f} s: {matched - answered} of {matched} '
+                    f'sync at {t_ns * 1e-9:.3f} s: {missing} of {sum(matched)} '
                     f'valve_command publisher(s) and {f_matched - reported} of {f_matched} '
                     f'follower plant(s) did not answer within {self._sync_timeout:g} s '
                     f'(determinism lost; {self.counts["sync_timeouts"]} timeouts so far)'))
-                if composed is not None:
-                    composed.answer(t_ns)
+                for controller, _ in composed:
+                    controller.answer(t_ns)
                 return True
             if self._waiter.wait(min(0.05, max(deadline - time.monotonic(), 1e-4))) and \
-                    (sub is None or sub.get_publisher_count() == matched) and not taken:
+                    [axis.sub_command.get_publisher_count() for axis in inputs] == matched and \
+                    not taken:
                 time.sleep(1e-4)  # never spin on a wait set that reports ready with nothing
         return False
+
+    def _matched_text(self, inputs, matched):
+        if not self.several:
+            return f'({matched[0]} matched)'
+        return '(' + ', '.join(f'{axis.name}: {m} matched'
+                               for axis, m in zip(inputs, matched)) + ')'
+
+    def _publishers_text(self, inputs, matched):
+        if not self.several:
+            return f'{matched[0]} valve_command publisher(s)'
+        return 'valve_command publishers ' + ', '.join(
+            f'{axis.name}: {m}' for axis, m in zip(inputs, matched)) + (
+            f', {len(self.axes) - len(inputs)} composed controller(s)'
+            if len(inputs) < len(self.axes) else '')
 
     def _subscribed(self):
         """Every output has at least ``sync_min_subscribers`` subscribers."""

@@ -16,17 +16,16 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, JointState
-from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from hydraulic_axis.errors import UserError
-from hydraulic_axis.model import PARAM_SPECS, ParamError, Params, Plant
+from hydraulic_axis.model import PARAM_SPECS, ParamError, Params
 from hydraulic_axis.model.jit import without_blas
+from hydraulic_axis.model.multi_axis import MultiAxisPlant
 from hydraulic_axis.model.warm import loaded_overloads
-from hydraulic_axis.nodes.plant.commands import CommandInput
+from hydraulic_axis.nodes.plant.axes import (Axis, AxisConfig, configure_axes, PER_AXIS,
+                                             SupplyOutputs)
 from hydraulic_axis.nodes.plant.constants import STEP, WARM_STEPS
-from hydraulic_axis.nodes.plant.frames import OutputFrames, OutputPublishers, step_publisher
 from hydraulic_axis.nodes.plant.health import PlantHealth
 from hydraulic_axis.nodes.plant.lockstep import LockstepLoop
 from hydraulic_axis.nodes.plant.parameters import (ALL_PARAMETERS, NODE_PARAMETERS,
@@ -36,10 +35,8 @@ from hydraulic_axis.nodes.plant.stats import StepStats
 from hydraulic_axis.nodes.plant.tap import tapped
 from hydraulic_axis.ros.diagnostics import Status
 from hydraulic_axis.ros.interface import (CLOCK, CLOCK_LOCKSTEP, CLOCK_QOS, clock_qos, COMMAND_QOS,
-                                          FLOW_A, FLOW_B, JOINT_STATES, OUTPUT_DEPTH, output_qos,
-                                          PRESSURE_A, PRESSURE_B, SENSOR_TOPICS, STATISTICS_QOS,
-                                          STEP_STATISTICS, SUPPLY_PRESSURE, VALVE_COMMAND,
-                                          VALVE_STATE)
+                                          OUTPUT_DEPTH, output_qos, STATISTICS_QOS,
+                                          STEP_STATISTICS, SUPPLY_PRESSURE)
 from hydraulic_axis.ros.node_main import SteppingNodeMain, SteppingThread
 from hydraulic_axis.ros.parameters import declare
 from hydraulic_axis.ros.util import (ManualCallbackGroup, set_fifo_priority, set_timer_slack,
@@ -49,8 +46,7 @@ from hydraulic_axis.ros.util import (ManualCallbackGroup, set_fifo_priority, set
 NO_CONTROLLER = ('', 'none')   # values of the controller parameter that compose none
 
 
-class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, SteppingThread,
-                Node):
+class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, Node):
     """The hydraulic axis as a ROS 2 node; see the module docstring for modes and timing."""
 
     def __init__(self, **kwargs):
@@ -59,7 +55,6 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         values = declare(self, ALL_PARAMETERS)
-        self._declaring = False
         self._flat = {spec.name: values[spec.name] for spec in PARAM_SPECS}
         try:
             params = Params.from_flat(self._flat)
@@ -78,7 +73,6 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self._followers = p['clock_followers']
         self._rtf = p['real_time_factor']
         self._timeout_ns = int(p['command_timeout'] * 1e9)
-        self._frame_id = p['frame_id']
         self._pressure_frames = {topic: p[name] for name, topic in
                                  PRESSURE_FRAME_PARAMETERS.items()}
         self._atmospheric_pressure = p['atmospheric_pressure']
@@ -93,9 +87,27 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self._priority = p['thread_priority']
         self._max_catch_up_ns = int(round(p['max_catch_up'] * 1e9))
 
-        Plant(params, STEP).step(0.0)  # load or compile the model kernel before timing starts
-        self.plant = Plant(params, STEP)
-        self._pending_params = None
+        # the axes: the node's one (no ``axes``) or the listed ones on the node's power unit
+        self.several = bool(p['axes'])
+        if self.several:
+            defaults = {spec.name: spec.default for spec in NODE_PARAMETERS}
+            given = [name for name in PER_AXIS if p[name] != defaults[name]]
+            if given:
+                raise UserError(f'parameter {given[0]}: with axes, every axis has its own '
+                                f'(<axis>.{given[0]}); that of the node is not used')
+            configs = configure_axes(self, p['axes'], params)
+        else:
+            configs = [AxisConfig('', '', p['joint_name'], p['frame_id'],
+                                  {}, p['controller'], params, self._flat)]
+        self._declaring = False
+        self._axis_flat = [dict(c.flat) for c in configs]
+        self._axis_index = {c.name: i for i, c in enumerate(configs) if c.name}
+        try:
+            self.model = MultiAxisPlant([c.params for c in configs], STEP, supply=params)
+        except ParamError as exc:
+            raise UserError(f'parameters of node plant: {exc}') from None
+        self._scratch_model().step([0.0] * len(configs))   # load or compile the kernels now
+        self._pending_params = {}   # axis index (or 'supply') -> Params for the step loop
         self._reset_requested = False
         self._frames_changed = False
         self._dirty = False  # set after any of the three above: the step loop looks at them
@@ -103,25 +115,21 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         self._init_stepping('plant_step', 'step loop')
 
         qos = output_qos(p['clock_mode'])
-        self.pub_joint = self.create_publisher(JointState, JOINT_STATES, qos)
-        self.pub_pa = self.create_publisher(FluidPressure, PRESSURE_A, qos)
-        self.pub_pb = self.create_publisher(FluidPressure, PRESSURE_B, qos)
-        self.pub_qa = self.create_publisher(Float64, FLOW_A, qos)
-        self.pub_qb = self.create_publisher(Float64, FLOW_B, qos)
-        self.pub_valve = self.create_publisher(JointState, VALVE_STATE, qos)
+        pump = params.supply.mode == 'pump'
+        self._command_group = ManualCallbackGroup()
+        self.axes = [Axis(self, i, config, qos, pump and not self.several, self._command_group)
+                     for i, config in enumerate(configs)]
+        # the serialized /clock of the simulated clock (the first axis's frames have one)
+        self.clock_frames = self.axes[0].frames
+        self.supply = None   # the power unit's topics (several axes on a pump)
+        if pump and self.several:
+            self.supply = SupplyOutputs(self, qos, self._pressure_frames[SUPPLY_PRESSURE],
+                                        self._atmospheric_pressure)
         # the step loop's account, once, as the plant stops (publish_statistics)
         self.pub_statistics = self.create_publisher(DiagnosticStatus, STEP_STATISTICS,
                                                     STATISTICS_QOS)
-        self._valve_last = [None, 0, 0.0]
         self.tap = None   # OutputTap of an in-process recorder (attach_tap)
         self._quiet = frozenset()   # outputs without subscribers (_check_subscribers)
-        self.pub_sensed = None
-        if params.sensor.model != 'none':
-            self.pub_sensed = tuple(self.create_publisher(FluidPressure, name, qos)
-                                    for name in SENSOR_TOPICS)
-        self.pub_ps = None
-        if params.supply.mode == 'pump':
-            self.pub_ps = self.create_publisher(FluidPressure, SUPPLY_PRESSURE, qos)
         self.pub_clock = self.pub_lockstep = self.sub_lockstep = self.sub_clock = None
         if self.simulated and self.clock_owner:
             # every /clock of a flow-control window stays in the history until acknowledged
@@ -138,35 +146,42 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
                 callback_group=ManualCallbackGroup(), raw=True)
             self._clock_waiter = SubscriptionWaiter(self.sub_clock, self.context)
         self._clock_seen = -1
-        self._command_group = ManualCallbackGroup()
-        self.sub_command = self.create_subscription(
-            Float64, VALVE_COMMAND, lambda msg: None, COMMAND_QOS,
-            callback_group=self._command_group)
-        self._take = self.sub_command.handle.take_message
-        self._waiter = SubscriptionWaiter((self.sub_command, self.sub_lockstep), self.context)
+        self._make_waiter()
         self.create_service(Trigger, '~/reset', self._on_reset)
 
-        self._joint_name = p['joint_name']
-        self.frames = OutputFrames(self._frame_id, self._joint_name, self.pub_ps is not None,
-                                   self._pressure_frames, self._atmospheric_pressure,
-                                   self.pub_sensed is not None)
         self.stats = StepStats()
-        self.counts = dict(commands=0, ignored=0, clamped=0, watchdog=0, sync_timeouts=0,
-                           ack_timeouts=0, resets=0, bad_outputs=0)
+        self.counts = dict(sync_timeouts=0, ack_timeouts=0, resets=0, bad_outputs=0)
         logger = self.get_logger()   # repeated warnings, one Throttled per kind
-        self._warn_ignored, self._warn_ack, self._warn_sync = (
-            Throttled(logger), Throttled(logger), Throttled(logger))
+        self._warn_ack, self._warn_sync = Throttled(logger), Throttled(logger)
         self.ack_stats = dict(waits=0, wait_total_ns=0, wait_max_ns=0, sync_wait_total_ns=0)
-        self._command = 0.0
-        self._last_command_ns = None
         self._start_ns = 0
-        self._clamping = False
-        self._watchdog_active = False
         self.health = PlantHealth(self)   # /diagnostics, 1 Hz steady clock
         self._ready_overloads = None
-        self.composed = None   # ComposedController: a controller node in this process
-        if p['controller'] not in NO_CONTROLLER:
-            self._compose(p['controller'])
+        for axis in self.axes:
+            if axis.config.controller not in NO_CONTROLLER:
+                self._compose(axis, axis.config.controller)
+
+    @property
+    def composed(self):
+        """The composed controllers: (controller, axis index) of every axis that has one."""
+        return [(axis.composed, axis.index) for axis in self.axes if axis.composed is not None]
+
+    def _make_waiter(self):
+        subs = [axis.sub_command for axis in self.axes if axis.sub_command is not None]
+        self._waiter = SubscriptionWaiter((*subs, self.sub_lockstep), self.context)
+
+    def all_counts(self):
+        """The node's counts and the sums of its axes' (commands, ignored, clamped, watchdog)."""
+        out = dict(self.counts)
+        for axis in self.axes:
+            for key, value in axis.counts.items():
+                out[key] = out.get(key, 0) + value
+        return out
+
+    def _scratch_model(self):
+        """A copy of the model at its initial state (for compiling and warming the kernels)."""
+        model = self.model
+        return MultiAxisPlant(model.params, STEP, supply=model.supply_params)
 
     def _ready(self):
         """In the stepping thread, before its first step: warm the step path, say "plant ready".
@@ -177,34 +192,40 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         statistics count kernels compiled or loaded afterwards as ``jit_after_ready``) and
         the real-time loop's first deadline is set after this line.
         """
-        scratch = Plant(self.plant.params, STEP)
+        scratch = self._scratch_model()
+        n = len(self.axes)
         for k in range(WARM_STEPS):
-            scratch.step(1.0 if k % 50 < 25 else -1.0)
-        scratch.sample()
+            scratch.step([1.0 if k % 50 < 25 else -1.0] * n)
+        scratch.samples()
+        scratch.supply_sample()
         self._ready_overloads = loaded_overloads()
-        params = self.plant.params
+        supply = self.model.supply_params.supply.mode
         role = '' if self.clock_owner else ', following the /clock of another plant'
         mode = (f'simulated clock (sync every {self.sync_steps} steps, real_time_factor '
                 f'{self._rtf:g}{role})' if self.simulated else 'real time')
-        self.get_logger().info(f'plant ready: 1 kHz, {mode}, supply {params.supply.mode}')
+        axes = (f', {n} axes ({", ".join(a.name for a in self.axes)}) on one '
+                f'{"pump" if supply == "pump" else "constant supply"}' if self.several
+                else f', supply {supply}')
+        self.get_logger().info(f'plant ready: 1 kHz, {mode}{axes}')
 
-    def _compose(self, spec):
-        """Build the controller node ``spec`` in this process (``controller`` parameter).
+    def _compose(self, axis, spec):
+        """Build the controller node ``spec`` for ``axis`` in this process (``controller``).
 
-        The plant takes its commands from it alone, in memory: its ``valve_command``
+        The axis takes its commands from it alone, in memory: its ``valve_command``
         subscription is removed (:mod:`hydraulic_axis.nodes.plant.composed_controllers`).
         """
         from hydraulic_axis.nodes.plant.composed_controllers import ComposedController
 
-        self.composed = ComposedController(self, spec)
-        self.destroy_subscription(self.sub_command)
-        self.sub_command = None
-        self._take = lambda msg_type, raw: None
-        self._waiter = SubscriptionWaiter(self.sub_lockstep, self.context)
+        axis.composed = ComposedController(axis, spec)
+        self.destroy_subscription(axis.sub_command)
+        axis.sub_command = None
+        axis._take = lambda msg_type, raw: None
+        self._make_waiter()
         self.get_logger().info(
-            f'controller {spec} composed (node {self.composed.node.get_name()}): joint_states '
-            f'and /clock reach it in memory, its valve_command the plant; valve_command from '
-            f'other publishers is not taken')
+            f'{axis.label}controller {spec} composed (node '
+            f'{axis.composed.node.get_fully_qualified_name()}): joint_states and /clock reach '
+            f'it in memory, its valve_command the plant; valve_command from other publishers is '
+            f'not taken')
 
     @property
     def thread_priority(self):
@@ -215,7 +236,7 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
     @property
     def composed_nodes(self):
         """Nodes built in this process beside the plant (for the process's executor)."""
-        return [self.composed.node] if self.composed is not None else []
+        return [controller.node for controller, _ in self.composed]
 
     # --- services ---------------------------------------------------------------------
 
@@ -229,17 +250,35 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
     # --- messages ---------------------------------------------------------------------
 
     def _publisher(self):
-        """``publish(sample, sec, nanosec) -> bool``: all outputs of one step, raw CDR.
+        """``publish(samples, sec, nanosec) -> bool``: all outputs of one step, raw CDR.
 
-        Returns False (nothing published) for a non-finite output. Call it only while the
-        publisher handles are held (see :meth:`_hold_handles`).
+        ``samples``: one per axis. Returns False for a non-finite output (that axis's outputs,
+        or the supply's, not published). Call it only while the publisher handles are held
+        (see :meth:`_hold_handles`).
         """
-        pubs = OutputPublishers(joint_states=self.pub_joint, pressure_a=self.pub_pa,
-                                pressure_b=self.pub_pb, flow_a=self.pub_qa, flow_b=self.pub_qb,
-                                supply=self.pub_ps, valve_state=self.pub_valve,
-                                sensed=self.pub_sensed)
-        return step_publisher(self.frames, pubs, self.counts, self._valve_last,
-                              _spool_jumps(self.plant.params), self.tap, self._quiet)
+        fns = [axis.publisher(self.counts, self.tap, self._quiet) for axis in self.axes]
+        if not self.several:
+            one = fns[0]
+            return lambda samples, sec, nanosec: one(samples[0], sec, nanosec)
+        supply = (self.supply.publisher(self.model, self.counts, self.tap, self._quiet)
+                  if self.supply is not None else None)
+
+        def publish(samples, sec, nanosec):
+            ok = True
+            for fn, sample in zip(fns, samples):
+                if not fn(sample, sec, nanosec):
+                    ok = False
+            if supply is not None and not supply(sec, nanosec):
+                ok = False
+            return ok
+
+        return publish
+
+    def outputs(self):
+        """(key, publisher) of every output: the axes', then the supply's. ``key``: the topic
+        relative to the node (the tap's and the quiet set's names)."""
+        out = [item for axis in self.axes for item in axis.outputs()]
+        return out + (self.supply.outputs() if self.supply is not None else [])
 
     def _check_subscribers(self, t_ns=None):
         """Update the outputs without a subscriber (``_quiet``); True when the set changed.
@@ -253,10 +292,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         drivers), so a subscriber that appears gets its first message at most that many steps
         (or one sync period) after it matched, as if discovery had taken that much longer.
         """
-        if self.composed is not None:
-            self.composed.check_subscribers()
-        quiet = frozenset(pub.topic_name.rsplit('/', 1)[-1] for pub in self._acked_publishers
-                          if pub.get_subscription_count() == 0)
+        for controller, _ in self.composed:
+            controller.check_subscribers()
+        quiet = frozenset(key for key, pub in self.outputs() if pub.get_subscription_count() == 0)
         if quiet == self._quiet:
             return False
         gone, back = sorted(quiet - self._quiet), sorted(self._quiet - quiet)
@@ -283,10 +321,9 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
 
         if self._thread.is_alive():
             raise RuntimeError('attach_tap: the step loop is running already')
-        topics = {pub.topic_name.rsplit('/', 1)[-1]: (pub.topic_name, _type_name(pub.msg_type))
-                  for pub in self._acked_publishers}
-        if self.composed is not None:   # the composed controller's commands
-            topics.update(self.composed.tap_topics())
+        topics = {key: (pub.topic_name, _type_name(pub.msg_type)) for key, pub in self.outputs()}
+        for controller, _ in self.composed:   # the composed controllers' commands
+            topics.update(controller.tap_topics())
         if self.pub_clock is not None:
             topics[CLOCK] = (self.pub_clock.topic_name, _type_name(Clock))
         topics[STEP_STATISTICS] = (self.pub_statistics.topic_name, _type_name(DiagnosticStatus))
@@ -306,7 +343,8 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         them here keeps ``destroy_node`` from freeing them while the loop runs.
         """
         stack = contextlib.ExitStack()
-        for entity in (*self.publishers(), self.sub_command, self.sub_clock, self.sub_lockstep):
+        for entity in (*self.publishers(), *(axis.sub_command for axis in self.axes),
+                       self.sub_clock, self.sub_lockstep):
             if entity is not None:
                 stack.enter_context(entity.handle)
         return stack
@@ -319,29 +357,29 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
 
     def publishers(self):
         """The node's output publishers (the optional ones only when they exist)."""
-        return [pub for pub in (self.pub_joint, self.pub_pa, self.pub_pb, self.pub_ps,
-                                self.pub_qa, self.pub_qb, self.pub_valve, self.pub_clock,
-                                self.pub_lockstep, *(self.pub_sensed or ()))
-                if pub is not None]
+        return [pub for _, pub in self.outputs()] + [
+            pub for pub in (self.pub_clock, self.pub_lockstep) if pub is not None]
 
     # --- stepping ---------------------------------------------------------------------
 
     def _between_steps(self):
         """Apply what the executor thread asked for (``_dirty``): parameters, reset, frames."""
         self._dirty = False
-        if self._pending_params is not None:
-            params, self._pending_params = self._pending_params, None
-            self.plant.set_params(params)
+        pending, self._pending_params = self._pending_params, {}
+        for target, params in pending.items():
+            if target == 'supply':
+                self.model.set_supply(params)
+            else:
+                self.model.set_params(target, params)
         if self._reset_requested:
             self._reset_requested = False
-            self.plant.reset()
+            self.model.reset()
             self.counts['resets'] += 1
             self.get_logger().info('reset: plant back to its initial state')
         if self._frames_changed:
             self._frames_changed = False
-            self.frames = OutputFrames(self._frame_id, self._joint_name, self.pub_ps is not None,
-                                       self._pressure_frames, self._atmospheric_pressure,
-                                       self.pub_sensed is not None)
+            for axis in self.axes:
+                axis.make_frames()
 
     def _run_loop(self):
         """The stepping thread (:class:`~hydraulic_axis.ros.node_main.SteppingThread`)."""
@@ -366,13 +404,18 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
     def _bad_output(self):
         self.get_logger().error('model produced a non-finite output: not published, '
                                 'plant reset')
-        self.plant.reset()
+        self.model.reset()
 
     def statistics(self) -> dict:
         if self._ready_overloads is not None:
             self.stats.jit_after_ready = loaded_overloads() - self._ready_overloads
         out = self.stats.summary()
-        out.update(self.counts)
+        out.update(self.all_counts())
+        if self.several:
+            out['axes'] = {axis.name: dict(axis.counts, cavitation_time_s=axis.cavitating * STEP)
+                           for axis in self.axes}
+            if self.supply is not None:
+                out['supply_balance_m3'] = self.model.supply_balance()._asdict()
         out['clock_mode'] = 'simulated' if self.simulated else 'realtime'
         out['simulated_time_s'] = self.stats.steps * STEP
         if self.simulated and out['wall_time_s'] > 0:
@@ -388,8 +431,12 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
             if cpu:   # the process's CPU time while stepping: what a quiet machine would take
                 out['process_cpu_s'] = cpu
                 out['cpu_real_time_factor'] = out['simulated_time_s'] / cpu
-        if self.composed is not None:
-            out.update(self.composed.statistics())
+        for controller, index in self.composed:
+            stats = controller.statistics()
+            if self.several:   # the controllers' accounts side by side, per axis
+                out.setdefault('controllers', {})[self.axes[index].name] = stats
+            else:
+                out.update(stats)
         return out
 
     def log_statistics(self):
@@ -414,11 +461,14 @@ class PlantNode(ParameterCallbacks, CommandInput, RealtimeLoop, LockstepLoop, St
         text += (f'commands {s["commands"]} accepted, {s["ignored"]} ignored, '
                  f'{s["clamped"]} clamped, watchdog {s["watchdog"]}x')
         self.get_logger().info('statistics: ' + text)
-        if self.composed is not None:
+        controllers = (s.get('controllers', {}).items() if self.several else
+                       [('', s)] if self.composed else [])
+        for name, c in controllers:
             self.get_logger().info(
-                f'composed controller {s["controller"]}: {s["controller_commands"]} commands, '
-                f'{s["controller_unanswered_clocks"]} /clock without an answer; '
-                f'{s.get("controller_statistics", "")}')
+                f'{"axis " + name + ": " if name else ""}composed controller '
+                f'{c["controller"]}: {c["controller_commands"]} commands, '
+                f'{c["controller_unanswered_clocks"]} /clock without an answer; '
+                f'{c.get("controller_statistics", "")}')
         if self.stats_file:
             with open(self.stats_file, 'w') as f:
                 json.dump(s, f, indent=2)
@@ -465,19 +515,13 @@ def main(args=None):
 
 def _finish(node):
     node.log_statistics()
-    return node.publishers() + [node.pub_statistics] + (
-        node.composed.publishers() if node.composed else [])
+    return node.publishers() + [node.pub_statistics] + [
+        pub for controller, _ in node.composed for pub in controller.publishers()]
 
 
 def _type_name(msg_class):
     """``pkg/msg/Type`` of a message class."""
     return f'{msg_class.__module__.split(".")[0]}/msg/{msg_class.__name__}'
-
-
-def _spool_jumps(params):
-    """True when the spool jumps to the command at the step boundary (ideal switching)."""
-    model = getattr(params.valve, 'model', None)
-    return model == 'ideal' if model is not None else params.valve.time_constant <= 0.0
 
 
 if __name__ == '__main__':

@@ -79,6 +79,10 @@ NODE_PARAMETERS = (
         'published, and exit with status 0 (a batch run); 0 = run until stopped [s]')),
     NodeParam('stats_file', str, '', read_only=True, description=(
         'write the step-loop statistics as JSON to this file at shutdown ("" = none)')),
+    NodeParam('axes', list, None, read_only=True, description=(
+        'several axes on the power unit of this node (supply.*, fluid.*): their names, each '
+        'with its parameters <axis>.* (namespace, joint_name, preset or params_file, model '
+        'parameters, controller; doc/ros.md, "Several axes"); empty: one axis, this node\'s')),
     NodeParam('controller', str, '', read_only=True, description=(
         'a controller node composed into this process, fed joint_states and /clock in memory '
         'at every step: position_controller or module:Class ("" or none: none; doc/servo.md)')),
@@ -126,28 +130,71 @@ class ParameterCallbacks:
     loop (``_pending_params``, applied between two steps); node parameters take effect at once.
     """
 
+    def _model_changes(self, parameters):
+        """The model parameters among ``parameters``: {target: {name: value}}, target -1 for
+        the node's own (with axes: the power unit's), i for axis i's ``<axis>.<name>``."""
+        from hydraulic_axis.nodes.plant.axes import AXIS_MODEL_NAMES
+
+        out = {}
+        for p in parameters:
+            if p.name in SPECS:
+                out.setdefault(-1, {})[p.name] = p.value
+                continue
+            axis, _, name = p.name.partition('.')
+            index = self._axis_index.get(axis)
+            if index is not None and name in AXIS_MODEL_NAMES:
+                out.setdefault(index, {})[name] = p.value
+        return out
+
     def _validate_parameters(self, parameters):
         """Refuse a parameter set the model would reject (with the model's reason)."""
         if self._declaring:
             return SetParametersResult(successful=True)
-        changes = {p.name: p.value for p in parameters if p.name in SPECS}
-        if changes:
+        from hydraulic_axis.nodes.plant.axes import PER_AXIS, unit_change
+
+        for target, changes in self._model_changes(parameters).items():
             try:
-                Params.from_flat({**self._flat, **changes})
+                if target < 0:
+                    if self.several:
+                        for name in changes:
+                            reason = unit_change(name)
+                            if reason is not None:
+                                return SetParametersResult(successful=False, reason=reason)
+                    Params.from_flat({**self._flat, **changes})
+                else:
+                    Params.from_flat({**self._axis_flat[target], **changes})
             except ParamError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
+                where = f'{self.axes[target].name}.' if target >= 0 else ''
+                return SetParametersResult(successful=False, reason=f'{where}{exc}')
+        if self.several:
+            for p in parameters:
+                if p.name in PER_AXIS:
+                    return SetParametersResult(successful=False, reason=(
+                        f'{p.name}: with axes, every axis has its own (<axis>.{p.name})'))
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters):
         if self._declaring:
             return
-        model = {p.name: p.value for p in parameters if p.name in SPECS}
-        if model:
-            self._flat.update(model)
-            self._pending_params = Params.from_flat(self._flat)
+        for target, changes in self._model_changes(parameters).items():
+            # a new dict, whole: the step loop takes the one it finds (_between_steps)
+            pending = dict(self._pending_params)
+            if target < 0:
+                self._flat.update(changes)
+                params = Params.from_flat(self._flat)
+                pending['supply'] = params
+                if not self.several:   # the one axis's parameters are the node's, its unit's too
+                    self._axis_flat[0] = dict(self._flat)
+                    pending[0] = params
+                where = ''
+            else:
+                self._axis_flat[target].update(changes)
+                pending[target] = Params.from_flat(self._axis_flat[target])
+                where = f'{self.axes[target].name}.'
+            self._pending_params = pending
             self._dirty = True
             self.get_logger().info('parameters changed (effective at the next step): ' +
-                                   ', '.join(f'{k}={v!r}' for k, v in model.items()))
+                                   ', '.join(f'{where}{k}={v!r}' for k, v in changes.items()))
         for p in parameters:
             if p.name == 'real_time_factor':
                 self._rtf = p.value
@@ -155,7 +202,7 @@ class ParameterCallbacks:
             elif p.name == 'command_timeout':
                 self._timeout_ns = int(p.value * 1e9)
             elif p.name == 'frame_id':
-                self._frame_id = p.value
+                self.axes[0]._frame_id = p.value
                 self._frames_changed = True
                 self._dirty = True
             elif p.name in PRESSURE_FRAME_PARAMETERS:

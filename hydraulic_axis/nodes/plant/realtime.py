@@ -39,7 +39,7 @@ from hydraulic_axis.nodes.plant.constants import (CATCH_UP_WAIT_NS, HIST_NS, HIS
                                                   READY_LATE_NS, READY_STEPS, SEVERE_LAG_NS,
                                                   STEP_NS, SUBSCRIBER_CHECK_STEPS)
 from hydraulic_axis.nodes.plant.frames import command_value
-from hydraulic_axis.nodes.plant.health import CAVITATING, LATE_STEPS, PERIOD_MAX_LATE, SLIPPED
+from hydraulic_axis.nodes.plant.health import LATE_STEPS, PERIOD_MAX_LATE, SLIPPED
 from hydraulic_axis.ros.util import Throttled
 
 
@@ -97,10 +97,8 @@ class RealtimeLoop:
         clock = time.monotonic_ns
         sleep = time.sleep
         stop = self._stop.is_set
-        take = self._take
-        accept = self._accept
-        command_now = self._command_now
-        step = self.plant.step
+        axes = self.axes
+        step = self.model.step
         composed = self.composed
         max_catch_up = self._max_catch_up_ns
         lag = LagReport(self.get_logger())
@@ -115,7 +113,7 @@ class RealtimeLoop:
         hist, period_hist = stats.hist, stats.period_hist
         steps = overruns = late_steps = max_late = max_dev = slipped = slips = 0
         end_steps = self._end_steps
-        sample = self.plant.sample()
+        samples = self.model.samples()
         self._ready()
         epoch = self.get_clock().now().nanoseconds
         sec, nanosec = divmod(epoch, 1_000_000_000)
@@ -126,7 +124,9 @@ class RealtimeLoop:
         last = 0
         deadline = t0
         stop_at = None    # steady time of the stop request: steps due before it are computed
-        queued = deque()  # commands taken, not yet due (sent after this step's deadline)
+        # per axis: (take, accept, commands taken not yet due: sent after this step's deadline)
+        inputs = [(axis._take, axis._accept, deque()) for axis in axes]
+        command_nows = [axis._command_now for axis in axes]
         await_commands = self._await_commands
         try:
             while True:
@@ -182,39 +182,41 @@ class RealtimeLoop:
                     if not lagging:
                         lagging = True
                         lag.begin(steps, late)
-                        await_commands(queued, now + to_system)
+                        await_commands(inputs, now + to_system)
                     lag.late(late)
                 elif lagging:
                     lagging = False
                     lag.end(steps, late_steps)
-                if not publish(sample, sec, nanosec):
+                if not publish(samples, sec, nanosec):
                     self._bad_output()
                 if steps >= end_steps:
                     self._ended()
                     break
-                if composed is not None:   # its command, in memory, for the step below
-                    composed.state(sec * 1_000_000_000 + nanosec, sample, now)
+                for controller, index in composed:   # its command, in memory, for the step
+                    controller.state(sec * 1_000_000_000 + nanosec, samples[index], now)
                 # the commands sent before this step's deadline, in order
                 due = deadline + to_system
-                while True:
-                    if not queued:
-                        taken = take(Float64, True)
-                        if taken is None:
+                for take, accept, queued in inputs:
+                    while True:
+                        if not queued:
+                            taken = take(Float64, True)
+                            if taken is None:
+                                break
+                            queued.append(taken)
+                        if sent_ns(queued[0][1]) > due:
                             break
-                        queued.append(taken)
-                    if sent_ns(queued[0][1]) > due:
-                        break
-                    accept(command_value(queued.popleft()[0]), deadline)
-                u = command_now(deadline)
+                        accept(command_value(queued.popleft()[0]), deadline)
+                us = [command_now(deadline) for command_now in command_nows]
                 if self._dirty:
                     self._between_steps()
                     publish = self._publisher()
                 if steps % SUBSCRIBER_CHECK_STEPS == 1 and self._check_subscribers(
                         sec * 1_000_000_000 + nanosec):
                     publish = self._publisher()
-                sample = step(u)
-                if sample.void_a or sample.void_b:
-                    live[CAVITATING] += 1
+                samples = step(us)
+                for axis, sample in zip(axes, samples):
+                    if sample.void_a or sample.void_b:
+                        axis.cavitating += 1
                 deadline += STEP_NS
                 nanosec += STEP_NS
                 if nanosec >= 1_000_000_000:
@@ -228,9 +230,11 @@ class RealtimeLoop:
             stats.last_stamp_ns = epoch + (steps - 1) * STEP_NS if steps else None
             stats.stop_catch_up_ns = (clock() - stop_at) if stop_at is not None else None
 
-    def _await_commands(self, queued, since_ns):
+    def _await_commands(self, inputs, since_ns):
         """Before a catch-up: take commands until one sent at or after ``since_ns`` (system
-        time) has come, for at most :data:`CATCH_UP_WAIT_NS`.
+        time) has come on every axis's input, for at most :data:`CATCH_UP_WAIT_NS` in all.
+
+        ``inputs``: per axis (take, accept, queue of the commands taken, not yet due).
 
         After a stall of the whole process, the middleware's threads deliver what was sent
         meanwhile only once they run again; a burst computed at once would pass those commands'
@@ -238,22 +242,23 @@ class RealtimeLoop:
         in order, so a command sent after the stall means the earlier ones are all taken. Only
         while a command publisher is matched; a silent one costs the wait once per episode.
         """
-        if self.sub_command is None or not self.sub_command.get_publisher_count():
-            return
-        if queued and sent_ns(queued[-1][1]) >= since_ns:
-            return
-        take, end = self._take, time.monotonic_ns() + CATCH_UP_WAIT_NS
-        while True:
-            taken = take(Float64, True)
-            if taken is not None:
-                queued.append(taken)
-                if sent_ns(taken[1]) >= since_ns:
-                    return
+        end = time.monotonic_ns() + CATCH_UP_WAIT_NS
+        for axis, (take, _, queued) in zip(self.axes, inputs):
+            if axis.sub_command is None or not axis.sub_command.get_publisher_count():
                 continue
-            remaining = end - time.monotonic_ns()
-            if remaining <= 0:
-                return
-            self._waiter.wait(remaining * 1e-9)
+            if queued and sent_ns(queued[-1][1]) >= since_ns:
+                continue
+            while True:
+                taken = take(Float64, True)
+                if taken is not None:
+                    queued.append(taken)
+                    if sent_ns(taken[1]) >= since_ns:
+                        break
+                    continue
+                remaining = end - time.monotonic_ns()
+                if remaining <= 0:
+                    return
+                self._waiter.wait(remaining * 1e-9)
 
     def _skipped(self, skip_ns, total_ns, stopping):
         """Say that the loop skipped ``skip_ns`` of lag (``max_catch_up``)."""

@@ -1,0 +1,165 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
+"""Several axes in one plant node on one power unit (``axes``): over DDS, bags read back.
+
+Two axes of the lab rig on its pump, in one ``plant_with_recorder`` process under the simulated
+clock, each driven by its own valve_command_node in its namespace: the bag holds every step of
+every axis's topics and of the supply's, equal to the offline model (MultiAxisPlant, itself
+checked against the coupled reference in test_multi_axis) value for value, and the second axis
+moves slower once both move. Bad ``axes`` settings end the node with one line, exit status 2.
+"""
+
+import json
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import FluidPressure, JointState
+from std_msgs.msg import Float64
+
+from hydraulic_axis.bag import Bag
+from hydraulic_axis.model import load_preset
+from hydraulic_axis.model.multi_axis import axis_arrays, simulate_axes
+from hydraulic_axis.model.valve_program import ValveProgram
+from hydraulic_axis.paths import config_dir
+from hydraulic_axis.ros.conventions import ATMOSPHERIC_PRESSURE
+from hydraulic_axis.testing import isolated_domain, NodeProcess, Observer, wait_for
+
+NS = '/hydraulic_axis'
+START = 60.0
+# axis -> valve program: the first extends from 0.5 s, the second from 1.0 s (both then move)
+PROGRAMS = {'boom': dict(start_delay=0.5, on_time=3.0), 'stick': dict(start_delay=1.0,
+                                                                      on_time=3.0)}
+END = 4.3   # [s] simulated time reached: the boom's valve node ends then (its hold_time)
+AXIS_TOPICS = ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b', 'valve_state')
+SUPPLY_TOPICS = ('supply_pressure', 'pump_flow', 'relief_flow', 'centre_flow', 'supply_flow')
+
+
+def _axes_params(tmp_path, **extra):
+    lines = ['/**/plant:', '  ros__parameters:', '    axes: [boom, stick]']
+    for axis in PROGRAMS:
+        lines += [f'    {axis}:', '      preset: lab_rig']
+    lines += [f'    {key}: {value}' for key, value in extra.items()]
+    path = tmp_path / 'axes.yaml'
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def _valve(env, axis, log_dir, hold=0.0):
+    program = PROGRAMS[axis]
+    end = program['start_delay'] + program['on_time'] - hold
+    (log_dir / axis).mkdir()
+    return NodeProcess('valve_command_node', env=env, log_dir=log_dir / axis, ros_args=[
+        '-r', f'__ns:={NS}/{axis}', '-p', 'use_sim_time:=true',
+        '-p', f'start_delay:={program["start_delay"]}', '-p', f'on_time:={program["on_time"]}',
+        '-p', 'repetitions:=1', '-p', 'shutdown_when_done:=true',
+        '-p', f'hold_time:={END - end:g}',
+        '-p', 'wait_for_subscribers:=2'])   # the plant and the recorder
+
+
+def test_two_axes_on_one_pump_in_one_node_record_what_the_model_computes(tmp_path):
+    params = _axes_params(tmp_path, clock_mode='simulated', real_time_factor=0.0,
+                          stats_file=str(tmp_path / 'stats.json'))
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        obs.subscribe('/diagnostics', DiagnosticArray)
+        plant = NodeProcess('plant_with_recorder', env=env, log_dir=tmp_path, ros_args=[
+            '-r', f'__ns:={NS}', '--params-file', str(config_dir() / 'lab_rig.yaml'),
+            '--params-file', str(params), '-p', f'output:={tmp_path / "bag"}',
+            '-p', 'use_sim_time:=true'])
+        valves = []
+        try:
+            valves = [_valve(env, axis, tmp_path, hold) for axis, hold in zip(PROGRAMS,
+                                                                              (0.0, 1.0))]
+            # the boom's valve node ends at END, and simulated time stops there (the plant
+            # waits for a command source of every axis); the others are stopped one by one
+            # (two participants destroyed at once can deadlock in Fast DDS 2.14)
+            assert valves[0].wait(timeout=10 * START) == 0, valves[0].output()
+            wait_for(lambda: any(len(m.status) >= 4 for m in obs.values('/diagnostics')),
+                     START, what='the plant\'s /diagnostics with its axes')
+        finally:
+            status = plant.stop()
+            for valve in valves:
+                valve.stop()
+        assert status == 0, plant.output()
+        diagnostics = obs.values('/diagnostics')
+    stats = json.loads((tmp_path / 'stats.json').read_text())
+    steps = stats['steps']
+    assert steps >= round(END * 1000), stats
+    assert stats['sync_timeouts'] == 0 and stats['ack_timeouts'] == 0, stats
+    assert stats['axes']['boom']['commands'] > 0 and stats['axes']['stick']['commands'] > 0
+
+    bag = Bag(tmp_path / 'bag')
+    assert bag.losses().total == 0
+    # nothing lost: every step of every axis's topics and of the supply's
+    for axis in PROGRAMS:
+        for topic in AXIS_TOPICS:
+            expected = steps - 1 if topic == 'valve_state' else steps
+            assert len(bag.read_topic(f'{NS}/{axis}/{topic}').data) == expected, (axis, topic)
+    for topic in SUPPLY_TOPICS:
+        assert len(bag.read_topic(f'{NS}/{topic}').data) == steps, topic
+    assert f'{NS}/boom/valve_command' in bag.topics and f'{NS}/supply_pressure' in bag.topics
+
+    # the offline model with the valve programs, step for step
+    rig = load_preset('lab_rig')
+    programs = [ValveProgram(repetitions=1, **PROGRAMS[axis]) for axis in PROGRAMS]
+    rows, supply = simulate_axes([rig, rig], programs, (steps - 1) * 1e-3, supply=rig)
+    for axis, samples in zip(PROGRAMS, rows):
+        model = axis_arrays(samples)
+        joints = [deserialize_message(d, JointState)
+                  for d in bag.read_topic(f'{NS}/{axis}/joint_states').data]
+        assert {m.name[0] for m in joints} == {axis}
+        assert {m.header.frame_id for m in joints} == {f'{axis}/cylinder'}
+        x = np.array([m.position[0] for m in joints])
+        np.testing.assert_allclose(x, model['x'], rtol=0, atol=1e-12, err_msg=axis)
+        p_a = np.array([deserialize_message(d, FluidPressure).fluid_pressure
+                        for d in bag.read_topic(f'{NS}/{axis}/pressure_a').data])
+        np.testing.assert_allclose(p_a - ATMOSPHERIC_PRESSURE, model['p_a'], rtol=1e-12,
+                                   atol=1e-6, err_msg=axis)
+    p_s = np.array([deserialize_message(d, FluidPressure).fluid_pressure
+                    for d in bag.read_topic(f'{NS}/supply_pressure').data])
+    np.testing.assert_allclose(p_s - ATMOSPHERIC_PRESSURE, [s.p_s for s in supply], rtol=1e-12,
+                               atol=1e-6)
+    drawn = [deserialize_message(d, Float64).data
+             for d in bag.read_topic(f'{NS}/supply_flow').data]
+    np.testing.assert_allclose(drawn, [s.q_drawn for s in supply], rtol=1e-9, atol=1e-15)
+
+    # the coupling as the bag shows it: the boom alone on the pump (the one-axis model) runs at
+    # its full speed until the stick starts at 1.0 s; from then on both share the pump's flow
+    # and the boom arrives at the end of its stroke later than it would alone
+    boom = np.array([deserialize_message(d, JointState).position[0]
+                     for d in bag.read_topic(f'{NS}/boom/joint_states').data])
+    alone = axis_arrays(simulate_axes([rig], programs[:1], (steps - 1) * 1e-3)[0][0])['x']
+    # (alone: the one-axis pump model; two axes are stepped in coupling intervals, which with
+    # the stick closed agree with it to 0.1 mm: test_multi_axis)
+    np.testing.assert_allclose(boom[:1001], alone[:1001], rtol=0, atol=1e-4)
+    end = 0.99 * rig.cylinder.stroke
+    arrived, arrived_alone = np.argmax(boom >= end) * 1e-3, np.argmax(alone >= end) * 1e-3
+    assert 0.15 < arrived - arrived_alone < 0.5, (arrived, arrived_alone)
+
+    # /diagnostics: the step loop, one entry per axis (its namespace as hardware_id), the supply
+    names = {s.name: s for m in diagnostics for s in m.status}
+    assert {'plant: step loop', 'plant: boom', 'plant: stick', 'plant: supply'} <= set(names)
+    assert names['plant: boom'].hardware_id == 'hydraulic_axis/boom'
+    keys = {v.key.split(' [')[0] for v in names['plant: supply'].values}
+    assert {'pressure', 'pump flow', 'flow to the axes'} <= keys
+
+
+def test_bad_axes_settings_end_the_node_with_one_line(tmp_path):
+    cases = [
+        (['-p', 'axes:=[boom, boom]'], 'listed twice'),
+        (['-p', 'axes:=[boom, 2nd]'], 'not a ROS name token'),
+        (['-p', 'axes:=[boom]', '-p', 'boom.preset:=no_such_preset'], 'unknown preset'),
+        (['-p', 'axes:=[boom]', '-p', 'joint_name:=other'], 'boom' and '<axis>.joint_name'),
+        (['-p', 'axes:=[boom]', '-p', 'stick.preset:=lab_rig'], 'stick.preset'),
+        (['-p', 'axes:=[boom, stick]', '-p', 'boom.joint_name:=j', '-p', 'stick.joint_name:=j'],
+         'joint of two axes'),
+        (['-p', 'axes:=[boom]', '-p', 'boom.cylinder.stroke:=-1.0'], 'boom.'),
+    ]
+    with isolated_domain() as env:
+        for args, expected in cases:
+            node = NodeProcess('plant_node', env=env, log_dir=tmp_path, ros_args=args)
+            status = node.wait(timeout=START)
+            log = node.output()
+            assert status == 2, (args, log)
+            assert expected in log, (args, log)
+            assert 'Traceback' not in log, (args, log)
