@@ -75,7 +75,7 @@ def test_two_axes_on_one_pump_in_one_node_record_what_the_model_computes(tmp_pat
             # (two participants destroyed at once can deadlock in Fast DDS 2.14)
             assert valves[0].wait(timeout=10 * START) == 0, valves[0].output()
             wait_for(lambda: any(len(m.status) >= 4 for m in obs.values('/diagnostics')),
-                     START, what='the plant\'s /diagnostics with its axes')
+                     START, what='/diagnostics of the plant with its axes')
         finally:
             status = plant.stop()
             for valve in valves:

@@ -408,3 +408,37 @@ def test_two_plants_by_hand_under_one_simulated_clock(workspace, domain):
     assert set(steps['plant1']) == {'axis1'} and set(steps['plant2']) == {'axis2'}, steps
     # in lockstep: the follower never more than one sync period (20 steps) from the owner
     assert abs(steps['plant1']['axis1'] - steps['plant2']['axis2']) <= 20, steps
+
+
+def test_axes_launch_simulated_every_axis_and_the_supply_from_step_0(workspace, domain, tmp_path):
+    """README: ``ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated``: one plant
+    process with the two axes of config/axes_lab_rig.yaml on one pump, a valve node per axis."""
+    from hydraulic_axis.bag import open_bag
+
+    bag = tmp_path / 'axes_bag'
+    result = workspace.run(f'ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated '
+                           f'bag:={bag}', tmp_path, domain, LAUNCH_TIMEOUT)
+    out = launched(result)
+    steps = plant_steps(out)['hydraulic_axis']
+    assert steps >= 4500, out   # the last program ends at 4.0 s, the run 0.5 s later
+    counts = {name: info.count for name, info in open_bag(bag).topics.items()}
+    for axis in ('axis_1', 'axis_2'):
+        for topic in ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b'):
+            assert counts[f'/hydraulic_axis/{axis}/{topic}'] == steps, (axis, topic, counts)
+        assert counts[f'/hydraulic_axis/{axis}/valve_command'] > 0
+    for topic in ('supply_pressure', 'pump_flow', 'relief_flow', 'centre_flow', 'supply_flow'):
+        assert counts[f'/hydraulic_axis/{topic}'] == steps, (topic, counts)
+    assert open_bag(bag).losses().total == 0
+    # the axis whose program ends last ended the run; the other valve node was stopped after
+    # the plant had exited, one process at a time
+    assert re.search(r'axis_2\.valve_command\]: done: \d+ commands published', out), out
+
+
+def test_axes_launch_refuses_a_bad_axes_file(workspace, domain, tmp_path):
+    bad = tmp_path / 'axes.yaml'
+    bad.write_text('axes:\n  - {name: boom, preset: no_such_preset}\n')
+    result = workspace.run(f'ros2 launch hydraulic_axis axes.launch.py axes_file:={bad}',
+                           tmp_path, domain, LAUNCH_TIMEOUT)
+    assert result.returncode == 1, result.output
+    assert 'no_such_preset' in result.output and 'Traceback' not in result.output
+    assert 'plant_with_recorder' not in result.output.replace('axes.launch.py', '')
