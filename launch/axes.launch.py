@@ -39,7 +39,7 @@ from launch.events import matches_action
 from launch.events.process import ShutdownProcess
 from launch_ros.actions import Node
 
-from hydraulic_axis.ros.axes_launch import axes_plan, launch_file_check
+from hydraulic_axis.ros.axes_launch import axes_plan, launch_file_check, params_file
 from hydraulic_axis.ros.launch_checks import check_bag
 
 PACKAGE = 'hydraulic_axis'
@@ -56,14 +56,12 @@ def _nodes(context, config):
     namespace = conf['namespace']
     simulated = conf['clock_mode'] == 'simulated'
     priority = int(conf['thread_priority'])
+    values = {**plan.plant_values, 'clock_mode': conf['clock_mode'],
+              'thread_priority': priority}
+    recorder = {'output': conf['bag'], 'use_sim_time': simulated}
     plant = Node(package=PACKAGE, executable='plant_with_recorder', name='plant',
-                 namespace=namespace, output='screen', parameters=[*plan.plant_files, {
-                     **plan.plant_values,
-                     'clock_mode': conf['clock_mode'],
-                     'thread_priority': priority,
-                     # the recorder's (one process: a parameter reaches both nodes)
-                     'output': conf['bag'],
-                     'use_sim_time': simulated}])
+                 namespace=namespace, output='screen',
+                 parameters=[*plan.plant_files, params_file(values, recorder)])
     valves = []
     for index, (axis, program) in enumerate(plan.valves):
         valves.append(Node(

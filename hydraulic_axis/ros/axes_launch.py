@@ -96,3 +96,28 @@ def launch_file_check(path: Optional[str]) -> str:
     if not resolved.is_file():
         raise AxesFileError(f'axes_file:={path}: no such file ({resolved})')
     return str(resolved)
+
+
+def params_file(plant, recorder) -> str:
+    """A ROS params file (JSON, which is YAML) with the sections ``/**/plant`` and
+    ``/**/recorder`` of ``plant_with_recorder``; its path. Dotted names are nested, as the
+    node declares them (``axis_1.preset`` -> ``axis_1: {preset: ...}``)."""
+    import json
+    import tempfile
+
+    def nested(flat):
+        tree = {}
+        for name, value in flat.items():
+            *path, leaf = name.split('.')
+            node = tree
+            for part in path:
+                node = node.setdefault(part, {})
+            node[leaf] = value
+        return tree
+
+    data = {'/**/plant': {'ros__parameters': nested(plant)},
+            '/**/recorder': {'ros__parameters': nested(recorder)}}
+    fd, path = tempfile.mkstemp(prefix='hydraulic_axis_axes_', suffix='.yaml')
+    with open(fd, 'w', encoding='utf-8') as f:
+        json.dump(data, f, indent=1)
+    return path
