@@ -59,8 +59,9 @@ def _nodes(context, config):
     values = {**plan.plant_values, 'clock_mode': conf['clock_mode'],
               'thread_priority': priority}
     recorder = {'output': conf['bag'], 'use_sim_time': simulated}
-    plant = Node(package=PACKAGE, executable='plant_with_recorder', name='plant',
-                 namespace=namespace, output='screen',
+    # (no name: a launch's name is a __node:= remapping that would rename the recorder too)
+    plant = Node(package=PACKAGE, executable='plant_with_recorder', namespace=namespace,
+                 output='screen',
                  parameters=[*plan.plant_files, params_file(values, recorder)])
     valves = []
     for index, (axis, program) in enumerate(plan.valves):
