@@ -1,0 +1,150 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 hydraulic_axis maintainers
+"""Several axes in one plant process, as axes.launch.py runs them: real time and simulated.
+
+N axes of the lab rig on its pump (default 4), each with its valve program (out and back,
+``--repetitions`` pulses, the axes' starts 0.25 s apart so that they move together), in the
+configuration of ``axes.launch.py``: ``plant_with_recorder`` (the recorder composed, every axis's
+outputs and the supply's recorded in memory) and one ``valve_command_node`` per axis in its
+namespace, parameters made by the launch's own code (hydraulic_axis.ros.axes_launch). Per run:
+
+- real time: the step loop's lateness p50 / p99 / max, late steps (> 5 ms), time skipped (the
+  plant's statistics), messages lost (the bag's account);
+- simulated clock (as fast as possible): the real-time factor (simulated seconds per wall
+  second), lost messages (none allowed: the flow control waits for the recorder).
+
+    .venv/bin/python bench/bench_axes_node.py [--axes 4] [--runs 3] [--repetitions 5]
+        [--mode realtime simulated]
+
+Writes bench/results/axes_node.json. Run it on an otherwise idle machine.
+"""
+
+import argparse
+import json
+from pathlib import Path
+import shutil
+import statistics
+import sys
+import tempfile
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from benchutil import write_results  # noqa: E402
+from hydraulic_axis.bag import Bag  # noqa: E402
+from hydraulic_axis.paths import config_dir  # noqa: E402
+from hydraulic_axis.ros.axes_launch import axes_plan, params_file  # noqa: E402
+from hydraulic_axis.testing import isolated_domain, NodeProcess  # noqa: E402
+
+NS = '/hydraulic_axis'
+TARGETS = {'lateness_p99_us': 500.0, 'real_time_factor': 20.0}
+
+
+def axes_file(path, n, repetitions):
+    lines = ['supply: {preset: lab_rig}', 'axes:']
+    for i in range(n):
+        lines.append(f'  - {{name: axis_{i + 1}, preset: lab_rig, program: {{start_delay: '
+                     f'{0.5 + 0.25 * i}, on_time: 1.5, pause: 0.5, repetitions: {repetitions}, '
+                     f'direction: alternate}}}}')
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def one_run(n, repetitions, mode, record='all'):
+    """One run; ``record``: all (every topic) or joints (each axis's joint_states and
+    valve_command, the supply pressure)."""
+    work = Path(tempfile.mkdtemp(prefix='bench_axes_'))
+    plan = axes_plan(axes_file(work / 'axes.yaml', n, repetitions), config_dir())
+    stats = work / 'stats.json'
+    values = {**plan.plant_values, 'clock_mode': mode, 'stats_file': str(stats)}
+    recorder = {'output': str(work / 'bag'), 'use_sim_time': mode == 'simulated'}
+    if record == 'joints':
+        recorder['topics'] = [f'{axis}/{topic}' for axis, _ in plan.valves
+                              for topic in ('joint_states', 'valve_command')] + [
+            'supply_pressure']
+        recorder['grid_topics'] = ['supply_pressure']
+    generated = params_file(values, recorder)
+    try:
+        with isolated_domain() as env:
+            plant = NodeProcess('plant_with_recorder', env=env, log_dir=work, ros_args=[
+                '-r', f'__ns:={NS}', *sum((['--params-file', f] for f in plan.plant_files), []),
+                '--params-file', generated])
+            valves = []
+            try:
+                for index, (axis, program) in enumerate(plan.valves):
+                    (work / axis).mkdir()
+                    args = ['-r', f'__ns:={NS}/{axis}', '-p',
+                            f'use_sim_time:={str(mode == "simulated").lower()}',
+                            '-p', 'wait_for_subscribers:=2',
+                            '-p', f'shutdown_when_done:={str(index == plan.last).lower()}']
+                    for name, value in program.items():
+                        args += ['-p', f'{name}:={value}']
+                    valves.append(NodeProcess('valve_command_node', env=env,
+                                              log_dir=work / axis, ros_args=args))
+                status = valves[plan.last].wait(timeout=600)
+                assert status == 0, valves[plan.last].output()
+            finally:
+                plant_status = plant.stop(timeout=60)
+                for valve in valves:
+                    valve.stop()
+            assert plant_status == 0, plant.output()
+        s = json.loads(stats.read_text())
+        bag = Bag(work / 'bag')
+        out = {'steps': s['steps'], 'lost': bag.losses().total,
+               'messages': bag.message_count}
+        if mode == 'realtime':
+            out.update({key: s[key] for key in ('lateness_p50_us', 'lateness_p99_us',
+                                                'lateness_max_us', 'late_steps', 'slipped_s')})
+        else:
+            out.update(real_time_factor=s['real_time_factor'],
+                       cpu_real_time_factor=s.get('cpu_real_time_factor'))
+        return out
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def span(values, fmt='.0f'):
+    return f'{min(values):{fmt}}–{max(values):{fmt}}'
+
+
+def summary(n, mode, runs):
+    if mode == 'realtime':
+        return (f'{n} axes, real time, {len(runs)} runs of {runs[0]["steps"]} steps: lateness '
+                f'p50 {span([r["lateness_p50_us"] for r in runs])} us, p99 '
+                f'{span([r["lateness_p99_us"] for r in runs])} us (target <= '
+                f"{TARGETS['lateness_p99_us']:g}), max "
+                f"{span([r['lateness_max_us'] for r in runs])}"
+                f' us, late steps {span([r["late_steps"] for r in runs])}, lost '
+                f'{span([r["lost"] for r in runs])}')
+    return (f'{n} axes, simulated clock with the recorder composed, {len(runs)} runs: real-time '
+            f'factor {span([r["real_time_factor"] for r in runs], ".1f")} (target >= '
+            f'{TARGETS["real_time_factor"]:g}; by CPU time '
+            f'{span([r["cpu_real_time_factor"] or 0 for r in runs], ".1f")}), messages '
+            f'{statistics.median(r["messages"] for r in runs):.0f}, lost '
+            f'{span([r["lost"] for r in runs])}')
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--axes', type=int, nargs='+', default=[4])
+    parser.add_argument('--runs', type=int, default=3)
+    parser.add_argument('--repetitions', type=int, default=5)
+    parser.add_argument('--mode', nargs='+', choices=['realtime', 'simulated'],
+                        default=['realtime', 'simulated'])
+    parser.add_argument('--record', nargs='+', choices=['all', 'joints'], default=['all'],
+                        help='what the recorder records: every topic, or the joints, commands '
+                             'and supply pressure')
+    args = parser.parse_args()
+    result = {'repetitions': args.repetitions, 'targets': TARGETS, 'cases': {}}
+    for n in args.axes:
+        for mode in args.mode:
+            for record in args.record:
+                runs = [one_run(n, args.repetitions, mode, record) for _ in range(args.runs)]
+                result['cases'][f'{n} axes, {mode}, recording {record}'] = runs
+                print(f'recording {record}: ' + summary(n, mode, runs))
+    path = write_results('axes_node', result)
+    print(f'written: {path}')
+
+
+if __name__ == '__main__':
+    main()
