@@ -207,7 +207,9 @@ RULES = [
     Rule('doc/ros.md', r'\.venv/bin/valve_command_node .*-p shutdown_when_done:=true',
          End(cwd='repo', expect=r'program ended'), session='simulated'),
     # doc/ros.md, launch files and recording
-    Rule('doc/ros.md', r'ros2 launch hydraulic_axis (lab_bench|two_axes)\.launch\.py( \S+:=\S+)*',
+    Rule('doc/ros.md', r'ros2 launch hydraulic_axis (lab_bench|two_axes|axes)\.launch\.py'
+                       r'( \S+:=\S+)*', End(expect=r'bag closed')),
+    Rule('README.md', r'ros2 launch hydraulic_axis axes\.launch\.py( \S+:=\S+)*',
          End(expect=r'bag closed')),
     Rule('doc/ros.md', r'ros2 launch hydraulic_axis lab_bench\.launch\.py -s',
          End(expect=r"'stop_after':")),

@@ -115,6 +115,13 @@ def test_two_axes_on_one_pump_in_one_node_record_what_the_model_computes(tmp_pat
                         for d in bag.read_topic(f'{NS}/{axis}/pressure_a').data])
         np.testing.assert_allclose(p_a - ATMOSPHERIC_PRESSURE, model['p_a'], rtol=1e-12,
                                    atol=1e-6, err_msg=axis)
+    # every joint in one joint_states of the node (what JointStateTopicSystem reads)
+    together = [deserialize_message(d, JointState)
+                for d in bag.read_topic(f'{NS}/joint_states').data]
+    assert len(together) == steps and {tuple(m.name) for m in together} == {('boom', 'stick')}
+    for i, samples in enumerate(rows):
+        np.testing.assert_allclose([m.position[i] for m in together], axis_arrays(samples)['x'],
+                                   rtol=0, atol=1e-12)
     p_s = np.array([deserialize_message(d, FluidPressure).fluid_pressure
                     for d in bag.read_topic(f'{NS}/supply_pressure').data])
     np.testing.assert_allclose(p_s - ATMOSPHERIC_PRESSURE, [s.p_s for s in supply], rtol=1e-12,

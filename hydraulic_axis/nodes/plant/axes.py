@@ -265,6 +265,55 @@ class Axis(CommandInput):
                               spool_jumps(self.params), tap, quiet, prefix=self.key)
 
 
+class AllJoints:
+    """Every axis's joint in one ``joint_states`` (sensor_msgs/JointState, N names), in the
+    node's namespace: what ros2_control's JointStateTopicSystem reads (it takes the newest
+    message of its one state topic as the state of every joint named in it, so N messages of
+    one joint each would leave all but the last axis's joint stale)."""
+
+    def __init__(self, node, qos, axes, frame_id):
+        self.pub = node.create_publisher(JointState, JOINT_STATES, qos)
+        n = len(axes)
+        cdr = _Cdr()
+        self._stamp = cdr.header(frame_id)
+        cdr.u32(n)
+        for axis in axes:
+            cdr.string(axis._joint_name)
+        self._offsets = []
+        for _ in range(3):   # position, velocity, effort
+            cdr.u32(n)
+            self._offsets.append([cdr.f64(0.0) for _ in range(n)])
+        self.buf = cdr.buf
+
+    def outputs(self):
+        return [(JOINT_STATES, self.pub)]
+
+    def publisher(self, tap, quiet):
+        """``publish(samples, sec, nanosec)``: the joints of one step."""
+        taps = tap.topics if tap is not None else {}
+        now = [0, 0]
+        fn = _unsent if JOINT_STATES in quiet else self.pub.handle.publish_raw
+        if JOINT_STATES in taps:
+            fn = tapped(fn, taps[JOINT_STATES], now)
+        buf, o_stamp = self.buf, self._stamp
+        rows = list(zip(*self._offsets))   # per axis: (position, velocity, effort) offsets
+        stamp_into, f64_into = _STAMP.pack_into, _F64.pack_into
+        import time
+        time_ns = time.time_ns
+
+        def publish(samples, sec, nanosec):
+            now[0] = sec * 1_000_000_000 + nanosec
+            now[1] = time_ns()
+            stamp_into(buf, o_stamp, sec, nanosec)
+            for (o_x, o_v, o_f), s in zip(rows, samples):
+                f64_into(buf, o_x, s.x)
+                f64_into(buf, o_v, s.v)
+                f64_into(buf, o_f, s.force)
+            fn(buf)
+
+        return publish
+
+
 class SupplyOutputs:
     """The power unit's topics of a node with several axes on a pump, in the node's namespace:
     ``supply_pressure`` (FluidPressure, absolute) and the unit's mean flows over the step

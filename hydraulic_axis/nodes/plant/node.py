@@ -23,8 +23,8 @@ from hydraulic_axis.model import PARAM_SPECS, ParamError, Params
 from hydraulic_axis.model.jit import without_blas
 from hydraulic_axis.model.multi_axis import MultiAxisPlant
 from hydraulic_axis.model.warm import loaded_overloads
-from hydraulic_axis.nodes.plant.axes import (Axis, AxisConfig, configure_axes, PER_AXIS,
-                                             SupplyOutputs)
+from hydraulic_axis.nodes.plant.axes import (AllJoints, Axis, AxisConfig, configure_axes,
+                                             PER_AXIS, SupplyOutputs)
 from hydraulic_axis.nodes.plant.constants import STEP, WARM_STEPS
 from hydraulic_axis.nodes.plant.health import PlantHealth
 from hydraulic_axis.nodes.plant.lockstep import LockstepLoop
@@ -121,6 +121,9 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
                      for i, config in enumerate(configs)]
         # the serialized /clock of the simulated clock (the first axis's frames have one)
         self.clock_frames = self.axes[0].frames
+        self.joints = None   # every axis's joint in one joint_states (several axes)
+        if self.several:
+            self.joints = AllJoints(self, qos, self.axes, p['frame_id'])
         self.supply = None   # the power unit's topics (several axes on a pump)
         if pump and self.several:
             self.supply = SupplyOutputs(self, qos, self._pressure_frames[SUPPLY_PRESSURE],
@@ -262,12 +265,15 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
             return lambda samples, sec, nanosec: one(samples[0], sec, nanosec)
         supply = (self.supply.publisher(self.model, self.counts, self.tap, self._quiet)
                   if self.supply is not None else None)
+        joints = self.joints.publisher(self.tap, self._quiet)
 
         def publish(samples, sec, nanosec):
             ok = True
             for fn, sample in zip(fns, samples):
                 if not fn(sample, sec, nanosec):
                     ok = False
+            if ok:   # (every axis's outputs finite)
+                joints(samples, sec, nanosec)
             if supply is not None and not supply(sec, nanosec):
                 ok = False
             return ok
@@ -278,6 +284,8 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
         """(key, publisher) of every output: the axes', then the supply's. ``key``: the topic
         relative to the node (the tap's and the quiet set's names)."""
         out = [item for axis in self.axes for item in axis.outputs()]
+        if self.joints is not None:
+            out += self.joints.outputs()
         return out + (self.supply.outputs() if self.supply is not None else [])
 
     def _check_subscribers(self, t_ns=None):
