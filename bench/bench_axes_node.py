@@ -131,7 +131,8 @@ def main():
     parser.add_argument('--repetitions', type=int, default=5)
     parser.add_argument('--mode', nargs='+', choices=['realtime', 'simulated'],
                         default=['realtime', 'simulated'])
-    parser.add_argument('--record', nargs='+', choices=['all', 'joints'], default=['all'],
+    parser.add_argument('--record', nargs='+', choices=['all', 'joints'],
+                        default=['all', 'joints'],
                         help='what the recorder records: every topic, or the joints, commands '
                              'and supply pressure')
     args = parser.parse_args()
