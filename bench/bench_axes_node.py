@@ -13,6 +13,10 @@ namespace, parameters made by the launch's own code (hydraulic_axis.ros.axes_lau
 - simulated clock (as fast as possible): the real-time factor (simulated seconds per wall
   second), lost messages (none allowed: the flow control waits for the recorder).
 
+Each mode three ways (``--record``): the recorder recording every topic (37 with 4 lab-rig
+axes: 8 per axis, the joints together, 4 of the supply), only the joints, commands and supply
+pressure, or no recorder (``plant_node`` alone): what the recording costs the step loop.
+
     .venv/bin/python bench/bench_axes_node.py [--axes 4] [--runs 3] [--repetitions 5]
         [--mode realtime simulated]
 
@@ -51,8 +55,8 @@ def axes_file(path, n, repetitions):
 
 
 def one_run(n, repetitions, mode, record='all'):
-    """One run; ``record``: all (every topic) or joints (each axis's joint_states and
-    valve_command, the supply pressure)."""
+    """One run; ``record``: all (every topic), joints (each axis's joint_states and
+    valve_command, the supply pressure) or none (plant_node alone, no recorder)."""
     work = Path(tempfile.mkdtemp(prefix='bench_axes_'))
     plan = axes_plan(axes_file(work / 'axes.yaml', n, repetitions), config_dir())
     stats = work / 'stats.json'
@@ -66,7 +70,8 @@ def one_run(n, repetitions, mode, record='all'):
     generated = params_file(values, recorder)
     try:
         with isolated_domain() as env:
-            plant = NodeProcess('plant_with_recorder', env=env, log_dir=work, ros_args=[
+            executable = 'plant_node' if record == 'none' else 'plant_with_recorder'
+            plant = NodeProcess(executable, env=env, log_dir=work, ros_args=[
                 '-r', f'__ns:={NS}', *sum((['--params-file', f] for f in plan.plant_files), []),
                 '--params-file', generated])
             valves = []
@@ -75,7 +80,7 @@ def one_run(n, repetitions, mode, record='all'):
                     (work / axis).mkdir()
                     args = ['-r', f'__ns:={NS}/{axis}', '-p',
                             f'use_sim_time:={str(mode == "simulated").lower()}',
-                            '-p', 'wait_for_subscribers:=2',
+                            '-p', f'wait_for_subscribers:={1 if record == "none" else 2}',
                             '-p', f'shutdown_when_done:={str(index == plan.last).lower()}']
                     for name, value in program.items():
                         args += ['-p', f'{name}:={value}']
@@ -89,9 +94,10 @@ def one_run(n, repetitions, mode, record='all'):
                     valve.stop()
             assert plant_status == 0, plant.output()
         s = json.loads(stats.read_text())
-        bag = Bag(work / 'bag')
-        out = {'steps': s['steps'], 'lost': bag.losses().total,
-               'messages': bag.message_count}
+        out = {'steps': s['steps'], 'lost': 0, 'messages': 0}
+        if record != 'none':
+            bag = Bag(work / 'bag')
+            out.update(lost=bag.losses().total, messages=bag.message_count)
         if mode == 'realtime':
             out.update({key: s[key] for key in ('lateness_p50_us', 'lateness_p99_us',
                                                 'lateness_max_us', 'late_steps', 'slipped_s')})
@@ -131,10 +137,10 @@ def main():
     parser.add_argument('--repetitions', type=int, default=5)
     parser.add_argument('--mode', nargs='+', choices=['realtime', 'simulated'],
                         default=['realtime', 'simulated'])
-    parser.add_argument('--record', nargs='+', choices=['all', 'joints'],
-                        default=['all', 'joints'],
-                        help='what the recorder records: every topic, or the joints, commands '
-                             'and supply pressure')
+    parser.add_argument('--record', nargs='+', choices=['all', 'joints', 'none'],
+                        default=['all', 'joints', 'none'],
+                        help='what the recorder records: every topic, the joints, commands '
+                             'and supply pressure, or nothing (plant_node alone)')
     args = parser.parse_args()
     result = {'repetitions': args.repetitions, 'targets': TARGETS, 'cases': {}}
     for n in args.axes:

@@ -124,6 +124,10 @@ SIGNATURES = {
     'Shutdown': signature(keywords={'reason': None, **ACTION}),
     # launch/launch/actions/emit_event.py
     'EmitEvent': signature(required=['event'], keywords={'event': None, **ACTION}),
+    # launch/launch/actions/opaque_function.py: OpaqueFunction(*, function, args, kwargs)
+    'OpaqueFunction': signature(required=['function'],
+                                keywords={'function': None, 'args': None, 'kwargs': None,
+                                          **ACTION}),
     # launch/launch/actions/group_action.py
     'GroupAction': signature([('actions', None)], ['actions'],
                              {'scoped': None, 'forwarding': None,

@@ -88,15 +88,18 @@ def start_plant(procs, env, tmp_path, ns, owner, followers):
 
 
 def finish(procs):
-    """As the launch ends: the valve programs end, then SIGINT to everything else."""
+    """As the launch ends: the valve programs end, then SIGINT to each axis's plant and, once it
+    has exited, its recorder, one process at a time as two_axes.launch.py stops them (two
+    participants torn down at the same moment can deadlock in Fast DDS 2.14: a plant signalled
+    together with the others once hung in its teardown here)."""
     for name, proc in procs.items():
         if name.endswith('_valve'):
             assert proc.wait(timeout=START) == 0, proc.output()
-    for name, proc in procs.items():
-        if not name.endswith('_valve'):
-            proc.process.send_signal(signal.SIGINT)
-    for name, proc in procs.items():
-        assert proc.wait(timeout=30) == 0, (name, proc.output())
+    order = sorted((name for name in procs if not name.endswith('_valve')),
+                   key=lambda name: (name.rsplit('_', 1)[0], name.endswith('_recorder')))
+    for name in order:
+        procs[name].process.send_signal(signal.SIGINT)
+        assert procs[name].wait(timeout=30) == 0, (name, procs[name].output())
 
 
 def check_complete(bag_dir, ns, recorder_log):

@@ -170,3 +170,101 @@ def test_bad_axes_settings_end_the_node_with_one_line(tmp_path):
             assert status == 2, (args, log)
             assert expected in log, (args, log)
             assert 'Traceback' not in log, (args, log)
+
+
+def test_a_position_controller_composed_for_each_axis(tmp_path):
+    """``<axis>.controller: position_controller`` for both axes: each controller is built in its
+    axis's namespace, commands its own joint in memory at every step, and brings its axis to its
+    own set point while the two share the pump; every command is in the bag."""
+    from rclpy.duration import Duration
+    from rclpy.qos import qos_profile_sensor_data
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    targets = {'boom': 0.08, 'stick': 0.04}
+    stop = 2.0
+    params = _axes_params(tmp_path, clock_mode='simulated', sync_period=0.001,
+                          stop_after=stop, sync_min_subscribers=2,
+                          stats_file=str(tmp_path / 'stats.json'),
+                          **{f'{axis}.controller': 'position_controller' for axis in targets})
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        pubs = {axis: obs.publisher(f'{axis}/joint_trajectory', JointTrajectory)
+                for axis in targets}
+        plant = NodeProcess('plant_with_recorder', env=env, log_dir=tmp_path, ros_args=[
+            '-r', f'__ns:={NS}', '--params-file', str(config_dir() / 'lab_rig.yaml'),
+            '--params-file', str(params), '-p', f'output:={tmp_path / "bag"}'])
+        try:
+            for axis, pub in pubs.items():
+                # the controller of the axis (not only the recorder) has the trajectory before
+                # time runs: time is held at 0 until this observer subscribes to every output
+                wait_for(lambda: any(
+                    info.node_name == 'position_controller' and
+                    info.node_namespace == f'{NS}/{axis}'
+                    for info in obs.node.get_subscriptions_info_by_topic(pub.topic_name)),
+                    START, what=f'the position controller of {axis}')
+                wait_for(lambda: pub.get_subscription_count() >= len(
+                    obs.node.get_subscriptions_info_by_topic(pub.topic_name)), START,
+                    what=f'{axis}/joint_trajectory matched')
+                msg = JointTrajectory(joint_names=[axis])
+                msg.points = [JointTrajectoryPoint(positions=[targets[axis]])]
+                pub.publish(msg)
+                wait_for(lambda: pub.wait_for_all_acked(Duration(seconds=0.1)), START,
+                         what=f'the trajectory of {axis} acknowledged')
+            for axis in targets:
+                for topic in (*AXIS_TOPICS, 'pressure_a_sensor', 'pressure_b_sensor'):
+                    obs.subscribe(f'{axis}/{topic}', JointState if topic in (
+                        'joint_states', 'valve_state') else Float64 if topic.startswith(
+                        'flow') else FluidPressure, qos=qos_profile_sensor_data)
+            obs.subscribe('joint_states', JointState, qos=qos_profile_sensor_data)
+            for topic in SUPPLY_TOPICS:
+                obs.subscribe(topic, FluidPressure if topic == 'supply_pressure' else Float64,
+                              qos=qos_profile_sensor_data)
+            assert plant.wait(timeout=10 * START) == 0, plant.output()
+        finally:
+            plant.stop()
+        log = plant.output()
+    stats = json.loads((tmp_path / 'stats.json').read_text())
+    steps = stats['steps']
+    assert steps == round(stop * 1000) + 1, stats
+    bag = Bag(tmp_path / 'bag')
+    assert bag.losses().total == 0
+    for axis, target in targets.items():
+        assert f'{NS}/{axis}/position_controller' in log, log
+        controller = stats['controllers'][axis]
+        assert controller['controller_commands'] == steps, controller
+        assert controller['controller_unanswered_clocks'] == 0, controller
+        assert len(bag.read_topic(f'{NS}/{axis}/valve_command').data) == steps
+        joints = bag.read_topic(f'{NS}/{axis}/joint_states').data
+        x = deserialize_message(joints[-1], JointState).position[0]
+        assert abs(x - target) < 2e-3, (axis, x, target)
+
+
+def test_parameters_of_an_axis_change_at_run_time_and_mistakes_are_refused(tmp_path):
+    """``ros2 param set`` on an axis: taken from the next step; a value the model refuses and
+    the node's own model parameters other than the unit's are refused with a reason, and the
+    plant steps on."""
+    params = _axes_params(tmp_path, stats_file=str(tmp_path / 'stats.json'))
+    with isolated_domain() as env, Observer(namespace=NS) as obs:
+        obs.subscribe('boom/joint_states', JointState)
+        plant = NodeProcess('plant_node', env=env, log_dir=tmp_path, ros_args=[
+            '-r', f'__ns:={NS}', '--params-file', str(config_dir() / 'lab_rig.yaml'),
+            '--params-file', str(params)])
+        try:
+            obs.wait_for_count('boom/joint_states', 200, timeout=START)
+            assert obs.get_parameters('plant', ['boom.load.mass', 'stick.namespace']) == {
+                'boom.load.mass': load_preset('lab_rig').load.mass, 'stick.namespace': 'stick'}
+            ok, = obs.set_parameters('plant', {'boom.load.mass': 40.0})
+            assert ok.successful, ok.reason
+            bad, = obs.set_parameters('plant', {'boom.load.mass': -1.0})
+            assert not bad.successful and 'load.mass' in bad.reason, bad.reason
+            own, = obs.set_parameters('plant', {'load.mass': 30.0})
+            assert not own.successful and '<axis>.load.mass' in own.reason, own.reason
+            unit, = obs.set_parameters('plant', {'supply.relief_pressure': 1.5e7})
+            assert unit.successful, unit.reason
+            before = obs.count('boom/joint_states')
+            obs.wait_for_count('boom/joint_states', before + 500, timeout=START)
+            assert plant.alive()
+        finally:
+            status = plant.stop()
+        assert status == 0, plant.output()
+    log = plant.output()
+    assert 'boom.load.mass=40.0' in log and 'Traceback' not in log, log

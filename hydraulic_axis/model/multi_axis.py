@@ -87,7 +87,7 @@ class MultiAxisPlant:
         self._last = np.zeros(k.N_SU)
         self._spools = np.zeros((len(axes), 2))
         self._commands = np.zeros(len(axes))
-        self._couple()
+        self._kc, self._ks = self._coupling()
         self.reset()
 
     def __len__(self):
@@ -111,10 +111,17 @@ class MultiAxisPlant:
             flat['supply.pressure'] = self.supply_params.supply.relief_pressure
         return Params.from_flat(flat, base=params)
 
-    def _couple(self, params=None) -> None:
-        """Coupling intervals per step and substeps per interval of each axis, for the axes'
-        parameter sets ``params`` (default: the plants'); ParamError (nothing changed) if
-        transmission axes on one pump do not share a line step."""
+    def check_params(self, axis: int, params: Params) -> None:
+        """ParamError if ``params`` for axis ``axis`` would be refused by :meth:`set_params`
+        (changes nothing: safe beside a thread that steps the plant)."""
+        new = self._axis_params(params)
+        self._coupling([new if i == axis else plant.params
+                        for i, plant in enumerate(self.plants)])
+
+    def _coupling(self, params=None):
+        """(coupling intervals per step, substeps per interval of each axis) for the axes'
+        parameter sets ``params`` (default: the plants'); ParamError if transmission axes on
+        one pump do not share a line step."""
         params = [plant.params for plant in self.plants] if params is None else params
         steps = {p.line_grid(self.dt).steps for p in params if p.line.model == 'transmission'}
         if self.coupled and len(steps) > 1:
@@ -122,8 +129,8 @@ class MultiAxisPlant:
                              f'same line step; they have {sorted(steps)} line steps per plant '
                              f'step of {self.dt:g} s (set line.time_step to one value for all)')
         n = [p.substeps(self.dt) for p in params]
-        self._kc = steps.pop() if steps else max(n)
-        self._ks = np.array([max(1, math.ceil(m / self._kc)) for m in n], dtype=np.int64)
+        kc = steps.pop() if steps else max(n)
+        return kc, np.array([max(1, math.ceil(m / kc)) for m in n], dtype=np.int64)
 
     def _pack_lines(self) -> None:
         """Every axis's lines as a row of one array (padded to the most nodes), the plants'
@@ -158,7 +165,8 @@ class MultiAxisPlant:
         ``supply.*`` is the unit's)."""
         new = self._axis_params(params)
         candidate = [new if i == axis else plant.params for i, plant in enumerate(self.plants)]
-        self._couple(candidate)     # refused before anything changes
+        coupling = self._coupling(candidate)     # refused before anything changes
+        self._kc, self._ks = coupling
         self.plants[axis].set_params(new)
         self._pack_lines()
         if self.coupled:

@@ -162,7 +162,8 @@ class ParameterCallbacks:
                                 return SetParametersResult(successful=False, reason=reason)
                     Params.from_flat({**self._flat, **changes})
                 else:
-                    Params.from_flat({**self._axis_flat[target], **changes})
+                    params = Params.from_flat({**self._axis_flat[target], **changes})
+                    self.model.check_params(target, params)   # e.g. one line step per pump
             except ParamError as exc:
                 where = f'{self.axes[target].name}.' if target >= 0 else ''
                 return SetParametersResult(successful=False, reason=f'{where}{exc}')
