@@ -42,6 +42,7 @@ from hydraulic_axis.testing import isolated_domain, NodeProcess  # noqa: E402
 
 NS = '/hydraulic_axis'
 TARGETS = {'lateness_p99_us': 500.0, 'real_time_factor': 20.0}
+KEEP = False   # --keep: leave each run's logs, stats and bag
 
 
 def axes_file(path, n, repetitions):
@@ -106,7 +107,10 @@ def one_run(n, repetitions, mode, record='all'):
                        cpu_real_time_factor=s.get('cpu_real_time_factor'))
         return out
     finally:
-        shutil.rmtree(work, ignore_errors=True)
+        if KEEP:
+            print(f'kept: {work}')
+        else:
+            shutil.rmtree(work, ignore_errors=True)
 
 
 def span(values, fmt='.0f'):
@@ -141,7 +145,11 @@ def main():
                         default=['all', 'joints', 'none'],
                         help='what the recorder records: every topic, the joints, commands '
                              'and supply pressure, or nothing (plant_node alone)')
+    parser.add_argument('--keep', action='store_true',
+                        help="keep each run's directory (logs, statistics, bag)")
     args = parser.parse_args()
+    global KEEP
+    KEEP = args.keep
     result = {'repetitions': args.repetitions, 'targets': TARGETS, 'cases': {}}
     for n in args.axes:
         for mode in args.mode:

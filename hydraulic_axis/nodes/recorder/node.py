@@ -174,6 +174,14 @@ class RecorderNode(Node):
                 continue
             if self._types[topic] != type_name:
                 continue
+            if topic in self._registered and topic in self._taps:
+                # taken in memory: only a second publisher to say; a count, not the graph's
+                # endpoint infos (37 topics: 0.3 ms a pass against 1.5 ms, the GIL held)
+                count = self.count_publishers(topic)
+                if count > 1:
+                    self._warn_once((topic, 'tap'), f'{topic}: {count} publishers; only '
+                                    "the plant's own messages are recorded (taken in memory)")
+                continue
             infos = self._publisher_infos(topic)
             if not infos:
                 continue
