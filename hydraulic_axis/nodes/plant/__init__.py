@@ -87,10 +87,20 @@ holds time at 0 until every output has that many subscribers. Several axes: one 
 owner waits for like a command answer (``clock_followers``: how many to wait for at t = 0); see
 :mod:`hydraulic_axis.nodes.plant.lockstep`.
 
+Several axes on one power unit (``axes``)
+-----------------------------------------
+With ``axes: [boom, stick, ...]`` the one stepping thread steps every axis on the node's power
+unit (:class:`~hydraulic_axis.model.multi_axis.MultiAxisPlant`); each axis has its parameters
+``<axis>.*`` and one plant's topics in its namespace, the node's namespace the joints together
+in one ``joint_states`` and the supply's pressure and flows (:mod:`.axes`). Everything above
+holds per axis: the commands of each are taken and applied alike, the simulated clock waits for
+the publishers of every axis, a composed controller (``<axis>.controller``) commands its axis.
+
 Modules
 -------
 ``node`` (:class:`PlantNode`: construction, services, the stepping thread, statistics;
-:func:`main`), ``parameters`` (descriptors, the doc table, set-parameter callbacks),
+:func:`main`), ``axes`` (the axes: parameters, topics, command inputs; the supply's and the
+joints' topics), ``parameters`` (descriptors, the doc table, set-parameter callbacks),
 ``frames`` (pre-serialized CDR outputs, the raw publish path; topics and QoS:
 :mod:`hydraulic_axis.ros.interface`), ``commands`` (valve
 command input and watchdog), ``realtime`` (the real-time loop), ``lockstep`` (the
