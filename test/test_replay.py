@@ -148,6 +148,9 @@ def test_same_messages_same_order_recorded_timing(bag):
     assert arrival_span >= 0.8 * bag_span, (arrival_span, bag_span)
 
 
+# the arrivals' span is judged against the rate in wall time: alone on the cores (pytest.ini);
+# beside the parallel suite the replay fell behind (0.96 s for 0.63 s) once
+@pytest.mark.exclusive
 def test_rate_topics_remap_clock_and_qos(bag):
     from rclpy.qos import ReliabilityPolicy
 
@@ -233,6 +236,10 @@ def test_interrupted_while_waiting_for_subscribers_status_0(bag, signum, ignored
     assert 'Traceback' not in err
 
 
+# every message's log time is judged against the replay's /clock: alone on the cores
+# (pytest.ini); beside the parallel suite the recorder once logged its first messages before
+# the first /clock reached it
+@pytest.mark.exclusive
 @pytest.mark.parametrize('rate', [1, 3])
 def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path, rate):
     """Log times in sim time equal the source's, also when sim time runs 3x faster."""
