@@ -442,3 +442,30 @@ def test_axes_launch_refuses_a_bad_axes_file(workspace, domain, tmp_path):
     assert result.returncode == 1, result.output
     assert 'no_such_preset' in result.output and 'Traceback' not in result.output
     assert 'plant_with_recorder' not in result.output.replace('axes.launch.py', '')
+
+
+@pytest.mark.exclusive   # real time, lossless: alone on the cores (pytest.ini)
+def test_axes_launch_realtime_every_axis_on_the_grid(workspace, domain, tmp_path):
+    """``ros2 launch hydraulic_axis axes.launch.py`` as its docstring gives it (real time): every
+    axis's and the supply's per-step topics on an unbroken 1 ms grid, nothing lost, each axis's
+    stamps reaching its program's end (the plant stops after the last program has ended)."""
+    import numpy as np
+
+    from hydraulic_axis.bag import open_bag
+    from hydraulic_axis.bag.losses import header_stamps
+
+    bag = tmp_path / 'axes_bag'
+    out = launched(workspace.run(f'ros2 launch hydraulic_axis axes.launch.py bag:={bag}',
+                                 tmp_path, domain, LAUNCH_TIMEOUT))
+    opened = open_bag(bag)
+    assert opened.complete and opened.losses().total == 0, opened.losses().describe()
+    starts = programs(out)
+    assert sorted(starts) == ['hydraulic_axis.axis_1', 'hydraulic_axis.axis_2'], out
+    for topic in ('axis_1/joint_states', 'axis_2/joint_states', 'joint_states',
+                  'supply_pressure'):
+        stamps = header_stamps(opened.read_topic(f'/hydraulic_axis/{topic}').data)
+        assert len(stamps) > 1000 and np.all(np.diff(stamps) == 1_000_000), topic
+    for namespace, (start, _, end) in starts.items():
+        axis = namespace.split('.')[-1]
+        stamps = header_stamps(opened.read_topic(f'/hydraulic_axis/{axis}/joint_states').data)
+        assert stamps[-1] * 1e-9 >= start + end, (axis, stamps[-1] * 1e-9, start, end)
