@@ -43,6 +43,7 @@ from hydraulic_axis.testing import isolated_domain, NodeProcess  # noqa: E402
 NS = '/hydraulic_axis'
 TARGETS = {'lateness_p99_us': 500.0, 'real_time_factor': 20.0}
 KEEP = False   # --keep: leave each run's logs, stats and bag
+SYNC_PERIOD = None   # --sync-period [s]
 
 
 def axes_file(path, n, repetitions):
@@ -62,6 +63,8 @@ def one_run(n, repetitions, mode, record='all'):
     plan = axes_plan(axes_file(work / 'axes.yaml', n, repetitions), config_dir())
     stats = work / 'stats.json'
     values = {**plan.plant_values, 'clock_mode': mode, 'stats_file': str(stats)}
+    if SYNC_PERIOD:   # --sync-period: instead of the launch's choice (axes_launch.sync_period)
+        values['sync_period'] = SYNC_PERIOD
     recorder = {'output': str(work / 'bag'), 'use_sim_time': mode == 'simulated'}
     if record == 'joints':
         recorder['topics'] = [f'{axis}/{topic}' for axis, _ in plan.valves
@@ -145,11 +148,14 @@ def main():
                         default=['all', 'joints', 'none'],
                         help='what the recorder records: every topic, the joints, commands '
                              'and supply pressure, or nothing (plant_node alone)')
+    parser.add_argument('--sync-period', type=float, default=None,
+                        help="simulated clock: the plant's sync_period (default: the launch's "
+                             'choice, the coarsest grid of the edges of the programs)')
     parser.add_argument('--keep', action='store_true',
                         help="keep each run's directory (logs, statistics, bag)")
     args = parser.parse_args()
-    global KEEP
-    KEEP = args.keep
+    global KEEP, SYNC_PERIOD
+    KEEP, SYNC_PERIOD = args.keep, args.sync_period
     result = {'repetitions': args.repetitions, 'targets': TARGETS, 'cases': {}}
     for n in args.axes:
         for mode in args.mode:

@@ -21,8 +21,10 @@ destroyed at the same moment can deadlock in Fast DDS 2.14), then the launch end
 Arguments: ``axes_file``, ``namespace`` (default hydraulic_axis; axis ``a``'s topics are
 ``/<namespace>/a/...``, the supply's ``/<namespace>/supply_pressure``, ``pump_flow``, ...),
 ``clock_mode`` (realtime or simulated: the plant owns /clock and waits for every axis's valve
-node at every sync point, deterministic), ``thread_priority`` (real time: SCHED_FIFO of the
-stepping thread and the valve threads; default 50), ``bag`` (default
+node at every sync point, deterministic; the sync period is the coarsest of 0.1, 0.05 and
+0.02 s on whose grid every program edge lies: ``hydraulic_axis.ros.axes_launch.sync_period``),
+``thread_priority`` (real time: SCHED_FIFO of the stepping thread and the valve threads;
+default 50), ``bag`` (default
 ``rosbag2_YYYY_MM_DD-HH_MM_SS``, UTC; an existing bag is refused before anything starts). A
 mistake in the axes file is one line and exit status 1, before any node starts.
 """

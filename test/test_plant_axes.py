@@ -268,3 +268,13 @@ def test_parameters_of_an_axis_change_at_run_time_and_mistakes_are_refused(tmp_p
         assert status == 0, plant.output()
     log = plant.output()
     assert 'boom.load.mass=40.0' in log and 'Traceback' not in log, log
+
+
+def test_axes_launch_takes_the_coarsest_sync_grid_of_the_programs_edges():
+    from hydraulic_axis.ros.axes_launch import axes_plan, sync_period
+
+    assert axes_plan(config_dir() / 'axes_lab_rig.yaml', config_dir()).plant_values[
+        'sync_period'] == 0.1   # edges at 0.5, 1, 3.5, 4 s
+    assert sync_period([ValveProgram(start_delay=0.75, on_time=1.5), None]) == 0.05
+    assert sync_period([ValveProgram(start_delay=0.5, on_time=1.0, ramp_time=0.1)]) == 0.02
+    assert sync_period([ValveProgram(start_delay=0.013, on_time=1.0)]) == 0.02

@@ -19,6 +19,25 @@ from hydraulic_axis.yamlutil import safe_load
 
 #: the valve program of an axis without one: closed for the whole run
 CLOSED = {'start_delay': 3600.0, 'on_time': 1.0, 'repetitions': 1}
+#: sync periods the simulated clock may take, coarsest first (the plant's default: 0.02 s)
+SYNC_PERIODS = (0.1, 0.05, 0.02)
+
+
+def sync_period(programs) -> float:
+    """The coarsest of :data:`SYNC_PERIODS` on whose grid every edge of ``programs`` lies
+    (ValvePrograms; None: closed), so that the lockstep applies every edge at its instant, as
+    with 1 ms; 0.02 s (the plant's default) with a ramp, which no grid holds exactly.
+
+    Every ``/clock`` costs the plant a shared-memory push to each valve node's readers (16 %
+    of its stepping thread with four axes at 0.02 s; doc/ros.md): the coarser, the faster.
+    """
+    edges = [t for program in programs if program is not None for t, _ in program.edges()]
+    if any(program is not None and program.ramp_time for program in programs):
+        return SYNC_PERIODS[-1]
+    for period in SYNC_PERIODS:
+        if all(abs(t / period - round(t / period)) < 1e-9 for t in edges):
+            return period
+    return SYNC_PERIODS[-1]
 
 
 class AxesPlan(NamedTuple):
@@ -58,6 +77,7 @@ def axes_plan(path, config, hold_time=0.5) -> AxesPlan:
     files = [unit_file or str(Path(config) / f'{unit["preset"]}.yaml')]
     values = dict(unit_set)
     values['axes'] = [axis.name for axis in axes]
+    values['sync_period'] = sync_period([axis.program for axis in axes])
     ends = []
     valves = []
     for axis, entry in zip(axes, entries):
