@@ -114,9 +114,13 @@ class MultiAxisPlant:
     def check_params(self, axis: int, params: Params) -> None:
         """ParamError if ``params`` for axis ``axis`` would be refused by :meth:`set_params`
         (changes nothing: safe beside a thread that steps the plant)."""
+        self._candidate(axis, params)
+
+    def _candidate(self, axis, params):
+        """(axis's parameter set as stepped, coupling with it) or ParamError; changes nothing."""
         new = self._axis_params(params)
-        self._coupling([new if i == axis else plant.params
-                        for i, plant in enumerate(self.plants)])
+        return new, self._coupling([new if i == axis else plant.params
+                                    for i, plant in enumerate(self.plants)])
 
     def _coupling(self, params=None):
         """(coupling intervals per step, substeps per interval of each axis) for the axes'
@@ -163,10 +167,7 @@ class MultiAxisPlant:
     def set_params(self, axis: int, params: Params) -> None:
         """New parameters for one axis from the next step on (Plant.set_params; its
         ``supply.*`` is the unit's)."""
-        new = self._axis_params(params)
-        candidate = [new if i == axis else plant.params for i, plant in enumerate(self.plants)]
-        coupling = self._coupling(candidate)     # refused before anything changes
-        self._kc, self._ks = coupling
+        new, (self._kc, self._ks) = self._candidate(axis, params)   # refused: nothing changed
         self.plants[axis].set_params(new)
         self._pack_lines()
         if self.coupled:

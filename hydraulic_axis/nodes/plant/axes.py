@@ -22,6 +22,7 @@ one power unit (:class:`~hydraulic_axis.model.multi_axis.MultiAxisPlant`):
 
 import dataclasses
 import math
+import time
 from typing import NamedTuple, Optional
 
 from sensor_msgs.msg import FluidPressure, JointState
@@ -31,14 +32,15 @@ from hydraulic_axis.errors import UserError
 from hydraulic_axis.model import PARAM_SPECS, ParamError, Params
 from hydraulic_axis.model.params import load_preset, params_from_ros_yaml
 from hydraulic_axis.nodes.plant.commands import CommandInput
-from hydraulic_axis.nodes.plant.frames import (_Cdr, _F64, _STAMP, OutputFrames, OutputPublishers,
-                                               step_publisher)
+from hydraulic_axis.nodes.plant.frames import (_Cdr, _F64, _STAMP, _unsent, OutputFrames,
+                                               OutputPublishers, step_publisher)
 from hydraulic_axis.nodes.plant.tap import tapped
 from hydraulic_axis.ros.interface import (COMMAND_QOS, FLOW_A, FLOW_B, JOINT_STATES, PRESSURE_A,
                                           PRESSURE_B, PRESSURE_FRAMES, SENSOR_TOPICS,
                                           SUPPLY_FLOWS, SUPPLY_PRESSURE, VALVE_COMMAND,
                                           VALVE_STATE)
 from hydraulic_axis.ros.parameters import declare, NodeParam
+from hydraulic_axis.ros.util import Throttled
 
 #: the model parameters every axis has as ``<axis>.<name>`` (the supply is the node's)
 AXIS_MODEL_SPECS = tuple(spec for spec in PARAM_SPECS if not spec.name.startswith('supply.'))
@@ -129,14 +131,13 @@ def configure_axes(node, names, unit: Params):
     ``unit``: the node's model parameters (the power unit, and the default of every axis).
     A mistake is a UserError naming the parameter.
     """
-    seen = set()
     for name in names:
         if not is_token(name):
             raise UserError(f'parameter axes: {name!r} is not a ROS name token (a letter, then '
                             f'letters, digits, _)')
-        if name in seen:
-            raise UserError(f'parameter axes: {name!r} is listed twice')
-        seen.add(name)
+    twice = _twice(names)
+    if twice is not None:
+        raise UserError(f'parameter axes: {twice!r} is listed twice')
     configs = []
     for name in names:
         own = declare(node, axis_parameters(name))
@@ -160,17 +161,24 @@ def configure_axes(node, names, unit: Params):
             {PRESSURE_A: own[f'{name}.pressure_a_frame_id'],
              PRESSURE_B: own[f'{name}.pressure_b_frame_id']},
             own[f'{name}.controller'], params, flat))
-    joints = [c.joint_name for c in configs]
-    for joint in joints:
-        if joints.count(joint) > 1:
-            raise UserError(f'parameters <axis>.joint_name: {joint!r} is the joint of two axes '
-                            f'(one JointState of several axes needs distinct names)')
-    spaces = [c.namespace for c in configs]
-    for space in spaces:
-        if spaces.count(space) > 1:
-            raise UserError(f'parameters <axis>.namespace: {space!r} is the namespace of two '
-                            f'axes')
+    joint = _twice([c.joint_name for c in configs])
+    if joint is not None:
+        raise UserError(f'parameters <axis>.joint_name: {joint!r} is the joint of two axes '
+                        f'(one JointState of several axes needs distinct names)')
+    space = _twice([c.namespace for c in configs])
+    if space is not None:
+        raise UserError(f'parameters <axis>.namespace: {space!r} is the namespace of two axes')
     return configs
+
+
+def _twice(values):
+    """The first value that stands twice in ``values``, or None."""
+    seen = set()
+    for value in values:
+        if value in seen:
+            return value
+        seen.add(value)
+    return None
 
 
 class Axis(CommandInput):
@@ -216,7 +224,6 @@ class Axis(CommandInput):
         self.valve_last = [None, 0, 0.0]
         self.cavitating = 0          # steps with a chamber void (the step loops count them)
         self.composed = None         # ComposedController of this axis
-        from hydraulic_axis.ros.util import Throttled
         self._warn_ignored = Throttled(node.get_logger())
         self.make_frames()
 
@@ -298,7 +305,6 @@ class AllJoints:
         buf, o_stamp = self.buf, self._stamp
         rows = list(zip(*self._offsets))   # per axis: (position, velocity, effort) offsets
         stamp_into, f64_into = _STAMP.pack_into, _F64.pack_into
-        import time
         time_ns = time.time_ns
 
         def publish(samples, sec, nanosec):
@@ -359,7 +365,6 @@ class SupplyOutputs:
         sample = model.supply_sample
         stamp_into, f64_into = _STAMP.pack_into, _F64.pack_into
         isfinite = math.isfinite
-        import time
         time_ns = time.time_ns
 
         def publish(sec, nanosec):
@@ -379,10 +384,6 @@ class SupplyOutputs:
             return True
 
         return publish
-
-
-def _unsent(buf):
-    """An output without subscribers: nothing handed to the middleware."""
 
 
 def spool_jumps(params):

@@ -158,10 +158,7 @@ class PlantHealth:
             self._axes[0].values(status)
         status.value('bad outputs', new['bad_outputs'], error_above=0)
         if not node.several:
-            status.value('cavitation time', self._axes[0].period_cavitation, unit='s',
-                         warn_above=0.5)
-            status.value('cavitation time total', node.axes[0].cavitating * STEP, unit='s')
-            status.value('line nodes cavitating', _line_cavities(node.model.plants[0]))
+            self._axes[0].cavitation(status)
         status.value('period', elapsed, unit='s')
 
 
@@ -191,15 +188,19 @@ class _AxisHealth:
         status.value('clamped commands', new['clamped'], warn_above=0)
         status.value('ignored commands', new['ignored'], warn_above=0)
 
+    def cavitation(self, status):
+        """Cavitation since the last report (:meth:`values` sets it), in all, in the lines."""
+        axis = self.axis
+        status.value('cavitation time', self.period_cavitation, unit='s', warn_above=0.5)
+        status.value('cavitation time total', axis.cavitating * STEP, unit='s')
+        status.value('line nodes cavitating', _line_cavities(axis.node.model.plants[axis.index]))
+
     def report(self, status):
         """The axis's own task (several axes)."""
         axis = self.axis
-        plant = axis.node.model.plants[axis.index]
         self.values(status)
-        status.value('cavitation time', self.period_cavitation, unit='s', warn_above=0.5)
-        status.value('cavitation time total', axis.cavitating * STEP, unit='s')
-        status.value('line nodes cavitating', _line_cavities(plant))
-        sample = plant.sample()
+        self.cavitation(status)
+        sample = axis.node.model.plants[axis.index].sample()
         status.value('position', sample.x, unit='m')
         status.value('namespace', axis.config.namespace)
         status.value('joint', axis.config.joint_name)

@@ -286,13 +286,12 @@ class LockstepLoop:
                 f_matched = followers.get_publisher_count()
             enough = all(m >= self._sync_min for m in matched) and (not first or (
                 f_matched >= self._followers and self._subscribed()))
-            publishers = source or self._publishers_text(inputs, matched)
             if enough and all(a >= m for a, m in zip(answered, matched)) and \
                     reported >= f_matched:
                 if held or first:
                     self.get_logger().info(
-                        f'{publishers}, {f_matched} follower plant(s): '
-                        f'{TIME_RUNS} {t_ns * 1e-9:.3f} s')
+                        f'{source or self._publishers_text(inputs, matched)}, {f_matched} '
+                        f'follower plant(s): {TIME_RUNS} {t_ns * 1e-9:.3f} s')
                 for controller, _ in composed:
                     controller.check_subscribers()
                     controller.answer(t_ns)
