@@ -200,7 +200,7 @@ class MultiAxisPlant:
                 raise ValueError(f'axis {i}: {e}') from None
         if not self.coupled:
             self._drawn = self._axes_drawn()    # (coupled: the supply's own account has it)
-            return [plant.step(u) for plant, u in zip(self.plants, us)]
+            return [plant._advance(u) for plant, u in zip(self.plants, us)]   # (checked)
         self._last[:] = self._su
         for i, (plant, u) in enumerate(zip(self.plants, us)):
             self._spools[i] = plant._spool.step(u)

@@ -187,7 +187,10 @@ class Plant:
 
         u is clamped to -1..1; a non-finite u raises ValueError (the state is left unchanged).
         """
-        u = valve_command(u)
+        return self._advance(valve_command(u))
+
+    def _advance(self, u: float) -> Sample:
+        """:meth:`step` with ``u`` already checked (``valve_command``)."""
         y0, y1 = self._spool.step(u)
         k.plant_step(self._w, self._ln, y0, y1, (self._k + 1) * self.dt, u)
         return self._stepped(u)
