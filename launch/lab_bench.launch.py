@@ -33,7 +33,9 @@ Arguments (``ros2 launch hydraulic_axis lab_bench.launch.py -s`` lists them):
 
 Under the simulated clock the plant holds time at 0 until the recorder has subscribed to every
 output (``sync_min_subscribers: 1``; in two_axes.launch.py each follower axis holds the owner's
-first sync point alike), so the bag holds every step of every output from step 0.
+first sync point alike), so the bag holds every step of every output from step 0. In real time
+the same parameter holds the plant's first step and its ``valve_command`` subscription, and so
+the valve program's start, until the recorder records every output.
 
 The valve program runs once; the valve node then exits, and the nodes stop one after another:
 first the plant (SIGINT; a plant that lagged behind real time first computes every step due
@@ -103,8 +105,9 @@ def generate_launch_description():
     plant = Node(package=PACKAGE, executable='plant_node', name='plant', namespace=namespace,
                  output='screen', parameters=[preset_file, {
                      'clock_mode': clock_mode,
-                     # simulated clock: time is held at 0 until the recorder subscribes to
-                     # every output, so its bag holds every step from step 0
+                     # until the recorder subscribes to every output, simulated time is held
+                     # at 0 (its bag holds every step from step 0); in real time the first
+                     # step and valve_command (so the valve program's start) wait for it
                      'sync_min_subscribers': 1,
                      'clock_owner': LaunchConfiguration('clock_owner'),
                      'clock_followers': LaunchConfiguration('clock_followers'),

@@ -12,10 +12,15 @@ plant's outputs only at its next topic discovery (every 0.25 s), while the valve
 /clock at once. Each bag must hold every step of every output from t = 0 (valve_state: every
 step but the last) and its loss account none. The real ``ros2 launch`` runs of the same files
 are in the tests of the ROS tools, where they are installed.
+
+In real time the same order, with a recorder that looks for new topics only every few seconds:
+the valve program must not start before the bag records every output (the plant's
+``sync_min_subscribers`` holds its first step and its ``valve_command`` subscription).
 """
 
 import ast
 from pathlib import Path
+import re
 import signal
 
 import numpy as np
@@ -61,28 +66,29 @@ def ros_args(namespace, parameters, params_file=None):
     return args
 
 
-def start_axis_without_plant(procs, env, tmp_path, ns):
+def start_axis_without_plant(procs, env, tmp_path, ns, simulated=True, recorder=None):
     axis = ns.strip('/')
     procs[f'{axis}_recorder'] = NodeProcess('recorder_node', env=env, log_dir=tmp_path / axis,
                                             ros_args=ros_args(ns, {
                                                 **launch_constants('recorder_node'),
                                                 'output': str(tmp_path / f'bag_{axis}'),
-                                                'use_sim_time': True}))
+                                                'use_sim_time': simulated,
+                                                **(recorder or {})}))
     procs[f'{axis}_valve'] = NodeProcess('valve_command_node', env=env, log_dir=tmp_path / axis,
                                          ros_args=ros_args(ns, {
                                              **launch_constants('valve_command_node'),
-                                             'use_sim_time': True}))
+                                             'use_sim_time': simulated}))
     wait_for(lambda: f'recording {ns}/valve_command' in procs[f'{axis}_recorder'].output(),
              START, what=f'the recorder of {ns} recording valve_command')
 
 
-def start_plant(procs, env, tmp_path, ns, owner, followers):
+def start_plant(procs, env, tmp_path, ns, owner, followers, clock_mode='simulated'):
     axis = ns.strip('/')
     (tmp_path / axis).mkdir(exist_ok=True)
     procs[f'{axis}_plant'] = NodeProcess('plant_node', env=env, log_dir=tmp_path / axis,
                                          ros_args=ros_args(ns, {
                                              **launch_constants('plant_node'),
-                                             'clock_mode': 'simulated', 'clock_owner': owner,
+                                             'clock_mode': clock_mode, 'clock_owner': owner,
                                              'clock_followers': followers},
                                              CONFIG / 'paper_simulation.yaml'))
 
@@ -158,3 +164,37 @@ def test_two_axes_simulated_bags_are_complete_from_step_0(tmp_path):
     for ns in ('/axis_1', '/axis_2'):
         axis = ns.strip('/')
         check_complete(tmp_path / f'bag_{axis}', ns, procs[f'{axis}_recorder'].output())
+
+
+def test_lab_bench_realtime_program_starts_once_every_output_is_recorded(tmp_path):
+    """Real time, the plant last and a recorder that looks for topics every 4 s: the recorder
+    has ``valve_command`` long before the plant's outputs. The plant waits for it before its
+    first step and before it subscribes to ``valve_command``; the valve node, waiting for the
+    plant and the recorder there, starts its program only then, so every output is in the bag
+    from before the program's start. (Before, the program started as soon as the plant
+    subscribed, and the bag began up to 4 s later: after the program's first edge.)"""
+    procs = {}
+    ns = '/hydraulic_axis'
+    (tmp_path / 'hydraulic_axis').mkdir()
+    with isolated_domain() as env:
+        try:
+            start_axis_without_plant(procs, env, tmp_path, ns, simulated=False,
+                                     recorder={'discovery_period': 4.0})
+            start_plant(procs, env, tmp_path, ns, True, 0, clock_mode='realtime')
+            finish(procs)
+        finally:
+            for proc in procs.values():
+                proc.stop()
+    plant_log = procs['hydraulic_axis_plant'].output()
+    assert 'waiting for 1 subscriber(s) of every output' in plant_log, plant_log
+    assert re.search(r'every output has 1 subscriber\(s\) after [\d.]+ s: stepping', plant_log)
+    start = float(re.search(r'program started at t = ([\d.]+) s',
+                            procs['hydraulic_axis_valve'].output()).group(1))
+    bag = open_bag(tmp_path / 'bag_hydraulic_axis')
+    names = [f'{ns}/{topic}' for topic in (*STEPPED, 'valve_state')]
+    data = bag.read_topics(names)
+    for name in names:
+        stamps = np.array([header_stamp(d) for d in data[name].data])
+        assert stamps.size > 3000, (name, stamps.size)
+        assert stamps[0] * 1e-9 < start, (name, stamps[0] * 1e-9, start)
+        assert np.all(np.diff(stamps) > 0), name

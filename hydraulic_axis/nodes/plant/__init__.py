@@ -81,7 +81,9 @@ its own step at a lower speed. ``real_time_factor`` paces simulated against wall
 Flow control: every ``OUTPUT_DEPTH['simulated']`` steps (rounded down to whole sync periods) the
 plant waits until every reliable reader of its outputs has acknowledged everything sent, so a
 slow reliable subscriber slows simulated time instead of losing messages; ``sync_min_subscribers``
-holds time at 0 until every output has that many subscribers. Several axes: one plant owns
+holds time at 0 until every output has that many subscribers (in real time: the first step and
+the ``valve_command`` subscription, so a command node waiting for the plant starts only once
+the outputs are recorded). Several axes: one plant owns
 ``/clock``; the others (``clock_owner: false``, each in its own namespace) step an interval once
 ``/clock`` has reached its end and report every sync point on ``/clock_lockstep``, which the
 owner waits for like a command answer (``clock_followers``: how many to wait for at t = 0); see

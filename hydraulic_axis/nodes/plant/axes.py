@@ -212,10 +212,12 @@ class Axis(CommandInput):
                                     for name in SENSOR_TOPICS)
         # the one axis of a pump-fed node has the supply pressure (several: SupplyOutputs)
         self.pub_ps = create(FluidPressure, SUPPLY_PRESSURE, qos) if pump_topic else None
-        self.sub_command = node.create_subscription(
-            Float64, key + VALVE_COMMAND, lambda msg: None, COMMAND_QOS,
-            callback_group=command_group)
-        self._take = self.sub_command.handle.take_message
+        # the input is made by listen(): in real time with sync_min_subscribers, only once every
+        # output is subscribed (PlantNode._await_subscribers)
+        self.command_topic = node.resolve_topic_name(key + VALVE_COMMAND)
+        self._command_group = command_group
+        self.sub_command = None
+        self._take = _nothing
         self.counts = dict(commands=0, ignored=0, clamped=0, watchdog=0)
         self._command = 0.0
         self._last_command_ns = None
@@ -226,6 +228,15 @@ class Axis(CommandInput):
         self.composed = None         # ComposedController of this axis
         self._warn_ignored = Throttled(node.get_logger())
         self.make_frames()
+
+    def listen(self):
+        """Subscribe to the axis's ``valve_command`` (not for an axis with a composed
+        controller: that is its only command source)."""
+        if self.composed is None and self.sub_command is None:
+            self.sub_command = self.node.create_subscription(
+                Float64, self.command_topic, lambda msg: None, COMMAND_QOS,
+                callback_group=self._command_group)
+            self._take = self.sub_command.handle.take_message
 
     # what CommandInput and ComposedController read of the node
     def get_logger(self):
@@ -399,3 +410,8 @@ def unit_change(name: str) -> Optional[str]:
         return None
     return (f'{name}: with axes, the model parameters of the node other than supply.* and '
             f'fluid.* are only the defaults of the axes at start; set <axis>.{name} instead')
+
+
+def _nothing(msg_type, raw):
+    """The command take of an axis that does not listen on ``valve_command``."""
+    return None

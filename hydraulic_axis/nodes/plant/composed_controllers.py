@@ -126,7 +126,7 @@ class ComposedController:
         plant = axis.node
         namespace = None
         if plant.several:
-            namespace = axis.sub_command.topic_name.rsplit('/', 1)[0] or '/'
+            namespace = axis.command_topic.rsplit('/', 1)[0] or '/'
         cls = own_name(controller_class(spec), namespace)
         overrides = [Parameter('use_sim_time', value=plant.simulated)]
         if plant.several:   # the joint it commands: the axis's
@@ -147,7 +147,7 @@ class ComposedController:
         self._axis = axis
         self.simulated = plant.simulated
         state_topic = axis.pub_joint.topic_name
-        self.command_topic = axis.sub_command.topic_name
+        self.command_topic = axis.command_topic
         self._tap_key = axis.key + VALVE_COMMAND
         subs = list(node.subscriptions)
         states = [s for s in subs if s.topic_name == state_topic]

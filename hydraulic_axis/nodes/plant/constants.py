@@ -8,6 +8,7 @@ HIST_US = 50_000        # lateness histogram range [us] (1 us bins)
 HIST_NS = HIST_US * 1000
 CLOCK_MODES = ('realtime', 'simulated')
 SUBSCRIBER_CHECK_STEPS = 10  # the step loops look for outputs without subscribers this often
+SUBSCRIBER_POLL = 0.005   # [s] real time: how often the start looks for the outputs' subscribers
 # "plant ready" means the loop is hot: the statistics report the lateness of the first second
 READY_STEPS = 1000      # steps of the first second after "plant ready"
 READY_LATE_NS = 5_000_000  # a step of the first second starting later than this counts as late

@@ -341,13 +341,6 @@ class LockstepLoop:
             f', {len(self.axes) - len(inputs)} composed controller(s)'
             if len(inputs) < len(self.axes) else '')
 
-    def _subscribed(self):
-        """Every output has at least ``sync_min_subscribers`` subscribers."""
-        n = self._sync_min_subs
-        local = 1 if self.tap is not None else 0
-        return n <= 0 or all(pub.get_subscription_count() + local >= n
-                             for pub in self._acked_publishers)
-
     def _take_reports(self, t_ns):
         """Clock owner: take every queued follower report; how many report ``t_ns`` or later."""
         take = self.sub_lockstep.handle.take_message

@@ -25,7 +25,7 @@ from hydraulic_axis.model.multi_axis import MultiAxisPlant
 from hydraulic_axis.model.warm import loaded_overloads
 from hydraulic_axis.nodes.plant.axes import (AllJoints, Axis, AxisConfig, configure_axes,
                                              PER_AXIS, SupplyOutputs)
-from hydraulic_axis.nodes.plant.constants import STEP, WARM_STEPS
+from hydraulic_axis.nodes.plant.constants import STEP, SUBSCRIBER_POLL, WARM_STEPS
 from hydraulic_axis.nodes.plant.health import PlantHealth
 from hydraulic_axis.nodes.plant.lockstep import LockstepLoop
 from hydraulic_axis.nodes.plant.parameters import (ALL_PARAMETERS, NODE_PARAMETERS,
@@ -163,11 +163,51 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
         for axis in self.axes:
             if axis.config.controller not in NO_CONTROLLER:
                 self._compose(axis, axis.config.controller)
+        if self.simulated or not self._sync_min_subs:
+            self._listen()
 
     @property
     def composed(self):
         """The composed controllers: (controller, axis index) of every axis that has one."""
         return [(axis.composed, axis.index) for axis in self.axes if axis.composed is not None]
+
+    def _listen(self):
+        """Subscribe every axis without a composed controller to its ``valve_command``."""
+        for axis in self.axes:
+            axis.listen()
+        self._make_waiter()
+
+    def _subscribed(self):
+        """Every output has at least ``sync_min_subscribers`` subscribers (a tap counts as
+        one)."""
+        n = self._sync_min_subs
+        local = 1 if self.tap is not None else 0
+        return n <= 0 or all(pub.get_subscription_count() + local >= n
+                             for pub in self._acked_publishers)
+
+    def _await_subscribers(self):
+        """Real time: wait until every output has ``sync_min_subscribers`` subscribers, then
+        listen on ``valve_command``; False if asked to stop first.
+
+        A command node that waits for its subscribers (``valve_command_node``'s
+        ``wait_for_subscribers``) thus starts only once a recorder started beside the plant
+        records every output: the bag has the outputs before the first command.
+        """
+        if not self._subscribed():
+            n = self._sync_min_subs
+            self.get_logger().info(
+                f'real time: waiting for {n} subscriber(s) of every output '
+                f'(sync_min_subscribers) before the first step; valve_command is not '
+                f'listened to until then')
+            begin = time.monotonic()
+            while not self._subscribed():
+                if self._stop.wait(SUBSCRIBER_POLL):
+                    return False
+            self.get_logger().info(
+                f'every output has {n} subscriber(s) after {time.monotonic() - begin:.3f} s: '
+                f'stepping')
+        self._listen()
+        return True
 
     def _make_waiter(self):
         subs = [axis.sub_command for axis in self.axes if axis.sub_command is not None]
@@ -220,10 +260,6 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
         from hydraulic_axis.nodes.plant.composed_controllers import ComposedController
 
         axis.composed = ComposedController(axis, spec)
-        self.destroy_subscription(axis.sub_command)
-        axis.sub_command = None
-        axis._take = lambda msg_type, raw: None
-        self._make_waiter()
         self.get_logger().info(
             f'{axis.label}controller {spec} composed (node '
             f'{axis.composed.node.get_fully_qualified_name()}): joint_states and /clock reach '
@@ -399,6 +435,10 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
         # first: after the start-up there is nothing for it to free, and it would only delay the
         # first step (the figures: doc/ros.md, "Where the time goes").
         gc.freeze()
+        if not self.simulated:
+            self._ready()
+            if not self._await_subscribers():
+                return
         with self._hold_handles():
             if self.simulated:
                 self._run_simulated()

@@ -58,8 +58,9 @@ NODE_PARAMETERS = (
     NodeParam('sync_min_publishers', int, 1, min=0, max=1000, description=(
         'simulated mode: time does not advance with fewer valve_command publishers [-]')),
     NodeParam('sync_min_subscribers', int, 0, min=0, max=1000, description=(
-        'simulated mode: time is held at 0 until every output has this many subscribers (a '
-        'recorder started together with the plant misses nothing) [-]')),
+        'until every output has this many subscribers, simulated time is held at 0; in real '
+        'time the plant neither steps nor listens on valve_command (a recorder started '
+        'together with the plant misses nothing) [-]')),
     NodeParam('clock_owner', bool, True, read_only=True, description=(
         'simulated mode: publish /clock (true, one plant per domain) or follow the /clock of '
         'another plant in lockstep (false, a further axis in its own namespace)')),

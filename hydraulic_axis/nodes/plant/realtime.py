@@ -114,7 +114,6 @@ class RealtimeLoop:
         steps = overruns = late_steps = max_late = max_dev = slipped = slips = 0
         end_steps = self._end_steps
         samples = self.model.samples()
-        self._ready()
         epoch = self.get_clock().now().nanoseconds
         sec, nanosec = divmod(epoch, 1_000_000_000)
         t0 = clock() + STEP_NS
