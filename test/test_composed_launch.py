@@ -16,6 +16,7 @@ name: 'plant'"). With ``stop_after:=2.0`` the same launch ends by itself after 2
 import os
 from pathlib import Path
 import re
+import time
 
 import pytest
 
@@ -71,8 +72,17 @@ def test_servo_md_launch_runs_until_ctrl_c_and_records_every_clock(workspace, do
     try:
         command.wait_for_output(r'simulated time runs from', UP)
         command.wait_for_output(r'recording /hydraulic_axis/joint_states', UP)
-        names = workspace.run('ros2 node list', tmp_path, domain, 60)
-        nodes = names.output.split()
+        # the nodes of one process share one participant and reach the graph with its
+        # ros_discovery_info: a fresh CLI process may list them before it has all of them
+        # (once it listed only the recorder); asked again until it lists the three
+        deadline = time.monotonic() + UP
+        while True:
+            names = workspace.run('ros2 node list', tmp_path, domain, 60)
+            nodes = names.output.split()
+            wanted = (f'{NS}/plant', f'{NS}/position_controller', f'{NS}/recorder')
+            if all(n in nodes for n in wanted) or time.monotonic() > deadline:
+                break
+            time.sleep(1.0)
         assert f'{NS}/position_controller' in nodes, names.output
         assert nodes.count(f'{NS}/plant') == 1, names.output
     finally:

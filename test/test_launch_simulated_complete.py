@@ -171,8 +171,8 @@ def test_lab_bench_realtime_program_starts_once_every_output_is_recorded(tmp_pat
     has ``valve_command`` long before the plant's outputs. The plant waits for it before its
     first step and before it subscribes to ``valve_command``; the valve node, waiting for the
     plant and the recorder there, starts its program only then, so every output is in the bag
-    from before the program's start. (Before, the program started as soon as the plant
-    subscribed, and the bag began up to 4 s later: after the program's first edge.)"""
+    from before the program's first edge. (Before, the program started as soon as the plant
+    subscribed, and the bag began up to 4 s later: after the first edge.)"""
     procs = {}
     ns = '/hydraulic_axis'
     (tmp_path / 'hydraulic_axis').mkdir()
@@ -188,13 +188,16 @@ def test_lab_bench_realtime_program_starts_once_every_output_is_recorded(tmp_pat
     plant_log = procs['hydraulic_axis_plant'].output()
     assert 'waiting for 1 subscriber(s) of every output' in plant_log, plant_log
     assert re.search(r'every output has 1 subscriber\(s\) after [\d.]+ s: stepping', plant_log)
-    start = float(re.search(r'program started at t = ([\d.]+) s',
-                            procs['hydraulic_axis_valve'].output()).group(1))
+    valve_log = procs['hydraulic_axis_valve'].output()
+    start = float(re.search(r'program started at t = ([\d.]+) s', valve_log).group(1))
+    edge = float(re.search(r'ValveProgram\(.*; edges ([\d.e+-]+) s', valve_log).group(1))
     bag = open_bag(tmp_path / 'bag_hydraulic_axis')
     names = [f'{ns}/{topic}' for topic in (*STEPPED, 'valve_state')]
     data = bag.read_topics(names)
     for name in names:
         stamps = np.array([header_stamp(d) for d in data[name].data])
         assert stamps.size > 3000, (name, stamps.size)
-        assert stamps[0] * 1e-9 < start, (name, stamps[0] * 1e-9, start)
+        # the first edge comes 1 s (start_delay) after the start: the bag holds what came
+        # before it (the plant's first step may follow the start by a fraction of a step)
+        assert stamps[0] * 1e-9 < start + edge, (name, stamps[0] * 1e-9, start, edge)
         assert np.all(np.diff(stamps) > 0), name

@@ -410,28 +410,44 @@ def test_two_plants_by_hand_under_one_simulated_clock(workspace, domain):
     assert abs(steps['plant1']['axis1'] - steps['plant2']['axis2']) <= 20, steps
 
 
-def test_axes_launch_simulated_every_axis_and_the_supply_from_step_0(workspace, domain, tmp_path):
-    """README: ``ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated``: one plant
-    process with the two axes of config/axes_lab_rig.yaml on one pump, a valve node per axis."""
+def test_axes_launch_simulated_twice_every_axis_and_the_supply_from_step_0(
+        workspace, domain, tmp_path):
+    """README: ``ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated`` as written,
+    twice in a row in one directory: one plant process with the two axes of
+    config/axes_lab_rig.yaml on one pump, a valve node per axis; each launch records its own
+    bag under the default name (``rosbag2_<UTC time>``), complete from step 0, and the second
+    leaves the first as it was."""
     from hydraulic_axis.bag import open_bag
 
-    bag = tmp_path / 'axes_bag'
-    result = workspace.run(f'ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated '
-                           f'bag:={bag}', tmp_path, domain, LAUNCH_TIMEOUT)
-    out = launched(result)
-    steps = plant_steps(out)['hydraulic_axis']
-    assert steps >= 4500, out   # the last program ends at 4.0 s, the run 0.5 s later
-    counts = {name: info.count for name, info in open_bag(bag).topics.items()}
-    for axis in ('axis_1', 'axis_2'):
-        for topic in ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b'):
-            assert counts[f'/hydraulic_axis/{axis}/{topic}'] == steps, (axis, topic, counts)
-        assert counts[f'/hydraulic_axis/{axis}/valve_command'] > 0
-    for topic in ('supply_pressure', 'pump_flow', 'relief_flow', 'centre_flow', 'supply_flow'):
-        assert counts[f'/hydraulic_axis/{topic}'] == steps, (topic, counts)
-    assert open_bag(bag).losses().total == 0
-    # the axis whose program ends last ended the run; the other valve node was stopped after
-    # the plant had exited, one process at a time
-    assert re.search(r'axis_2\.valve_command\]: done: \d+ commands published', out), out
+    line = 'ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated'
+    bags, before = [], None
+    for _ in range(2):
+        out = launched(workspace.run(line, tmp_path, domain, LAUNCH_TIMEOUT))
+        closed = bags_closed(out)
+        assert list(closed) == ['hydraulic_axis'], out
+        bag = Path(closed['hydraulic_axis'])
+        assert bag.parent == tmp_path and BAG_NAME.fullmatch(bag.name), bag
+        steps = plant_steps(out)['hydraulic_axis']
+        assert steps >= 4500, out   # the last program ends at 4.0 s, the run 0.5 s later
+        opened = open_bag(bag)
+        counts = {name: info.count for name, info in opened.topics.items()}
+        for axis in ('axis_1', 'axis_2'):
+            for topic in ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b'):
+                assert counts[f'/hydraulic_axis/{axis}/{topic}'] == steps, (axis, topic, counts)
+            assert counts[f'/hydraulic_axis/{axis}/valve_command'] > 0
+        for topic in ('supply_pressure', 'pump_flow', 'relief_flow', 'centre_flow',
+                      'supply_flow'):
+            assert counts[f'/hydraulic_axis/{topic}'] == steps, (topic, counts)
+        assert opened.complete and opened.losses().total == 0, opened.losses().describe()
+        # the axis whose program ends last ended the run; the other valve node was stopped
+        # after the plant had exited, one process at a time
+        assert re.search(r'axis_2\.valve_command\]: done: \d+ commands published', out), out
+        if before is not None:
+            assert snapshot(bags[0]) == before, 'the second launch changed the first bag'
+        bags.append(bag)
+        before = snapshot(bags[0])
+    assert bags[0] != bags[1]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(b.name for b in bags)
 
 
 def test_axes_launch_refuses_a_bad_axes_file(workspace, domain, tmp_path):

@@ -191,7 +191,8 @@ class PlantNode(ParameterCallbacks, RealtimeLoop, LockstepLoop, SteppingThread, 
 
         A command node that waits for its subscribers (``valve_command_node``'s
         ``wait_for_subscribers``) thus starts only once a recorder started beside the plant
-        records every output: the bag has the outputs before the first command.
+        records every output, as the loop's first step comes (a command sent before it
+        applies from step 0): the bag has the outputs from before the program's first edge.
         """
         if not self._subscribed():
             n = self._sync_min_subs
