@@ -91,7 +91,7 @@ def test_a_profile_of_the_users_keeps_its_own_thread_settings(tmp_path):
             assert 'plant ready' in plant.output(), plant.output()
             threads = middleware_threads(plant.pid)
         finally:
-            assert plant.stop() == 0
+            assert plant.stop() == 0, plant.output()
     assert threads and set(threads.values()) == ({30} if permitted else {0}), threads
     if permitted:
         assert 'middleware threads: SCHED_FIFO priority 30' in plant.output(), plant.output()

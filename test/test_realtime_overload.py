@@ -271,7 +271,8 @@ def test_real_time_scheduling_by_default_said_once_and_off_by_parameter():
                 dds = {'plant': fifo_threads(plant.pid, True),
                        'valve': fifo_threads(valve.pid, True)}
             finally:
-                assert valve.stop() == 0 and plant.stop() == 0
+                assert valve.stop() == 0, valve.output()
+                assert plant.stop() == 0, plant.output()
             for name, process, what in (('plant', plant, 'stepping thread'),
                                         ('valve', valve, 'program thread')):
                 log = process.output()

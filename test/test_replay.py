@@ -255,7 +255,7 @@ def test_replay_into_a_sim_time_recorder_follows_the_bag_clock(bag, tmp_path, ra
             out, err = proc.communicate(timeout=60)
             assert proc.returncode == 0, err
             time.sleep(0.5)
-            assert rec.stop() == 0
+            assert rec.stop() == 0, rec.output()
     source = list(open_bag(bag).messages([TOPICS[0][0]]))
     again = list(open_bag(out_bag).messages())
     assert [m.data for m in again] == [m.data for m in source]

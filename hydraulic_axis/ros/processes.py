@@ -28,6 +28,9 @@ import tempfile
 from typing import Optional
 
 
+ABORT_GRACE = 5.0   # [s] NodeProcess.stop: from SIGABRT (stacks written) to SIGKILL
+
+
 @contextlib.contextmanager
 def isolated_domain():
     """Reserve a free ROS domain ID; yield an environment dict for child processes.
@@ -87,7 +90,9 @@ class NodeProcess:
     """One of the package's executables in a child process, its output kept in a log file.
 
     ``stop()`` sends SIGINT (as Ctrl-C would) and returns the exit status; a process that does
-    not end within ``timeout`` is killed and the status is reported as such.
+    not end within ``timeout`` gets SIGABRT, whose handler (``PYTHONFAULTHANDLER``, set for the
+    child) writes every thread's Python stack into the log without needing the GIL, so the log
+    says where it hung; it is killed if it still runs :data:`ABORT_GRACE` later.
     """
 
     def __init__(self, name, ros_args=(), args=(), env=None, log_dir=None):
@@ -99,6 +104,8 @@ class NodeProcess:
             command += ['--ros-args', *ros_args]
         self.command = command
         self._log = open(self.log_path, 'wb')
+        env = dict(os.environ if env is None else env)
+        env.setdefault('PYTHONFAULTHANDLER', '1')
         self.process = subprocess.Popen(
             command, env=env, stdout=self._log, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL)
@@ -116,7 +123,9 @@ class NodeProcess:
         if self.process.poll() is None:
             self.process.send_signal(sig)
             if self.wait_exit(timeout) is None:
-                self.process.kill()
+                self.process.send_signal(signal.SIGABRT)   # the stacks into the log
+                if self.wait_exit(ABORT_GRACE) is None:
+                    self.process.kill()
                 self.process.wait()
         self.returncode = self.process.returncode
         self._log.close()
