@@ -17,6 +17,11 @@ Each mode three ways (``--record``): the recorder recording every topic (37 with
 axes: 8 per axis, the joints together, 4 of the supply), only the joints, commands and supply
 pressure, or no recorder (``plant_node`` alone): what the recording costs the step loop.
 
+And the ceiling of the simulated clock: the model alone (``MultiAxisPlant``, no ROS) stepping
+the same axes and programs in this process, as the node's loop calls it (``step`` with every
+axis's command, then every axis's sample and the supply's), on one core: the real-time factor
+no node can exceed, whatever its publishing and recording cost.
+
     .venv/bin/python bench/bench_axes_node.py [--axes 4] [--runs 3] [--repetitions 5]
         [--mode realtime simulated]
 
@@ -116,6 +121,36 @@ def one_run(n, repetitions, mode, record='all'):
             shutil.rmtree(work, ignore_errors=True)
 
 
+def model_alone(n, repetitions):
+    """The model's own real-time factor on the bench's axes and programs: (steps, factor of
+    step() alone, factor of step() with the samples the node publishes)."""
+    import time
+
+    from hydraulic_axis.model.multi_axis import load_axes, MultiAxisPlant
+
+    work = Path(tempfile.mkdtemp(prefix='bench_axes_model_'))
+    try:
+        path = axes_file(work / 'axes.yaml', n, repetitions)
+        supply, specs = load_axes(path)
+        end = axes_plan(path, config_dir()).end + 0.5
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    steps = int(round(end / 1e-3))
+    factors = []
+    for with_samples in (False, True):
+        plant = MultiAxisPlant([spec.params for spec in specs], 1e-3, supply)
+        plant.step([0.0] * n)   # compiled or loaded before the clock starts
+        plant.reset()
+        begin = time.perf_counter()
+        for k in range(steps):
+            plant.step([spec.command(k * 1e-3) for spec in specs])
+            if with_samples:
+                plant.samples()
+                plant.supply_sample()
+        factors.append(steps * 1e-3 / (time.perf_counter() - begin))
+    return {'steps': steps, 'step_factor': factors[0], 'with_samples_factor': factors[1]}
+
+
 def span(values, fmt='.0f'):
     return f'{min(values):{fmt}}–{max(values):{fmt}}'
 
@@ -158,6 +193,13 @@ def main():
     KEEP, SYNC_PERIOD = args.keep, args.sync_period
     result = {'repetitions': args.repetitions, 'targets': TARGETS, 'cases': {}}
     for n in args.axes:
+        if 'simulated' in args.mode:
+            runs = [model_alone(n, args.repetitions) for _ in range(args.runs)]
+            result['cases'][f'{n} axes, the model alone'] = runs
+            print(f'{n} axes, the model alone (no ROS), {len(runs)} runs of {runs[0]["steps"]} '
+                  f'steps: real-time factor {span([r["step_factor"] for r in runs], ".1f")} '
+                  f'(step), {span([r["with_samples_factor"] for r in runs], ".1f")} (step and '
+                  f'samples): the ceiling of the simulated clock')
         for mode in args.mode:
             for record in args.record:
                 runs = [one_run(n, args.repetitions, mode, record) for _ in range(args.runs)]

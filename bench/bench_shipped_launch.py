@@ -1,26 +1,29 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 hydraulic_axis maintainers
-"""Real time in the shipped launches, as users run them: ``lab_bench`` and ``two_axes``.
+"""Real time in the shipped launches, as users run them: ``lab_bench``, ``two_axes``, ``axes``.
 
 Each run builds the package in a fresh colcon workspace and runs, in bash after
 ``source install/setup.bash`` and in an isolated ROS domain,
 ``ros2 launch hydraulic_axis <file> repetitions:=R direction:=alternate`` (1 + 2R s of the valve
 program, the piston out and back; default R = 30: 61 s), quiet or beside a CPU-heavy neighbour
-(one process spinning in Python at normal priority: a core kept busy). Per launch:
+(one process spinning in Python at normal priority: a core kept busy). ``axes.launch.py`` has no
+program arguments: it runs ``axes_file:=`` a file of four lab-rig axes on the rig's pump, each
+with that program, their starts 0.25 s apart so that they move together (one
+``plant_with_recorder``: its CPU is the plant column, recorder included). Per launch:
 
 - the plant's lateness account as the bag holds it (``step_statistics`` in custom_data, each
   plant's own figures over the whole run): lateness p50 / p99 / max, overruns (> 1 ms), late
   steps (> 5 ms), time skipped; whether the stepping thread got SCHED_FIFO (its log line);
 - CPU of every process of the launch [% of one core] over the program, from /proc, from 2 s
   after the last valve program started to 3 s before the end;
-- messages lost (the bag's loss account) and whether the bag covers the program (the last
-  joint state at or after the last valve command);
+- messages lost (the bag's loss account) and whether the bag covers the program (each axis's
+  last joint state at or after its program's end, as its valve node logs it);
 - beside it, in the same run and the same load, the floor: a bare 1 kHz loop of
   ``Plant.step`` with the plant's scheduling (SCHED_FIFO 50 where permitted, no busy wait),
   10 s before the launch (bench_plant.floor).
 
     .venv/bin/python bench/bench_shipped_launch.py [--runs N] [--repetitions R]
-        [--launch lab_bench two_axes] [--load quiet busy]
+        [--launch lab_bench two_axes axes] [--load quiet busy]
 
 Needs the ROS 2 tools (``make ros-tools``); writes bench/results/shipped_launch.json.
 """
@@ -44,16 +47,32 @@ from bench_plant import cpu_seconds, floor, load  # noqa: E402
 
 from benchutil import RESULTS, write_results  # noqa: E402
 from hydraulic_axis.testing import isolated_domain  # noqa: E402
-from ros2_tools import skip_reason, Workspace  # noqa: E402
+from ros2_tools import programs, skip_reason, Workspace  # noqa: E402
 
 TARGETS = {  # issue 28, quiet machine; busy: lateness p99 <= 1 ms
     'lateness_p99_us': 500.0, 'lateness_max_us': 5000.0,
     'cpu_plant': 20.0, 'cpu_valve': 3.0, 'cpu_recorder': 10.0,
 }
-AXES = {'lab_bench': ('hydraulic_axis',), 'two_axes': ('axis_1', 'axis_2')}
+# per launch: (bag directory, namespace of the axis) of every axis, from the bag argument
+AXES = {'lab_bench': lambda bag: [(bag, 'hydraulic_axis')],
+        'two_axes': lambda bag: [(Path(f'{bag}_{axis}'), axis) for axis in ('axis_1', 'axis_2')],
+        'axes': lambda bag: [(bag, f'hydraulic_axis/axis_{i + 1}') for i in range(N_AXES)]}
+N_AXES = 4          # axes.launch.py: lab-rig axes on the rig's pump
+AXES_STAGGER = 0.25  # [s] between the axes' program starts
 NEIGHBOUR = 'while True: pass'
-PID = re.compile(r'\[INFO\] \[((?:plant|recorder|valve_command)_node)-(\d+)\]: process started '
-                 r'with pid \[(\d+)\]')
+PID = re.compile(r'\[INFO\] \[((?:plant|recorder|valve_command)_node|plant_with_recorder)-'
+                 r'(\d+)\]: process started with pid \[(\d+)\]')
+
+
+def axes_file(path, repetitions):
+    """The axes file of the ``axes`` launch: lab_bench's program on every axis, staggered."""
+    lines = ['supply: {preset: lab_rig}', 'axes:']
+    for i in range(N_AXES):
+        lines.append(f'  - {{name: axis_{i + 1}, preset: lab_rig, program: {{start_delay: '
+                     f'{1.0 + AXES_STAGGER * i}, on_time: 1.0, pause: 1.0, repetitions: '
+                     f'{repetitions}, direction: alternate}}}}')
+    path.write_text('\n'.join(lines) + '\n')
+    return path
 
 
 def cpu_window(pids, started, duration, out):
@@ -76,19 +95,22 @@ def one_launch(ws, launch, repetitions, run_dir, env):
     from hydraulic_axis.ros.interface import STEP_STATISTICS_KEY
 
     bag = run_dir / 'bag'
-    line = (f'ros2 launch hydraulic_axis {launch}.launch.py repetitions:={repetitions} '
-            f'direction:=alternate bag:={bag}')
-    pids, started, cpu, programs = {}, threading.Event(), {}, []
+    if launch == 'axes':
+        arguments = f'axes_file:={axes_file(run_dir.parent / f"{run_dir.name}.yaml", repetitions)}'
+    else:
+        arguments = f'repetitions:={repetitions} direction:=alternate'
+    line = f'ros2 launch hydraulic_axis {launch}.launch.py {arguments} bag:={bag}'
+    pids, started, cpu, starts = {}, threading.Event(), {}, []
     fifo, events = [], []
-    axes = AXES[launch]
+    axes = AXES[launch](bag)
 
     def on_line(read_at, text):
         found = PID.search(text)
         if found:
             pids[f'{found.group(1)}-{found.group(2)}'] = int(found.group(3))
         if 'program started at' in text:
-            programs.append(read_at)
-            if len(programs) == len(axes):
+            starts.append(read_at)
+            if len(starts) == len(axes):
                 started.set()
         if 'stepping thread: real-time scheduling' in text:
             fifo.append(True)
@@ -96,7 +118,7 @@ def one_launch(ws, launch, repetitions, run_dir, env):
                 or "sending signal 'SIGINT'" in text:
             events.append(text.strip())   # when the lags came, against the stop sequence
 
-    program_s = 1.0 + 2.0 * repetitions
+    program_s = 1.0 + 2.0 * repetitions + (AXES_STAGGER * (N_AXES - 1) if launch == 'axes' else 0)
     sampler = threading.Thread(target=cpu_window, args=(pids, started, program_s - 5.0, cpu),
                                daemon=True)
     sampler.start()
@@ -106,20 +128,26 @@ def one_launch(ws, launch, repetitions, run_dir, env):
     sampler.join(timeout=program_s)
     if result.returncode != 0:
         raise RuntimeError(f'launch failed ({result.returncode}):\n{result.output[-4000:]}')
-    plants, lost, covered = [], 0, True
-    for axis in axes:
-        opened = open_bag(bag if launch == 'lab_bench' else Path(f'{bag}_{axis}'))
+    plants, lost, covered = {}, {}, True
+    ended = programs(result.output)
+    for path, axis in axes:
+        opened = open_bag(path)
         account = json.loads(opened.custom_data[STEP_STATISTICS_KEY])
-        plants.extend(account.values())
-        lost += opened.losses().total
+        plants.update(account)     # one plant of several axes: once
+        lost[path] = opened.losses().total
+        # the plant stepped to its axis's program end (from the valve node's log lines; in
+        # axes.launch.py the other valve nodes outlive the plant, their commands the bag)
         states = opened.read_topic(f'/{axis}/joint_states')
-        commands = opened.read_topic(f'/{axis}/valve_command')
-        covered = covered and len(states.publish_time) > 0 and len(commands.publish_time) > 0 \
-            and bool(states.publish_time[-1] >= commands.publish_time[-1])
+        start, _, end = ended.get(axis.replace('/', '.'), (None, None, None))
+        covered = covered and start is not None and len(states.publish_time) > 0 \
+            and bool(states.publish_time[-1] >= (start + end) * 1e9)
+    plants, lost = list(plants.values()), sum(lost.values())
     by_kind = {}
     for key, value in cpu.items():
         if key != 'error':
-            by_kind.setdefault(key.split('_node')[0], []).append(value)
+            kind = key.rsplit('-', 1)[0].removesuffix('_node')
+            by_kind.setdefault('plant' if kind == 'plant_with_recorder' else kind,
+                               []).append(value)
     return {
         'lateness_p50_us': max(p['lateness_p50_us'] for p in plants),
         'lateness_p99_us': max(p['lateness_p99_us'] for p in plants),
@@ -145,6 +173,9 @@ def floor_fifo(duration=10.0):
 
 
 def span(values, fmt='.0f'):
+    values = [v for v in values if v == v]
+    if not values:
+        return '—'   # not measured (axes.launch.py: the recorder is in the plant's process)
     lo, hi = min(values), max(values)
     return f'{lo:{fmt}}' if f'{lo:{fmt}}' == f'{hi:{fmt}}' else f'{lo:{fmt}}–{hi:{fmt}}'
 
@@ -190,7 +221,7 @@ def main():
     parser.add_argument('--runs', type=int, default=2)
     parser.add_argument('--repetitions', type=int, default=30)
     parser.add_argument('--launch', nargs='+', choices=sorted(AXES),
-                        default=['lab_bench', 'two_axes'])
+                        default=['lab_bench', 'two_axes', 'axes'])
     parser.add_argument('--load', nargs='+', choices=['quiet', 'busy'],
                         default=['quiet', 'busy'])
     args = parser.parse_args()
@@ -236,8 +267,8 @@ def main():
         'lateness_p99_us_median': statistics.median(r['lateness_p99_us'] for r in c['runs'])}
         for c in cases}
     write_results('shipped_launch', {
-        'benchmark': 'ros2 launch of lab_bench / two_axes in real time, quiet and beside a '
-                     'CPU-heavy neighbour (module docstring)',
+        'benchmark': 'ros2 launch of lab_bench / two_axes / axes in real time, quiet and '
+                     'beside a CPU-heavy neighbour (module docstring)',
         'repetitions': args.repetitions, 'targets': TARGETS, 'cases': cases,
         'medians': medians, 'table': text})
     return 0
