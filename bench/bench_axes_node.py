@@ -51,12 +51,14 @@ KEEP = False   # --keep: leave each run's logs, stats and bag
 SYNC_PERIOD = None   # --sync-period [s]
 
 
-def axes_file(path, n, repetitions):
+def axes_file(path, n, repetitions, start_delay=0.5, on_time=1.5, pause=0.5, stagger=0.25):
+    """N lab-rig axes on the rig's pump, each out and back ``repetitions`` times, the starts
+    ``stagger`` [s] apart so that they move together; ``path``."""
     lines = ['supply: {preset: lab_rig}', 'axes:']
     for i in range(n):
         lines.append(f'  - {{name: axis_{i + 1}, preset: lab_rig, program: {{start_delay: '
-                     f'{0.5 + 0.25 * i}, on_time: 1.5, pause: 0.5, repetitions: {repetitions}, '
-                     f'direction: alternate}}}}')
+                     f'{start_delay + stagger * i}, on_time: {on_time}, pause: {pause}, '
+                     f'repetitions: {repetitions}, direction: alternate}}}}')
     path.write_text('\n'.join(lines) + '\n')
     return path
 

@@ -43,6 +43,7 @@ import time
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / 'test'))
 
+from bench_axes_node import axes_file  # noqa: E402
 from bench_plant import cpu_seconds, floor, load  # noqa: E402
 
 from benchutil import RESULTS, write_results  # noqa: E402
@@ -62,17 +63,6 @@ AXES_STAGGER = 0.25  # [s] between the axes' program starts
 NEIGHBOUR = 'while True: pass'
 PID = re.compile(r'\[INFO\] \[((?:plant|recorder|valve_command)_node|plant_with_recorder)-'
                  r'(\d+)\]: process started with pid \[(\d+)\]')
-
-
-def axes_file(path, repetitions):
-    """The axes file of the ``axes`` launch: lab_bench's program on every axis, staggered."""
-    lines = ['supply: {preset: lab_rig}', 'axes:']
-    for i in range(N_AXES):
-        lines.append(f'  - {{name: axis_{i + 1}, preset: lab_rig, program: {{start_delay: '
-                     f'{1.0 + AXES_STAGGER * i}, on_time: 1.0, pause: 1.0, repetitions: '
-                     f'{repetitions}, direction: alternate}}}}')
-    path.write_text('\n'.join(lines) + '\n')
-    return path
 
 
 def cpu_window(pids, started, duration, out):
@@ -96,7 +86,10 @@ def one_launch(ws, launch, repetitions, run_dir, env):
 
     bag = run_dir / 'bag'
     if launch == 'axes':
-        arguments = f'axes_file:={axes_file(run_dir.parent / f"{run_dir.name}.yaml", repetitions)}'
+        # lab_bench's program on every axis (start_delay 1 s, 1 s out, 1 s back)
+        path = axes_file(run_dir.parent / f'{run_dir.name}.yaml', N_AXES, repetitions,
+                         start_delay=1.0, on_time=1.0, pause=1.0, stagger=AXES_STAGGER)
+        arguments = f'axes_file:={path}'
     else:
         arguments = f'repetitions:={repetitions} direction:=alternate'
     line = f'ros2 launch hydraulic_axis {launch}.launch.py {arguments} bag:={bag}'
