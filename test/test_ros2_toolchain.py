@@ -111,11 +111,14 @@ def check_launch_bags(result, run_dir, simulated):
     return bags
 
 
-def launch_twice(ws, line, run_dir, env, simulated):
-    """``line`` twice in a row in ``run_dir``: two sets of bags, the first left as it was."""
-    first = check_launch_bags(ws.run(line, run_dir, env, LAUNCH_TIMEOUT), run_dir, simulated)
+def launch_twice(ws, line, run_dir, env, simulated, check=check_launch_bags):
+    """``line`` twice in a row in ``run_dir``: two sets of bags, the first left as it was.
+
+    ``check(result, run_dir, simulated)`` judges one launch; namespace -> bag path.
+    """
+    first = check(ws.run(line, run_dir, env, LAUNCH_TIMEOUT), run_dir, simulated)
     before = {ns: snapshot(path) for ns, path in first.items()}
-    second = check_launch_bags(ws.run(line, run_dir, env, LAUNCH_TIMEOUT), run_dir, simulated)
+    second = check(ws.run(line, run_dir, env, LAUNCH_TIMEOUT), run_dir, simulated)
     assert set(first.values()).isdisjoint(second.values()), (first, second)
     assert {ns: snapshot(path) for ns, path in first.items()} == before
     assert sorted(p.name for p in run_dir.iterdir()) == sorted(
@@ -410,6 +413,34 @@ def test_two_plants_by_hand_under_one_simulated_clock(workspace, domain):
     assert abs(steps['plant1']['axis1'] - steps['plant2']['axis2']) <= 20, steps
 
 
+def check_axes_launch(result, run_dir, simulated):
+    """One ``axes.launch.py`` under the simulated clock: its one bag (the two axes of
+    config/axes_lab_rig.yaml and the supply) complete from step 0; namespace -> bag path."""
+    from hydraulic_axis.bag import open_bag
+
+    assert simulated
+    out = launched(result)
+    closed = bags_closed(out)
+    assert list(closed) == ['hydraulic_axis'], out
+    bag = Path(closed['hydraulic_axis'])
+    assert bag.parent == run_dir and BAG_NAME.fullmatch(bag.name), bag
+    steps = plant_steps(out)['hydraulic_axis']
+    assert steps >= 4500, out   # the last program ends at 4.0 s, the run 0.5 s later
+    opened = open_bag(bag)
+    counts = {name: info.count for name, info in opened.topics.items()}
+    for axis in ('axis_1', 'axis_2'):
+        for topic in ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b'):
+            assert counts[f'/hydraulic_axis/{axis}/{topic}'] == steps, (axis, topic, counts)
+        assert counts[f'/hydraulic_axis/{axis}/valve_command'] > 0
+    for topic in ('supply_pressure', 'pump_flow', 'relief_flow', 'centre_flow', 'supply_flow'):
+        assert counts[f'/hydraulic_axis/{topic}'] == steps, (topic, counts)
+    assert opened.complete and opened.losses().total == 0, opened.losses().describe()
+    # the axis whose program ends last ended the run; the other valve node was stopped after
+    # the plant had exited, one process at a time
+    assert re.search(r'axis_2\.valve_command\]: done: \d+ commands published', out), out
+    return closed
+
+
 def test_axes_launch_simulated_twice_every_axis_and_the_supply_from_step_0(
         workspace, domain, tmp_path):
     """README: ``ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated`` as written,
@@ -417,37 +448,8 @@ def test_axes_launch_simulated_twice_every_axis_and_the_supply_from_step_0(
     config/axes_lab_rig.yaml on one pump, a valve node per axis; each launch records its own
     bag under the default name (``rosbag2_<UTC time>``), complete from step 0, and the second
     leaves the first as it was."""
-    from hydraulic_axis.bag import open_bag
-
-    line = 'ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated'
-    bags, before = [], None
-    for _ in range(2):
-        out = launched(workspace.run(line, tmp_path, domain, LAUNCH_TIMEOUT))
-        closed = bags_closed(out)
-        assert list(closed) == ['hydraulic_axis'], out
-        bag = Path(closed['hydraulic_axis'])
-        assert bag.parent == tmp_path and BAG_NAME.fullmatch(bag.name), bag
-        steps = plant_steps(out)['hydraulic_axis']
-        assert steps >= 4500, out   # the last program ends at 4.0 s, the run 0.5 s later
-        opened = open_bag(bag)
-        counts = {name: info.count for name, info in opened.topics.items()}
-        for axis in ('axis_1', 'axis_2'):
-            for topic in ('joint_states', 'pressure_a', 'pressure_b', 'flow_a', 'flow_b'):
-                assert counts[f'/hydraulic_axis/{axis}/{topic}'] == steps, (axis, topic, counts)
-            assert counts[f'/hydraulic_axis/{axis}/valve_command'] > 0
-        for topic in ('supply_pressure', 'pump_flow', 'relief_flow', 'centre_flow',
-                      'supply_flow'):
-            assert counts[f'/hydraulic_axis/{topic}'] == steps, (topic, counts)
-        assert opened.complete and opened.losses().total == 0, opened.losses().describe()
-        # the axis whose program ends last ended the run; the other valve node was stopped
-        # after the plant had exited, one process at a time
-        assert re.search(r'axis_2\.valve_command\]: done: \d+ commands published', out), out
-        if before is not None:
-            assert snapshot(bags[0]) == before, 'the second launch changed the first bag'
-        bags.append(bag)
-        before = snapshot(bags[0])
-    assert bags[0] != bags[1]
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(b.name for b in bags)
+    launch_twice(workspace, 'ros2 launch hydraulic_axis axes.launch.py clock_mode:=simulated',
+                 tmp_path, domain, simulated=True, check=check_axes_launch)
 
 
 def test_axes_launch_refuses_a_bad_axes_file(workspace, domain, tmp_path):

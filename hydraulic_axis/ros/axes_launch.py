@@ -31,12 +31,12 @@ def sync_period(programs) -> float:
     Every ``/clock`` costs the plant a shared-memory push to each valve node's readers (16 %
     of its stepping thread with four axes at 0.02 s; doc/ros.md): the coarser, the faster.
     """
-    edges = [t for program in programs if program is not None for t, _ in program.edges()]
-    if any(program is not None and program.ramp_time for program in programs):
-        return SYNC_PERIODS[-1]
-    for period in SYNC_PERIODS:
-        if all(abs(t / period - round(t / period)) < 1e-9 for t in edges):
-            return period
+    programs = [program for program in programs if program is not None]
+    if not any(program.ramp_time for program in programs):
+        edges = [t for program in programs for t, _ in program.edges()]
+        for period in SYNC_PERIODS[:-1]:
+            if all(abs(t / period - round(t / period)) < 1e-9 for t in edges):
+                return period
     return SYNC_PERIODS[-1]
 
 
